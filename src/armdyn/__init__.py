@@ -1,0 +1,35 @@
+"""armdyn: model, control and simulate serial robot arms.
+
+    import armdyn
+    robot = armdyn.load_robot("itech")
+    T = robot.forward_kinematics(q)          # 4x4 end-frame pose in the base frame
+    tau = robot.inverse_dynamics(q, qd, qdd)  # RNEA with gravity
+
+See DESIGN.md / docs/conventions.md for units, frames and the robot file format.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from armdyn.errors import (ArmdynError, ControlError, IKError, ModelError, ScenarioError,
+                           TrajectoryError)
+from armdyn.model.loader import bundled_robots, load_model
+from armdyn.model.model import Model
+from armdyn.robot import Robot
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ArmdynError", "ControlError", "IKError", "Model", "ModelError", "Robot", "ScenarioError",
+    "TrajectoryError", "bundled_robots", "load_model", "load_robot", "__version__",
+]
+
+
+def load_robot(source: str | Path, *, base_link: str | None = None,
+               tip_link: str | None = None) -> Robot:
+    """A :class:`Robot` from a bundled name ("itech", "ur5", "panda"), a YAML file or a URDF.
+
+    For a URDF, ``base_link`` defaults to the root link and ``tip_link`` to the only leaf.
+    """
+    return Robot(load_model(source, base_link=base_link, tip_link=tip_link))

@@ -1,0 +1,52 @@
+"""``load_robot``: one entry point for bundled robots, YAML descriptions and URDF files."""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from armdyn.errors import ModelError
+from armdyn.model.description import load_yaml
+from armdyn.model.model import Model
+
+
+def bundled_robots() -> list[str]:
+    """Names of the robots shipped with armdyn (``load_robot(name)`` takes them)."""
+    folder = resources.files("armdyn.model") / "robots"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".yaml"))
+
+
+def bundled_robot_path(name: str) -> Path:
+    """Path of a bundled robot's YAML file."""
+    return Path(str(resources.files("armdyn.model") / "robots" / f"{name}.yaml"))
+
+
+def load_model(source: str | Path, *, base_link: str | None = None,
+               tip_link: str | None = None) -> Model:
+    """Build a :class:`Model` from a bundled name, a YAML path or a URDF path.
+
+    Args:
+        source: "itech" (see :func:`bundled_robots`), "path/to/arm.yaml" or "arm.urdf".
+        base_link, tip_link: URDF only: the chain to take (defaults: the root link and the
+            only leaf).
+
+    Raises:
+        ModelError: unknown name, unreadable or broken file (the message names what).
+    """
+    text = str(source)
+    path = Path(text)
+    if path.suffix.lower() == ".urdf":
+        from armdyn.model.urdf import load_urdf
+
+        return load_urdf(path, base_link=base_link, tip_link=tip_link)
+    if base_link is not None or tip_link is not None:
+        raise ModelError("base_link and tip_link apply to URDF files only")
+    if path.suffix.lower() in (".yaml", ".yml"):
+        return load_yaml(path)
+    names = bundled_robots()
+    if text in names:
+        return load_yaml(bundled_robot_path(text))
+    if path.exists():
+        raise ModelError(f"{text}: robot files must end in .yaml, .yml or .urdf")
+    raise ModelError(f"unknown robot {text!r}: not a file, and not one of the bundled "
+                     f"robots {names}")

@@ -1,0 +1,50 @@
+"""Input checks for trajectories: :mod:`armdyn._checks`, re-raised as TrajectoryError."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from armdyn import _checks
+from armdyn.errors import TrajectoryError
+
+FloatArray = NDArray[np.float64]
+
+
+def vector(value: ArrayLike, size: int, name: str) -> FloatArray:
+    """Finite float64 vector of length ``size``, else TrajectoryError naming ``name``."""
+    try:
+        return _checks.vector(value, size, name)
+    except TrajectoryError:
+        raise
+    except ValueError as exc:
+        raise TrajectoryError(str(exc)) from exc
+
+
+def matrix(value: ArrayLike, shape: tuple[int, int], name: str) -> FloatArray:
+    """Finite float64 matrix of ``shape``, else TrajectoryError naming ``name``."""
+    try:
+        return _checks.matrix(value, shape, name)
+    except ValueError as exc:
+        raise TrajectoryError(str(exc)) from exc
+
+
+def scalar(value: object, name: str, *, positive: bool = False, nonnegative: bool = False) -> float:
+    """Finite float (optionally > 0 or >= 0), else TrajectoryError naming ``name``."""
+    try:
+        return _checks.scalar(value, name, positive=positive, nonnegative=nonnegative)
+    except ValueError as exc:
+        raise TrajectoryError(str(exc)) from exc
+
+
+def rotation(value: ArrayLike, name: str, tol: float = 1e-6) -> FloatArray:
+    """(3, 3) rotation matrix (orthonormal within ``tol``, det +1), else TrajectoryError."""
+    R = matrix(value, (3, 3), name)
+    if not np.allclose(R @ R.T, np.eye(3), atol=tol) or np.linalg.det(R) < 0.0:
+        raise TrajectoryError(f"{name}: not a rotation matrix (RᵀR ≠ I or det R < 0): {R.tolist()}")
+    return R
+
+
+def time(t: object) -> float:
+    """A finite sampling time [s]."""
+    return scalar(t, "t")
