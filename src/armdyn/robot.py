@@ -9,24 +9,21 @@ spatial vectors are [linear; angular].
 
 from __future__ import annotations
 
-from functools import cached_property
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from armdyn import _checks
-from armdyn.dynamics.crba import crba_batch_kernel, crba_kernel
-from armdyn.dynamics.forward import forward_dynamics_batch_kernel, forward_dynamics_kernel
-from armdyn.dynamics.rnea import rnea_batch_kernel, rnea_kernel
-from armdyn.kinematics.forward import end_pose_batch_kernel, end_pose_kernel, joint_frame_poses
-from armdyn.kinematics.jacobian import jacobian_batch_kernel, jacobian_kernel
-from armdyn.kinematics.jacobian_dot import (jacobian_dot_kernel, jdqd_batch_kernel,
-                                            jdqd_kernel)
+from armdyn.dynamics import coriolis as _cor
+from armdyn.dynamics import crba as _crba
+from armdyn.dynamics import forward as _fd
+from armdyn.dynamics import rnea as _rnea
+from armdyn.kinematics import forward as _fk
+from armdyn.kinematics import jacobian as _jac
+from armdyn.kinematics import jacobian_dot as _jdot
 from armdyn.model.model import Model
-from armdyn.model.packed import end_offset, pack
+from armdyn.model.packed import pack_extended
 
 FloatArray = NDArray[np.float64]
-_ZERO3 = np.zeros(3)
 
 
 class Robot:
@@ -39,14 +36,20 @@ class Robot:
         model: the model.
         dof: number of joints n.
         joint_names: names of the moving joints, base to tip.
+
+    Each method first tries the compiled kernel on the arrays as given (C-contiguous float64
+    of the right size: no conversion, a few hundred ns); anything else (lists, batches, other
+    dtypes, wrong sizes, NaN) goes through the checked path, which converts what it can and
+    raises ValueError naming the argument otherwise.
     """
 
     def __init__(self, model: Model) -> None:
         self.model = model
-        self._packed = pack(model)
-        self._end = end_offset(model)
-        self._gravity = np.ascontiguousarray(model.gravity, dtype=np.float64)
         self._n = model.dof
+        # extended packed models indexed by 2 * gravity + armature
+        self._pk = [pack_extended(model, gravity=bool(g), armature=bool(a))
+                    for g in (0, 1) for a in (0, 1)]
+        self._pk_full = self._pk[3]
 
     # ----------------------------------------------------------------- description
     @property
@@ -64,7 +67,7 @@ class Robot:
     @property
     def gravity(self) -> FloatArray:
         """(3,) gravity in the base frame [m/s²]."""
-        return self._gravity.copy()
+        return np.array(self.model.gravity, dtype=float)
 
     def __repr__(self) -> str:
         return f"Robot({self.model.name!r}, dof={self._n})"
@@ -72,12 +75,6 @@ class Robot:
     def with_model(self, model: Model) -> "Robot":
         """A robot over another model (e.g. ``robot.model.with_payload(2.0)``)."""
         return Robot(model)
-
-    @cached_property
-    def _packed_no_armature(self) -> FloatArray:
-        p = self._packed.copy()
-        p[:, 29] = 0.0
-        return p
 
     # ------------------------------------------------------------------ checks
     def _q(self, q: ArrayLike, name: str = "q") -> FloatArray:
@@ -92,19 +89,22 @@ class Robot:
     # --------------------------------------------------------------- kinematics
     def forward_kinematics(self, q: ArrayLike) -> FloatArray:
         """(4, 4) pose of the end frame in the base frame, or (N, 4, 4) for a batch."""
+        T = np.empty((4, 4))
+        try:
+            _fk.end_pose(self._pk_full, q, T)
+            return T
+        except (TypeError, ValueError):
+            pass
         qa = self._q(q)
         if qa.ndim == 1:
-            T = np.empty((4, 4))
-            end_pose_kernel(self._packed, self._end, qa, T)
-        else:
-            T = np.empty((qa.shape[0], 4, 4))
-            end_pose_batch_kernel(self._packed, self._end, qa, T)
-        return T
+            _fk.end_pose(self._pk_full, qa, T)
+            return T
+        return _fk.end_pose_batch(self._pk_full, qa)
 
     def joint_poses(self, q: ArrayLike) -> FloatArray:
         """(n, 4, 4) poses of the joint frames J_i (the frames the joint axes live in)."""
         qa = _checks.vector(q, self._n, "q")
-        return joint_frame_poses(self._packed, qa)
+        return _fk.joint_frame_poses(self._pk_full, qa)
 
     def link_poses(self, q: ArrayLike) -> FloatArray:
         """(n + 1, 4, 4): the base frame (frame 0), then each link frame 1..n in the base frame
@@ -118,35 +118,39 @@ class Robot:
     def jacobian(self, q: ArrayLike) -> FloatArray:
         """(6, n) geometric Jacobian [J_P; J_O] of the end frame's origin in the base frame
         (v = J_P q̇ [m/s], ω = J_O q̇ [rad/s]); (N, 6, n) for a batch."""
+        J = np.empty((6, self._n))
+        try:
+            _jac.jacobian(self._pk_full, q, J)
+            return J
+        except (TypeError, ValueError):
+            pass
         qa = self._q(q)
         if qa.ndim == 1:
-            J = np.empty((6, self._n))
-            jacobian_kernel(self._packed, self._end, qa, J)
-        else:
-            J = np.empty((qa.shape[0], 6, self._n))
-            jacobian_batch_kernel(self._packed, self._end, qa, J)
-        return J
+            _jac.jacobian(self._pk_full, qa, J)
+            return J
+        return _jac.jacobian_batch(self._pk_full, qa)
 
     def jacobian_dot(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
         """(6, n) time derivative J̇(q, q̇) of :meth:`jacobian`."""
         qa = _checks.vector(q, self._n, "q")
         qda = _checks.vector(qd, self._n, "qd")
-        Jd = np.empty((6, self._n))
-        jacobian_dot_kernel(self._packed, self._end, qa, qda, Jd)
-        return Jd
+        return _jdot.jacobian_dot(self._pk_full, qa, qda)
 
     def jacobian_dot_qdot(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
         """(6,) J̇(q, q̇) q̇: the end frame's classical linear [m/s²] and angular [rad/s²]
         acceleration at q̈ = 0, base frame (computed recursively); (N, 6) for a batch."""
+        out = np.empty(6)
+        try:
+            _jdot.jdqd(self._pk_full, q, qd, out)
+            return out
+        except (TypeError, ValueError):
+            pass
         qa = self._q(q)
         qda = self._same(qa, qd, "qd")
         if qa.ndim == 1:
-            out = np.empty(6)
-            jdqd_kernel(self._packed, self._end, qa, qda, out)
-        else:
-            out = np.empty((qa.shape[0], 6))
-            jdqd_batch_kernel(self._packed, self._end, qa, qda, out)
-        return out
+            _jdot.jdqd(self._pk_full, qa, qda, out)
+            return out
+        return _jdot.jdqd_batch(self._pk_full, qa, qda)
 
     # ----------------------------------------------------------------- dynamics
     def inverse_dynamics(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, *,
@@ -162,16 +166,22 @@ class Robot:
             f_ext: (6,) wrench [f; μ] that the environment applies to the end link, in the
                 base frame, moment about the end frame's origin [N, N·m]; τ −= Jᵀ f_ext.
         """
+        pk = self._pk[2 * bool(gravity) + bool(armature)]
+        if not friction and f_ext is None:
+            tau = np.empty(self._n)
+            try:
+                _rnea.rnea(pk, q, qd, qdd, tau)
+                return tau
+            except (TypeError, ValueError):
+                pass
         qa = self._q(q)
         qda = self._same(qa, qd, "qd")
         qdda = self._same(qa, qdd, "qdd")
-        g = self._gravity if gravity else _ZERO3
         if qa.ndim == 1:
             tau = np.empty(self._n)
-            rnea_kernel(self._packed, qa, qda, qdda, g, armature, tau)
+            _rnea.rnea(pk, qa, qda, qdda, tau)
         else:
-            tau = np.empty(qa.shape)
-            rnea_batch_kernel(self._packed, qa, qda, qdda, g, armature, tau)
+            tau = _rnea.rnea_batch(pk, qa, qda, qdda)
         if friction:
             tau += self.friction_torques(qda)
         if f_ext is not None:
@@ -194,14 +204,18 @@ class Robot:
     def mass_matrix(self, q: ArrayLike, *, armature: bool = True) -> FloatArray:
         """(n, n) joint-space mass matrix B(q) [kg·m²], symmetric and filled whole, armature on
         the diagonal; (N, n, n) for a batch."""
+        pk = self._pk[2 + bool(armature)]
+        B = np.empty((self._n, self._n))
+        try:
+            _crba.crba(pk, q, B)
+            return B
+        except (TypeError, ValueError):
+            pass
         qa = self._q(q)
         if qa.ndim == 1:
-            B = np.empty((self._n, self._n))
-            crba_kernel(self._packed, qa, armature, B)
-        else:
-            B = np.empty((qa.shape[0], self._n, self._n))
-            crba_batch_kernel(self._packed, qa, armature, B)
-        return B
+            _crba.crba(pk, qa, B)
+            return B
+        return _crba.crba_batch(pk, qa)
 
     def gravity_torques(self, q: ArrayLike) -> FloatArray:
         """(n,) gravity torques g(q) [N·m]; (N, n) for a batch."""
@@ -209,11 +223,9 @@ class Robot:
         zero = np.zeros_like(qa)
         if qa.ndim == 1:
             tau = np.empty(self._n)
-            rnea_kernel(self._packed, qa, zero, zero, self._gravity, False, tau)
-        else:
-            tau = np.empty(qa.shape)
-            rnea_batch_kernel(self._packed, qa, zero, zero, self._gravity, False, tau)
-        return tau
+            _rnea.rnea(self._pk[2], qa, zero, zero, tau)
+            return tau
+        return _rnea.rnea_batch(self._pk[2], qa, zero, zero)
 
     def nonlinear_effects(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
         """(n,) N(q, q̇) = C(q, q̇) q̇ + g(q) (thesis eq. 4.12)."""
@@ -222,26 +234,18 @@ class Robot:
         zero = np.zeros_like(qa)
         if qa.ndim == 1:
             tau = np.empty(self._n)
-            rnea_kernel(self._packed, qa, qda, zero, self._gravity, False, tau)
-        else:
-            tau = np.empty(qa.shape)
-            rnea_batch_kernel(self._packed, qa, qda, zero, self._gravity, False, tau)
-        return tau
+            _rnea.rnea(self._pk[2], qa, qda, zero, tau)
+            return tau
+        return _rnea.rnea_batch(self._pk[2], qa, qda, zero)
 
     def coriolis_matrix(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
         """(n, n) C(q, q̇) with C q̇ the velocity-product torques and Ḃ − 2C skew-symmetric
         (the Christoffel-consistent factorisation); (N, n, n) for a batch."""
-        from armdyn.dynamics.coriolis import coriolis_batch_kernel, coriolis_kernel
-
         qa = self._q(q)
         qda = self._same(qa, qd, "qd")
         if qa.ndim == 1:
-            C = np.empty((self._n, self._n))
-            coriolis_kernel(self._packed, qa, qda, C)
-        else:
-            C = np.empty((qa.shape[0], self._n, self._n))
-            coriolis_batch_kernel(self._packed, qa, qda, C)
-        return C
+            return _cor.coriolis(self._pk_full, qa, qda)
+        return _cor.coriolis_batch(self._pk_full, qa, qda)
 
     def forward_dynamics(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike, *,
                          gravity: bool = True, armature: bool = True) -> FloatArray:
@@ -250,18 +254,19 @@ class Robot:
         Raises:
             ValueError: B(q) is singular (a joint moves no mass).
         """
-        qa = self._q(q)
-        qda = self._same(qa, qd, "qd")
-        taua = self._same(qa, tau, "tau")
-        g = self._gravity if gravity else _ZERO3
-        if qa.ndim == 1:
-            qdd = np.empty(self._n)
-            ok = forward_dynamics_kernel(self._packed, qa, qda, taua, g, armature, qdd)
-            bad = 0 if ok else 1
-        else:
-            qdd = np.empty(qa.shape)
-            bad = forward_dynamics_batch_kernel(self._packed, qa, qda, taua, g, armature, qdd)
-        if bad:
+        pk = self._pk[2 * bool(gravity) + bool(armature)]
+        qdd = np.empty(self._n)
+        try:
+            ok = _fd.forward_dynamics(pk, q, qd, tau, qdd)
+        except (TypeError, ValueError):
+            qa = self._q(q)
+            qda = self._same(qa, qd, "qd")
+            taua = self._same(qa, tau, "tau")
+            if qa.ndim == 1:
+                ok = _fd.forward_dynamics(pk, qa, qda, taua, qdd)
+            else:
+                qdd, ok = _fd.forward_dynamics_batch(pk, qa, qda, taua)
+        if not ok:
             raise ValueError("forward_dynamics: the mass matrix is singular at q "
                              "(a joint moves no mass or inertia)")
         return qdd
@@ -277,7 +282,7 @@ class Robot:
         the base origin's height)."""
         J = self.joint_poses(q)
         c = np.einsum("nij,nj->ni", J[:, :3, :3], self.model.com) + J[:, :3, 3]
-        return float(-np.sum(self.model.mass * (c @ self._gravity)))
+        return float(-np.sum(self.model.mass * (c @ self.model.gravity)))
 
     def center_of_mass(self, q: ArrayLike) -> FloatArray:
         """(3,) centre of mass of the moving links in the base frame [m]."""

@@ -16,9 +16,9 @@ Echeandia & Wensing 2021). Cost O(n²) with 6x6 blocks.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
-from armdyn.kinematics._spatial import chain_poses
+from armdyn.kinematics._spatial import chain_poses, finite_batch, finite_vector
 
 
 @njit(cache=True, inline="always")
@@ -44,9 +44,9 @@ def _crm(V, M):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def coriolis_kernel(packed, q, qd, C):  # pragma: no cover - compiled
-    """Write into C (n, n) the Coriolis matrix at (q, q̇)."""
-    n = packed.shape[0]
+def coriolis_core(packed, q, qd, C):  # pragma: no cover - compiled
+    """Write into C (n, n) the Coriolis matrix at (q, q̇) (extended packed model)."""
+    n = packed.shape[0] - 1
     Rw = np.empty((n, 3, 3))
     pw = np.empty((n, 3))
     chain_poses(packed, q, Rw, pw)
@@ -169,8 +169,24 @@ def coriolis_kernel(packed, q, qd, C):  # pragma: no cover - compiled
                        + S[j, 3] * x[3] + S[j, 4] * x[4] + S[j, 5] * x[5])
 
 
-@njit(cache=True, parallel=False)
-def coriolis_batch_kernel(packed, q, qd, C):  # pragma: no cover - compiled
-    """Batched :func:`coriolis_kernel`: (N, n) -> (N, n, n)."""
-    for b in prange(q.shape[0]):
-        coriolis_kernel(packed, q[b], qd[b], C[b])
+@njit("float64[:, ::1](float64[:, ::1], float64[::1], float64[::1])", cache=True)
+def coriolis(packed, q, qd):  # pragma: no cover - compiled
+    """(n, n) C(q, q̇); raises ValueError on a wrong length or a non-finite value."""
+    n = packed.shape[0] - 1
+    if not (finite_vector(q, n) and finite_vector(qd, n)):
+        raise ValueError("coriolis_matrix: bad input")
+    C = np.empty((n, n))
+    coriolis_core(packed, q, qd, C)
+    return C
+
+
+@njit("float64[:, :, ::1](float64[:, ::1], float64[:, ::1], float64[:, ::1])", cache=True)
+def coriolis_batch(packed, q, qd):  # pragma: no cover - compiled
+    """(N, n, n) Coriolis matrices for a batch (N, n)."""
+    n = packed.shape[0] - 1
+    if not (finite_batch(q, n) and qd.shape[0] == q.shape[0] and finite_batch(qd, n)):
+        raise ValueError("coriolis_matrix: bad input")
+    C = np.empty((q.shape[0], n, n))
+    for b in range(q.shape[0]):
+        coriolis_core(packed, q[b], qd[b], C[b])
+    return C

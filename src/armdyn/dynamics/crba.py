@@ -10,13 +10,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from armdyn.kinematics._spatial import cross, joint_transform, mul
+from armdyn.kinematics._spatial import cross, finite_batch, finite_vector, joint_transform, mul
 
 
 @njit(cache=True)
-def crba_kernel(packed, q, use_armature, B):  # pragma: no cover - compiled
-    """Write into B (n, n) the mass matrix at q."""
-    n = packed.shape[0]
+def crba_core(packed, q, B):  # pragma: no cover - compiled
+    """Write into B (n, n) the mass matrix at q (extended packed model, no input checks)."""
+    n = packed.shape[0] - 1
     R = np.empty((n, 3, 3))
     P = np.empty((n, 3))
     m = np.empty(n)
@@ -53,8 +53,7 @@ def crba_kernel(packed, q, use_armature, B):  # pragma: no cover - compiled
             B[i, i] = a[0] * fa[0] + a[1] * fa[1] + a[2] * fa[2]
         else:
             B[i, i] = a[0] * fl[0] + a[1] * fl[1] + a[2] * fl[2]
-        if use_armature:
-            B[i, i] += row[29]
+        B[i, i] += row[29]
         for j in range(i, 0, -1):
             # move F to the parent: lin = R f_lin; ang = R f_ang + p × lin
             mul(R[j], fl, t1)
@@ -92,8 +91,23 @@ def crba_kernel(packed, q, use_armature, B):  # pragma: no cover - compiled
             m[i - 1] += mi
 
 
-@njit(cache=True, parallel=False)
-def crba_batch_kernel(packed, q, use_armature, B):  # pragma: no cover - compiled
-    """Batched :func:`crba_kernel`: q (N, n) -> B (N, n, n)."""
-    for b in prange(q.shape[0]):
-        crba_kernel(packed, q[b], use_armature, B[b])
+@njit("void(float64[:, ::1], float64[::1], float64[:, ::1])", cache=True)
+def crba(packed, q, B):  # pragma: no cover - compiled
+    """Write into B (n, n) the mass matrix; raises ValueError on a wrong length or a
+    non-finite value."""
+    n = packed.shape[0] - 1
+    if not finite_vector(q, n):
+        raise ValueError("crba: bad input")
+    crba_core(packed, q, B)
+
+
+@njit("float64[:, :, ::1](float64[:, ::1], float64[:, ::1])", cache=True)
+def crba_batch(packed, q):  # pragma: no cover - compiled
+    """(N, n, n) mass matrices for a batch q (N, n)."""
+    n = packed.shape[0] - 1
+    if not finite_batch(q, n):
+        raise ValueError("crba: bad input")
+    B = np.empty((q.shape[0], n, n))
+    for b in range(q.shape[0]):
+        crba_core(packed, q[b], B[b])
+    return B

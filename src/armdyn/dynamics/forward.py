@@ -6,10 +6,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
-from armdyn.dynamics.crba import crba_kernel
-from armdyn.dynamics.rnea import rnea_kernel
+from armdyn.dynamics.crba import crba_core
+from armdyn.dynamics.rnea import rnea_core
+from armdyn.kinematics._spatial import finite_batch, finite_vector
 
 
 @njit(cache=True)
@@ -44,25 +45,45 @@ def cholesky_solve_inplace(B, x):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def forward_dynamics_kernel(packed, q, qd, tau, gravity, use_armature, qdd):  # pragma: no cover
-    """Write into qdd (n,) the joint accelerations. Returns False if B(q) is singular
-    (a chain whose massless links leave a joint with no inertia)."""
-    n = packed.shape[0]
+def forward_dynamics_core(packed, q, qd, tau, qdd):  # pragma: no cover - compiled
+    """Write into qdd (n,) the joint accelerations (extended packed model, no input checks).
+    Returns False if B(q) is singular (a joint that moves no mass or inertia)."""
+    n = packed.shape[0] - 1
     zero = np.zeros(n)
-    bias = np.empty(n)
-    rnea_kernel(packed, q, qd, zero, gravity, use_armature, bias)
+    rnea_core(packed, q, qd, zero, qdd)
     for i in range(n):
-        qdd[i] = tau[i] - bias[i]
+        qdd[i] = tau[i] - qdd[i]
     B = np.empty((n, n))
-    crba_kernel(packed, q, use_armature, B)
+    crba_core(packed, q, B)
     return cholesky_solve_inplace(B, qdd)
 
 
-@njit(cache=True, parallel=False)
-def forward_dynamics_batch_kernel(packed, q, qd, tau, gravity, use_armature, qdd):  # pragma: no cover
-    """Batched :func:`forward_dynamics_kernel`; returns the number of singular states."""
-    bad = 0
-    for b in prange(q.shape[0]):
-        if not forward_dynamics_kernel(packed, q[b], qd[b], tau[b], gravity, use_armature, qdd[b]):
-            bad += 1
-    return bad
+_SIG1 = "boolean(float64[:, ::1], float64[::1], float64[::1], float64[::1], float64[::1])"
+_SIG2 = ("Tuple((float64[:, ::1], boolean))"
+         "(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1])")
+
+
+@njit(_SIG1, cache=True)
+def forward_dynamics(packed, q, qd, tau, qdd):  # pragma: no cover - compiled
+    """Write into qdd (n,) the accelerations for one state; returns False if B(q) is
+    singular. Raises ValueError on a wrong length or a non-finite input."""
+    n = packed.shape[0] - 1
+    if not (finite_vector(q, n) and finite_vector(qd, n) and finite_vector(tau, n)):
+        raise ValueError("forward_dynamics: bad input")
+    return forward_dynamics_core(packed, q, qd, tau, qdd)
+
+
+@njit(_SIG2, cache=True)
+def forward_dynamics_batch(packed, q, qd, tau):  # pragma: no cover - compiled
+    """((N, n) q̈, ok) for a batch; ok is False if any B(q) is singular."""
+    n = packed.shape[0] - 1
+    N = q.shape[0]
+    if not (finite_batch(q, n) and qd.shape[0] == N and tau.shape[0] == N
+            and finite_batch(qd, n) and finite_batch(tau, n)):
+        raise ValueError("forward_dynamics: bad input")
+    qdd = np.empty((N, n))
+    ok = True
+    for b in range(N):
+        if not forward_dynamics_core(packed, q[b], qd[b], tau[b], qdd[b]):
+            ok = False
+    return qdd, ok

@@ -10,38 +10,40 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from armdyn.kinematics._spatial import cross, inertia_times, joint_transform, mul, mul_t
+from armdyn.kinematics._spatial import (cross, finite_batch, finite_vector, inertia_times,
+                                        joint_transform, mul, mul_t)
 
 
 @njit(cache=True)
-def rnea_kernel(packed, q, qd, qdd, gravity, use_armature, tau):  # pragma: no cover
-    """Write into ``tau`` (n,) the joint torques for one state.
+def rnea_core(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
+    """Write into ``tau`` (n,) the joint torques for one state (no input checks).
 
     Args:
-        packed: (n, 32) packed model (armdyn.model.packed).
+        packed: (n + 1, 32) extended packed model (armdyn.model.packed.pack_extended): its
+            last row holds gravity; the armature column is zero when armature is off.
         q, qd, qdd: (n,) joint positions, velocities, accelerations.
-        gravity: (3,) gravity in the base frame [m/s²] (zeros for none).
-        use_armature: add armature · q̈.
         tau: (n,) output [N·m or N].
     """
-    n = packed.shape[0]
+    n = packed.shape[0] - 1
     R = np.empty((n, 3, 3))
-    P = np.empty((n, 3))
-    w = np.empty((n, 3))
-    v = np.empty((n, 3))
-    al = np.empty((n, 3))   # spatial acceleration, angular part
-    ac = np.empty((n, 3))   # spatial acceleration, linear part
-    fl = np.empty((n, 3))
-    fa = np.empty((n, 3))
-    t1 = np.empty(3)
-    t2 = np.empty(3)
-    t3 = np.empty(3)
-    wp = np.zeros(3)
-    vp = np.zeros(3)
-    alp = np.zeros(3)
-    acp = np.empty(3)
+    V = np.empty((7, n, 3))
+    P = V[0]
+    w = V[1]
+    v = V[2]
+    al = V[3]   # spatial acceleration, angular part
+    ac = V[4]   # spatial acceleration, linear part
+    fl = V[5]
+    fa = V[6]
+    T = np.zeros((7, 3))
+    t1 = T[0]
+    t2 = T[1]
+    t3 = T[2]
+    wp = T[3]
+    vp = T[4]
+    alp = T[5]
+    acp = T[6]
     for k in range(3):
-        acp[k] = -gravity[k]
+        acp[k] = -packed[n, k]
     for i in range(n):
         row = packed[i]
         joint_transform(row, q[i], R[i], P[i])
@@ -105,8 +107,7 @@ def rnea_kernel(packed, q, qd, qdd, gravity, use_armature, tau):  # pragma: no c
             tau[i] = a[0] * fa[i, 0] + a[1] * fa[i, 1] + a[2] * fa[i, 2]
         else:
             tau[i] = a[0] * fl[i, 0] + a[1] * fl[i, 1] + a[2] * fl[i, 2]
-        if use_armature:
-            tau[i] += row[29] * qdd[i]
+        tau[i] += row[29] * qdd[i]
         if i > 0:
             # f_parent += X* f:  lin = R f_lin;  ang = R f_ang + p × (R f_lin)
             mul(R[i], fl[i], t1)
@@ -117,8 +118,30 @@ def rnea_kernel(packed, q, qd, qdd, gravity, use_armature, tau):  # pragma: no c
                 fa[i - 1, k] += t2[k] + t3[k]
 
 
-@njit(cache=True, parallel=False)
-def rnea_batch_kernel(packed, q, qd, qdd, gravity, use_armature, tau):  # pragma: no cover
-    """Batched :func:`rnea_kernel` over the rows of q, qd, qdd (N, n) into tau (N, n)."""
-    for b in prange(q.shape[0]):
-        rnea_kernel(packed, q[b], qd[b], qdd[b], gravity, use_armature, tau[b])
+_SIG1 = "void(float64[:, ::1], float64[::1], float64[::1], float64[::1], float64[::1])"
+_SIG2 = "float64[:, ::1](float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1])"
+
+
+@njit(_SIG1, cache=True)
+def rnea(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
+    """Write into tau (n,) the torques for one state; raises ValueError on a wrong length or
+    a non-finite value."""
+    n = packed.shape[0] - 1
+    if not (finite_vector(q, n) and finite_vector(qd, n) and finite_vector(qdd, n)
+            and tau.shape[0] == n):
+        raise ValueError("rnea: bad input")
+    rnea_core(packed, q, qd, qdd, tau)
+
+
+@njit(_SIG2, cache=True)
+def rnea_batch(packed, q, qd, qdd):  # pragma: no cover - compiled
+    """(N, n) torques for a batch of states (N, n)."""
+    n = packed.shape[0] - 1
+    N = q.shape[0]
+    if not (finite_batch(q, n) and qd.shape[0] == N and qdd.shape[0] == N
+            and finite_batch(qd, n) and finite_batch(qdd, n)):
+        raise ValueError("rnea: bad input")
+    tau = np.empty((N, n))
+    for b in range(N):
+        rnea_core(packed, q[b], qd[b], qdd[b], tau[b])
+    return tau

@@ -89,7 +89,7 @@ def inertia_times(row_or_m, h, Ibar, a_lin, a_ang, f_lin, f_ang):  # pragma: no 
 @njit(cache=True)
 def chain_poses(packed, q, Rw, pw):  # pragma: no cover - compiled
     """Poses of every joint frame in the base frame: Rw (n,3,3), pw (n,3)."""
-    n = packed.shape[0]
+    n = Rw.shape[0]
     R = np.empty((3, 3))
     p = np.empty(3)
     for i in range(n):
@@ -102,3 +102,40 @@ def chain_poses(packed, q, Rw, pw):  # pragma: no cover - compiled
                 for c in range(3):
                     Rw[i, r, c] = Rw[i - 1, r, 0] * R[0, c] + Rw[i - 1, r, 1] * R[1, c] + Rw[i - 1, r, 2] * R[2, c]
                 pw[i, r] = pw[i - 1, r] + Rw[i - 1, r, 0] * p[0] + Rw[i - 1, r, 1] * p[1] + Rw[i - 1, r, 2] * p[2]
+
+
+@njit(cache=True, inline="always")
+def finite_vector(x, n):  # pragma: no cover - compiled
+    """True if x has length n and every entry is finite (x − x is 0 only for finite x)."""
+    if x.shape[0] != n:
+        return False
+    for k in range(n):
+        v = x[k]
+        if not (v - v == 0.0):
+            return False
+    return True
+
+
+@njit(cache=True, inline="always")
+def finite_batch(x, n):  # pragma: no cover - compiled
+    """True if x has shape (N, n) and every entry is finite."""
+    if x.shape[1] != n:
+        return False
+    for b in range(x.shape[0]):
+        for k in range(n):
+            v = x[b, k]
+            if not (v - v == 0.0):
+                return False
+    return True
+
+
+@njit(cache=True, inline="always")
+def end_offset_of(packed, E):  # pragma: no cover - compiled
+    """Write into E (4, 4) the end offset J_{n-1} <- end frame from the extended packed row."""
+    n = packed.shape[0] - 1
+    for r in range(3):
+        for c in range(3):
+            E[r, c] = packed[n, 3 + 3 * r + c]
+        E[r, 3] = packed[n, 12 + r]
+        E[3, r] = 0.0
+    E[3, 3] = 1.0

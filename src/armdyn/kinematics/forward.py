@@ -3,19 +3,21 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
-from armdyn.kinematics._spatial import chain_poses
+from armdyn.kinematics._spatial import chain_poses, end_offset_of, finite_batch, finite_vector
 
 
 @njit(cache=True)
-def end_pose_kernel(packed, end, q, T):  # pragma: no cover - compiled
+def end_pose_core(packed, q, T):  # pragma: no cover - compiled
     """Write into T (4,4) the pose of the end frame in the base frame.
 
     Args:
-        packed: (n, 32) packed model; end: (4, 4) J_{n-1} <- end frame; q: (n,).
+        packed: (n + 1, 32) extended packed model; q: (n,).
     """
-    n = packed.shape[0]
+    n = packed.shape[0] - 1
+    end = np.empty((4, 4))
+    end_offset_of(packed, end)
     Rw = np.empty((n, 3, 3))
     pw = np.empty((n, 3))
     chain_poses(packed, q, Rw, pw)
@@ -29,16 +31,29 @@ def end_pose_kernel(packed, end, q, T):  # pragma: no cover - compiled
     T[3, 3] = 1.0
 
 
-@njit(cache=True, parallel=False)
-def end_pose_batch_kernel(packed, end, q, T):  # pragma: no cover - compiled
-    """Batched :func:`end_pose_kernel`: q (N, n) -> T (N, 4, 4)."""
-    for b in prange(q.shape[0]):
-        end_pose_kernel(packed, end, q[b], T[b])
+@njit("void(float64[:, ::1], float64[::1], float64[:, ::1])", cache=True)
+def end_pose(packed, q, T):  # pragma: no cover - compiled
+    """Write into T (4, 4) the end-frame pose; raises ValueError on a wrong length or a
+    non-finite value."""
+    if not finite_vector(q, packed.shape[0] - 1):
+        raise ValueError("forward_kinematics: bad input")
+    end_pose_core(packed, q, T)
+
+
+@njit("float64[:, :, ::1](float64[:, ::1], float64[:, ::1])", cache=True)
+def end_pose_batch(packed, q):  # pragma: no cover - compiled
+    """(N, 4, 4) end-frame poses for q (N, n)."""
+    if not finite_batch(q, packed.shape[0] - 1):
+        raise ValueError("forward_kinematics: bad input")
+    T = np.empty((q.shape[0], 4, 4))
+    for b in range(q.shape[0]):
+        end_pose_core(packed, q[b], T[b])
+    return T
 
 
 def joint_frame_poses(packed: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """(n, 4, 4) poses of the joint frames J_i in the base frame."""
-    n = packed.shape[0]
+    """(n, 4, 4) poses of the joint frames J_i in the base frame (extended packed model)."""
+    n = packed.shape[0] - 1
     Rw = np.empty((n, 3, 3))
     pw = np.empty((n, 3))
     chain_poses(packed, q, Rw, pw)

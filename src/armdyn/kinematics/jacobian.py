@@ -9,14 +9,14 @@ with z_i the joint axis and p_i the joint frame's origin in the base frame.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
-from armdyn.kinematics._spatial import chain_poses
+from armdyn.kinematics._spatial import chain_poses, end_offset_of, finite_batch, finite_vector
 
 
 @njit(cache=True, inline="always")
 def _columns(packed, Rw, pw, pe, J):  # pragma: no cover - compiled
-    n = packed.shape[0]
+    n = Rw.shape[0]
     for i in range(n):
         a = packed[i, 12:15]
         z0 = Rw[i, 0, 0] * a[0] + Rw[i, 0, 1] * a[1] + Rw[i, 0, 2] * a[2]
@@ -42,9 +42,11 @@ def _columns(packed, Rw, pw, pe, J):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def jacobian_kernel(packed, end, q, J):  # pragma: no cover - compiled
+def jacobian_core(packed, q, J):  # pragma: no cover - compiled
     """Write into J (6, n) the geometric Jacobian of the end frame (base frame)."""
-    n = packed.shape[0]
+    n = packed.shape[0] - 1
+    end = np.empty((4, 4))
+    end_offset_of(packed, end)
     Rw = np.empty((n, 3, 3))
     pw = np.empty((n, 3))
     chain_poses(packed, q, Rw, pw)
@@ -54,8 +56,23 @@ def jacobian_kernel(packed, end, q, J):  # pragma: no cover - compiled
     _columns(packed, Rw, pw, pe, J)
 
 
-@njit(cache=True, parallel=False)
-def jacobian_batch_kernel(packed, end, q, J):  # pragma: no cover - compiled
-    """Batched :func:`jacobian_kernel`: q (N, n) -> J (N, 6, n)."""
-    for b in prange(q.shape[0]):
-        jacobian_kernel(packed, end, q[b], J[b])
+@njit("void(float64[:, ::1], float64[::1], float64[:, ::1])", cache=True)
+def jacobian(packed, q, J):  # pragma: no cover - compiled
+    """Write into J (6, n) the Jacobian; raises ValueError on a wrong length or a non-finite
+    value."""
+    n = packed.shape[0] - 1
+    if not finite_vector(q, n):
+        raise ValueError("jacobian: bad input")
+    jacobian_core(packed, q, J)
+
+
+@njit("float64[:, :, ::1](float64[:, ::1], float64[:, ::1])", cache=True)
+def jacobian_batch(packed, q):  # pragma: no cover - compiled
+    """(N, 6, n) Jacobians for q (N, n)."""
+    n = packed.shape[0] - 1
+    if not finite_batch(q, n):
+        raise ValueError("jacobian: bad input")
+    J = np.empty((q.shape[0], 6, n))
+    for b in range(q.shape[0]):
+        jacobian_core(packed, q[b], J[b])
+    return J

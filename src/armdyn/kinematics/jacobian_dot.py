@@ -11,16 +11,17 @@ revolute  [ż_i × (p_e − p_i) + z_i × (ṗ_e − ṗ_i); ż_i],  prismatic [
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
-from armdyn.kinematics._spatial import chain_poses, cross, joint_transform, mul, mul_t
+from armdyn.kinematics._spatial import (chain_poses, cross, end_offset_of, finite_batch,
+                                        finite_vector, joint_transform, mul, mul_t)
 
 
 @njit(cache=True)
 def _world_rates(packed, q, qd, Rw, pw, z, w, pdot):  # pragma: no cover - compiled
     """Joint frame poses, axes z (n,3), angular velocities w (n,3) and origin velocities
     pdot (n,3), all in the base frame."""
-    n = packed.shape[0]
+    n = Rw.shape[0]
     chain_poses(packed, q, Rw, pw)
     for i in range(n):
         a = packed[i, 12:15]
@@ -62,9 +63,11 @@ def _world_rates(packed, q, qd, Rw, pw, z, w, pdot):  # pragma: no cover - compi
 
 
 @njit(cache=True)
-def jacobian_dot_kernel(packed, end, q, qd, Jd):  # pragma: no cover - compiled
+def jacobian_dot_core(packed, q, qd, Jd):  # pragma: no cover - compiled
     """Write into Jd (6, n) the time derivative of the geometric Jacobian (base frame)."""
-    n = packed.shape[0]
+    n = packed.shape[0] - 1
+    end = np.empty((4, 4))
+    end_offset_of(packed, end)
     Rw = np.empty((n, 3, 3))
     pw = np.empty((n, 3))
     z = np.empty((n, 3))
@@ -107,11 +110,11 @@ def jacobian_dot_kernel(packed, end, q, qd, Jd):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def jdqd_kernel(packed, end, q, qd, out):  # pragma: no cover - compiled
+def jdqd_core(packed, q, qd, out):  # pragma: no cover - compiled
     """Write into out (6,) J̇ q̇ of the end frame in the base frame, by the Newton–Euler
     forward recursion with q̈ = 0 (body-frame spatial accelerations, converted at the end to
     the classical acceleration a = a_spatial + ω × v)."""
-    n = packed.shape[0]
+    n = packed.shape[0] - 1
     Rw = np.empty((3, 3))
     R = np.empty((3, 3))
     Rn = np.empty((3, 3))
@@ -171,7 +174,7 @@ def jdqd_kernel(packed, end, q, qd, out):  # pragma: no cover - compiled
             al[k] = nal[k]
             ac[k] = nac[k]
     # move to the end frame origin (same body): r = end offset in J_{n-1}
-    r_e = end[:3, 3]
+    r_e = packed[n, 12:15]
     cross(w, r_e, t1)
     for k in range(3):
         v[k] += t1[k]
@@ -188,8 +191,36 @@ def jdqd_kernel(packed, end, q, qd, out):  # pragma: no cover - compiled
         out[3 + k] = t2[k]
 
 
-@njit(cache=True, parallel=False)
-def jdqd_batch_kernel(packed, end, q, qd, out):  # pragma: no cover - compiled
-    """Batched :func:`jdqd_kernel`: (N, n) -> (N, 6)."""
-    for b in prange(q.shape[0]):
-        jdqd_kernel(packed, end, q[b], qd[b], out[b])
+_SIG1 = "void(float64[:, ::1], float64[::1], float64[::1], float64[::1])"
+
+
+@njit(_SIG1, cache=True)
+def jdqd(packed, q, qd, out):  # pragma: no cover - compiled
+    """Write into out (6,) J̇q̇; raises ValueError on a wrong length or a non-finite value."""
+    n = packed.shape[0] - 1
+    if not (finite_vector(q, n) and finite_vector(qd, n)):
+        raise ValueError("jacobian_dot_qdot: bad input")
+    jdqd_core(packed, q, qd, out)
+
+
+@njit("float64[:, ::1](float64[:, ::1], float64[:, ::1], float64[:, ::1])", cache=True)
+def jdqd_batch(packed, q, qd):  # pragma: no cover - compiled
+    """(N, 6) J̇q̇ for a batch (N, n)."""
+    n = packed.shape[0] - 1
+    if not (finite_batch(q, n) and qd.shape[0] == q.shape[0] and finite_batch(qd, n)):
+        raise ValueError("jacobian_dot_qdot: bad input")
+    out = np.empty((q.shape[0], 6))
+    for b in range(q.shape[0]):
+        jdqd_core(packed, q[b], qd[b], out[b])
+    return out
+
+
+@njit("float64[:, ::1](float64[:, ::1], float64[::1], float64[::1])", cache=True)
+def jacobian_dot(packed, q, qd):  # pragma: no cover - compiled
+    """(6, n) J̇(q, q̇); raises ValueError on a wrong length or a non-finite value."""
+    n = packed.shape[0] - 1
+    if not (finite_vector(q, n) and finite_vector(qd, n)):
+        raise ValueError("jacobian_dot: bad input")
+    Jd = np.empty((6, n))
+    jacobian_dot_core(packed, q, qd, Jd)
+    return Jd

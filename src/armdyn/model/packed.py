@@ -13,6 +13,13 @@ Row i (length ``ROW``) of ``pack(model)`` holds, for joint i, in joint frame J_i
     [30]    viscous friction [N·m·s/rad]
     [31]    Coulomb friction [N·m]
 
+``pack_extended`` appends one row with what the kernels need beyond the joints:
+
+    [0:3]   gravity in the base frame [m/s²] (zeros when gravity is switched off)
+    [3:12]  R_end   rotation J_{n-1} <- end frame, row-major
+    [12:15] p_end   origin of the end frame in J_{n-1} [m]
+    [15]    1.0 when the armature is used, else 0.0
+
 A single array keeps the kernels' argument lists short (cheap calls from Python) and holds no
 Python objects, so every algorithm compiles with numba as it is.
 """
@@ -57,3 +64,19 @@ def pack(model: Model) -> NDArray[np.float64]:
 def end_offset(model: Model) -> NDArray[np.float64]:
     """(4, 4) J_{n-1} <- end frame (the last link offset, then the tool)."""
     return np.ascontiguousarray(model.link_offset[-1] @ model.tool)
+
+
+def pack_extended(model: Model, *, gravity: bool = True, armature: bool = True) -> NDArray[np.float64]:
+    """(n + 1, ROW): :func:`pack` plus the row of gravity, end offset and armature switch."""
+    n = model.dof
+    out = np.zeros((n + 1, ROW))
+    out[:n] = pack(model)
+    if not armature:
+        out[:n, 29] = 0.0
+    if gravity:
+        out[n, 0:3] = model.gravity
+    E = end_offset(model)
+    out[n, 3:12] = E[:3, :3].ravel()
+    out[n, 12:15] = E[:3, 3]
+    out[n, 15] = 1.0 if armature else 0.0
+    return out
