@@ -20,6 +20,7 @@ from armdyn.dynamics import rnea as _rnea
 from armdyn.kinematics import forward as _fk
 from armdyn.kinematics import jacobian as _jac
 from armdyn.kinematics import jacobian_dot as _jdot
+from armdyn.kinematics import task_terms as _tt
 from armdyn.model.model import Model
 from armdyn.model.packed import pack_extended
 
@@ -151,6 +152,21 @@ class Robot:
             _jdot.jdqd(self._pk_full, qa, qda, out)
             return out
         return _jdot.jdqd_batch(self._pk_full, qa, qda)
+
+    def task_terms(self, q: ArrayLike, qd: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """End pose (4, 4), Jacobian (6, n) and J̇q̇ (6,) — base frame — in one compiled pass:
+        what a task-space controller needs each tick (with :meth:`inverse_dynamics` for
+        B(q) y + N(q, q̇) = RNEA(q, q̇, y))."""
+        T = np.empty((4, 4))
+        J = np.empty((6, self._n))
+        a = np.empty(6)
+        try:
+            _tt.task_terms(self._pk_full, q, qd, T, J, a)
+        except (TypeError, ValueError):
+            qa = _checks.vector(q, self._n, "q")
+            qda = _checks.vector(qd, self._n, "qd")
+            _tt.task_terms(self._pk_full, qa, qda, T, J, a)
+        return T, J, a
 
     # ----------------------------------------------------------------- dynamics
     def inverse_dynamics(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, *,

@@ -350,3 +350,17 @@ def test_bad_inputs_name_the_argument() -> None:
         rot.quaternion_to_rotation([0, 0, 0, 0])
     with pytest.raises(ValueError, match="angle"):
         rot.rot_x(float("inf"))
+
+
+def test_lower_case_sequences_are_refused() -> None:
+    # scipy's lower case means extrinsic axes; refusing it avoids a silent convention mix-up
+    with pytest.raises(ValueError, match="upper case"):
+        rot.euler_to_rotation([0.1, 0.2, 0.3], "zyz")
+
+
+def test_slerp_of_nearby_quaternions_is_accurate() -> None:
+    R0 = random_rotation(21)
+    for a in (1e-13, 1e-9, 1e-6):
+        R1 = R0 @ rot.rotation_about_axis([0.3, -1.0, 0.2], a)
+        q = rot.slerp(rot.rotation_to_quaternion(R0), rot.rotation_to_quaternion(R1), 0.25)
+        assert rot.geodesic_angle(R0, rot.quaternion_to_rotation(q)) == pytest.approx(0.25 * a, rel=1e-4, abs=1e-15)

@@ -8,87 +8,84 @@ moved to the parent frame with the parallel-axis rule, so no 6x6 matrix is forme
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
-from armdyn.kinematics._spatial import cross, finite_batch, finite_vector, joint_transform, mul
+from armdyn.kinematics._spatial import cross3, finite_batch, finite_vector, joint_rp
 
 
 @njit(cache=True)
 def crba_core(packed, q, B):  # pragma: no cover - compiled
-    """Write into B (n, n) the mass matrix at q (extended packed model, no input checks)."""
+    """Write into B (n, n) the mass matrix at q (extended packed model, no input checks).
+
+    W[i] holds joint i's R (0:9, row-major) and p (9:12); K[i] the composite inertia of links
+    i..n-1 about J_i: m (0), h (1:4), Ī (4:13, row-major).
+    """
     n = packed.shape[0] - 1
-    R = np.empty((n, 3, 3))
-    P = np.empty((n, 3))
-    m = np.empty(n)
-    h = np.empty((n, 3))
-    Ib = np.empty((n, 3, 3))
+    W = np.empty((n, 12))
+    K = np.empty((n, 13))
     for i in range(n):
-        row = packed[i]
-        joint_transform(row, q[i], R[i], P[i])
-        m[i] = row[16]
-        for k in range(3):
-            h[i, k] = row[17 + k]
-            for c in range(3):
-                Ib[i, k, c] = row[20 + 3 * k + c]
-    hr = np.empty(3)
-    RI = np.empty((3, 3))
-    fl = np.empty(3)
-    fa = np.empty(3)
-    t1 = np.empty(3)
-    t2 = np.empty(3)
-    t3 = np.empty(3)
+        joint_rp(packed, i, q[i], W)
+        for k in range(13):
+            K[i, k] = packed[i, 16 + k]
     for i in range(n - 1, -1, -1):
-        row = packed[i]
-        a = row[12:15]
+        a0, a1, a2 = packed[i, 12], packed[i, 13], packed[i, 14]
+        m = K[i, 0]
+        h0, h1, h2 = K[i, 1], K[i, 2], K[i, 3]
         # F = Ic_i S_i
-        if row[15] == 0.0:
-            cross(a, h[i], fl)            # f_lin = a × h
-            for k in range(3):
-                fa[k] = Ib[i, k, 0] * a[0] + Ib[i, k, 1] * a[1] + Ib[i, k, 2] * a[2]
+        if packed[i, 15] == 0.0:
+            fl0, fl1, fl2 = cross3(a0, a1, a2, h0, h1, h2)
+            fa0 = K[i, 4] * a0 + K[i, 5] * a1 + K[i, 6] * a2
+            fa1 = K[i, 7] * a0 + K[i, 8] * a1 + K[i, 9] * a2
+            fa2 = K[i, 10] * a0 + K[i, 11] * a1 + K[i, 12] * a2
+            B[i, i] = a0 * fa0 + a1 * fa1 + a2 * fa2 + packed[i, 29]
         else:
-            for k in range(3):
-                fl[k] = m[i] * a[k]
-            cross(h[i], a, fa)            # f_ang = h × a
-        if row[15] == 0.0:
-            B[i, i] = a[0] * fa[0] + a[1] * fa[1] + a[2] * fa[2]
-        else:
-            B[i, i] = a[0] * fl[0] + a[1] * fl[1] + a[2] * fl[2]
-        B[i, i] += row[29]
+            fl0, fl1, fl2 = m * a0, m * a1, m * a2
+            fa0, fa1, fa2 = cross3(h0, h1, h2, a0, a1, a2)
+            B[i, i] = a0 * fl0 + a1 * fl1 + a2 * fl2 + packed[i, 29]
         for j in range(i, 0, -1):
-            # move F to the parent: lin = R f_lin; ang = R f_ang + p × lin
-            mul(R[j], fl, t1)
-            mul(R[j], fa, t2)
-            cross(P[j], t1, t3)
-            for k in range(3):
-                fl[k] = t1[k]
-                fa[k] = t2[k] + t3[k]
-            aj = packed[j - 1, 12:15]
+            # move F to J_{j-1}: f = R f;  μ = R μ + p × f
+            t0 = W[j, 0] * fl0 + W[j, 1] * fl1 + W[j, 2] * fl2
+            t1 = W[j, 3] * fl0 + W[j, 4] * fl1 + W[j, 5] * fl2
+            t2 = W[j, 6] * fl0 + W[j, 7] * fl1 + W[j, 8] * fl2
+            x0, x1, x2 = cross3(W[j, 9], W[j, 10], W[j, 11], t0, t1, t2)
+            u0 = W[j, 0] * fa0 + W[j, 1] * fa1 + W[j, 2] * fa2 + x0
+            u1 = W[j, 3] * fa0 + W[j, 4] * fa1 + W[j, 5] * fa2 + x1
+            u2 = W[j, 6] * fa0 + W[j, 7] * fa1 + W[j, 8] * fa2 + x2
+            fl0, fl1, fl2, fa0, fa1, fa2 = t0, t1, t2, u0, u1, u2
+            b0, b1, b2 = packed[j - 1, 12], packed[j - 1, 13], packed[j - 1, 14]
             if packed[j - 1, 15] == 0.0:
-                val = aj[0] * fa[0] + aj[1] * fa[1] + aj[2] * fa[2]
+                val = b0 * fa0 + b1 * fa1 + b2 * fa2
             else:
-                val = aj[0] * fl[0] + aj[1] * fl[1] + aj[2] * fl[2]
+                val = b0 * fl0 + b1 * fl1 + b2 * fl2
             B[i, j - 1] = val
             B[j - 1, i] = val
         if i > 0:
-            # composite inertia into the parent: Ic_{i-1} += X_i* Ic_i X_i
-            Ri = R[i]
-            p = P[i]
-            mul(Ri, h[i], hr)
+            # Ic_{i-1} += X* Ic_i X: h' = R h + m p;
+            # Ī' = R Ī Rᵀ + m(|p|² 1 − p pᵀ) + 2 (p·Rh) 1 − (Rh pᵀ + p (Rh)ᵀ)
+            p0, p1, p2 = W[i, 9], W[i, 10], W[i, 11]
+            r0 = W[i, 0] * h0 + W[i, 1] * h1 + W[i, 2] * h2
+            r1 = W[i, 3] * h0 + W[i, 4] * h1 + W[i, 5] * h2
+            r2 = W[i, 6] * h0 + W[i, 7] * h1 + W[i, 8] * h2
+            pp = p0 * p0 + p1 * p1 + p2 * p2
+            ph = p0 * r0 + p1 * r1 + p2 * r2
+            diag = m * pp + 2.0 * ph
+            pv = (p0, p1, p2)
+            rv = (r0, r1, r2)
             for r in range(3):
+                # row r of R Ī
+                s0 = W[i, 3 * r] * K[i, 4] + W[i, 3 * r + 1] * K[i, 7] + W[i, 3 * r + 2] * K[i, 10]
+                s1 = W[i, 3 * r] * K[i, 5] + W[i, 3 * r + 1] * K[i, 8] + W[i, 3 * r + 2] * K[i, 11]
+                s2 = W[i, 3 * r] * K[i, 6] + W[i, 3 * r + 1] * K[i, 9] + W[i, 3 * r + 2] * K[i, 12]
                 for c in range(3):
-                    RI[r, c] = Ri[r, 0] * Ib[i, 0, c] + Ri[r, 1] * Ib[i, 1, c] + Ri[r, 2] * Ib[i, 2, c]
-            pp = p[0] * p[0] + p[1] * p[1] + p[2] * p[2]
-            ph = p[0] * hr[0] + p[1] * hr[1] + p[2] * hr[2]
-            mi = m[i]
-            for r in range(3):
-                for c in range(3):
-                    val = RI[r, 0] * Ri[c, 0] + RI[r, 1] * Ri[c, 1] + RI[r, 2] * Ri[c, 2]
-                    val -= mi * p[r] * p[c] + hr[r] * p[c] + p[r] * hr[c]
+                    val = s0 * W[i, 3 * c] + s1 * W[i, 3 * c + 1] + s2 * W[i, 3 * c + 2]
+                    val -= m * pv[r] * pv[c] + rv[r] * pv[c] + pv[r] * rv[c]
                     if r == c:
-                        val += mi * pp + 2.0 * ph
-                    Ib[i - 1, r, c] += val
-                h[i - 1, r] += hr[r] + mi * p[r]
-            m[i - 1] += mi
+                        val += diag
+                    K[i - 1, 4 + 3 * r + c] += val
+            K[i - 1, 1] += r0 + m * p0
+            K[i - 1, 2] += r1 + m * p1
+            K[i - 1, 3] += r2 + m * p2
+            K[i - 1, 0] += m
 
 
 @njit("void(float64[:, ::1], float64[::1], float64[:, ::1])", cache=True)

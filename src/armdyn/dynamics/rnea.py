@@ -8,10 +8,9 @@ base acceleration −g), a backward pass for the link forces.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
-from armdyn.kinematics._spatial import (cross, finite_batch, finite_vector, inertia_times,
-                                        joint_transform, mul, mul_t)
+from armdyn.kinematics._spatial import cross3, finite_batch, finite_vector, joint_rp
 
 
 @njit(cache=True)
@@ -23,99 +22,119 @@ def rnea_core(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
             last row holds gravity; the armature column is zero when armature is off.
         q, qd, qdd: (n,) joint positions, velocities, accelerations.
         tau: (n,) output [N·m or N].
+
+    Body-frame quantities are kept in scalars (ω, v, spatial acceleration α, a of the current
+    link); W[i] stores joint i's R (0:9), p (9:12) and the link force f = [f; μ] (12:18).
     """
     n = packed.shape[0] - 1
-    R = np.empty((n, 3, 3))
-    V = np.empty((7, n, 3))
-    P = V[0]
-    w = V[1]
-    v = V[2]
-    al = V[3]   # spatial acceleration, angular part
-    ac = V[4]   # spatial acceleration, linear part
-    fl = V[5]
-    fa = V[6]
-    T = np.zeros((7, 3))
-    t1 = T[0]
-    t2 = T[1]
-    t3 = T[2]
-    wp = T[3]
-    vp = T[4]
-    alp = T[5]
-    acp = T[6]
-    for k in range(3):
-        acp[k] = -packed[n, k]
+    W = np.empty((n, 18))
+    w0 = w1 = w2 = 0.0
+    v0 = v1 = v2 = 0.0
+    l0 = l1 = l2 = 0.0          # spatial acceleration, angular
+    c0 = -packed[n, 0]          # spatial acceleration, linear (base: −g)
+    c1 = -packed[n, 1]
+    c2 = -packed[n, 2]
     for i in range(n):
-        row = packed[i]
-        joint_transform(row, q[i], R[i], P[i])
-        Ri = R[i]
-        pi = P[i]
-        a = row[12:15]
-        # velocity: w = Rᵀ wp (+ a q̇);  v = Rᵀ (vp + wp × p) (+ a q̇)
-        mul_t(Ri, wp, t1)
-        cross(wp, pi, t2)
-        for k in range(3):
-            t2[k] += vp[k]
-        mul_t(Ri, t2, t3)
-        # acceleration: al = Rᵀ alp;  ac = Rᵀ (acp + alp × p)
-        mul_t(Ri, alp, al[i])
-        cross(alp, pi, t2)
-        for k in range(3):
-            t2[k] += acp[k]
-        mul_t(Ri, t2, ac[i])
-        if row[15] == 0.0:
-            for k in range(3):
-                w[i, k] = t1[k] + a[k] * qd[i]
-                v[i, k] = t3[k]
-            # + S q̈ + v × S q̇  (S = (0, a)):  ang += a q̈ + w × a q̇;  lin += v × a q̇
-            cross(w[i], a, t1)
-            cross(v[i], a, t2)
-            for k in range(3):
-                al[i, k] += a[k] * qdd[i] + t1[k] * qd[i]
-                ac[i, k] += t2[k] * qd[i]
+        joint_rp(packed, i, q[i], W)
+        R00, R01, R02, R10, R11, R12, R20, R21, R22 = (W[i, 0], W[i, 1], W[i, 2], W[i, 3],
+                                                      W[i, 4], W[i, 5], W[i, 6], W[i, 7], W[i, 8])
+        p0, p1, p2 = W[i, 9], W[i, 10], W[i, 11]
+        # parent quantities moved to this frame
+        x0, x1, x2 = cross3(w0, w1, w2, p0, p1, p2)
+        x0 += v0
+        x1 += v1
+        x2 += v2
+        nv0 = R00 * x0 + R10 * x1 + R20 * x2
+        nv1 = R01 * x0 + R11 * x1 + R21 * x2
+        nv2 = R02 * x0 + R12 * x1 + R22 * x2
+        nw0 = R00 * w0 + R10 * w1 + R20 * w2
+        nw1 = R01 * w0 + R11 * w1 + R21 * w2
+        nw2 = R02 * w0 + R12 * w1 + R22 * w2
+        x0, x1, x2 = cross3(l0, l1, l2, p0, p1, p2)
+        x0 += c0
+        x1 += c1
+        x2 += c2
+        nc0 = R00 * x0 + R10 * x1 + R20 * x2
+        nc1 = R01 * x0 + R11 * x1 + R21 * x2
+        nc2 = R02 * x0 + R12 * x1 + R22 * x2
+        nl0 = R00 * l0 + R10 * l1 + R20 * l2
+        nl1 = R01 * l0 + R11 * l1 + R21 * l2
+        nl2 = R02 * l0 + R12 * l1 + R22 * l2
+        a0, a1, a2 = packed[i, 12], packed[i, 13], packed[i, 14]
+        qdi = qd[i]
+        qddi = qdd[i]
+        if packed[i, 15] == 0.0:
+            nw0 += a0 * qdi
+            nw1 += a1 * qdi
+            nw2 += a2 * qdi
+            x0, x1, x2 = cross3(nw0, nw1, nw2, a0, a1, a2)
+            nl0 += a0 * qddi + x0 * qdi
+            nl1 += a1 * qddi + x1 * qdi
+            nl2 += a2 * qddi + x2 * qdi
+            x0, x1, x2 = cross3(nv0, nv1, nv2, a0, a1, a2)
+            nc0 += x0 * qdi
+            nc1 += x1 * qdi
+            nc2 += x2 * qdi
         else:
-            for k in range(3):
-                w[i, k] = t1[k]
-                v[i, k] = t3[k] + a[k] * qd[i]
-            # S = (a, 0): lin += a q̈ + w × a q̇
-            cross(w[i], a, t1)
-            for k in range(3):
-                ac[i, k] += a[k] * qdd[i] + t1[k] * qd[i]
+            nv0 += a0 * qdi
+            nv1 += a1 * qdi
+            nv2 += a2 * qdi
+            x0, x1, x2 = cross3(nw0, nw1, nw2, a0, a1, a2)
+            nc0 += a0 * qddi + x0 * qdi
+            nc1 += a1 * qddi + x1 * qdi
+            nc2 += a2 * qddi + x2 * qdi
+        w0, w1, w2, v0, v1, v2 = nw0, nw1, nw2, nv0, nv1, nv2
+        l0, l1, l2, c0, c1, c2 = nl0, nl1, nl2, nc0, nc1, nc2
+        m = packed[i, 16]
+        h0, h1, h2 = packed[i, 17], packed[i, 18], packed[i, 19]
+        I00, I01, I02 = packed[i, 20], packed[i, 21], packed[i, 22]
+        I10, I11, I12 = packed[i, 23], packed[i, 24], packed[i, 25]
+        I20, I21, I22 = packed[i, 26], packed[i, 27], packed[i, 28]
         # f = I a + v ×* (I v)
-        m = row[16]
-        h = row[17:20]
-        Ib = row[20:29]
-        inertia_times(m, h, Ib, ac[i], al[i], fl[i], fa[i])
-        inertia_times(m, h, Ib, v[i], w[i], t1, t2)   # momentum (t1 lin, t2 ang)
-        cross(w[i], t1, t3)
-        for k in range(3):
-            fl[i, k] += t3[k]
-        cross(w[i], t2, t3)
-        for k in range(3):
-            fa[i, k] += t3[k]
-        cross(v[i], t1, t3)
-        for k in range(3):
-            fa[i, k] += t3[k]
-        for k in range(3):
-            wp[k] = w[i, k]
-            vp[k] = v[i, k]
-            alp[k] = al[i, k]
-            acp[k] = ac[i, k]
+        x0, x1, x2 = cross3(l0, l1, l2, h0, h1, h2)
+        fl0 = m * c0 + x0
+        fl1 = m * c1 + x1
+        fl2 = m * c2 + x2
+        x0, x1, x2 = cross3(h0, h1, h2, c0, c1, c2)
+        fa0 = x0 + I00 * l0 + I01 * l1 + I02 * l2
+        fa1 = x1 + I10 * l0 + I11 * l1 + I12 * l2
+        fa2 = x2 + I20 * l0 + I21 * l1 + I22 * l2
+        x0, x1, x2 = cross3(w0, w1, w2, h0, h1, h2)
+        pl0 = m * v0 + x0
+        pl1 = m * v1 + x1
+        pl2 = m * v2 + x2
+        x0, x1, x2 = cross3(h0, h1, h2, v0, v1, v2)
+        pa0 = x0 + I00 * w0 + I01 * w1 + I02 * w2
+        pa1 = x1 + I10 * w0 + I11 * w1 + I12 * w2
+        pa2 = x2 + I20 * w0 + I21 * w1 + I22 * w2
+        x0, x1, x2 = cross3(w0, w1, w2, pl0, pl1, pl2)
+        W[i, 12] = fl0 + x0
+        W[i, 13] = fl1 + x1
+        W[i, 14] = fl2 + x2
+        x0, x1, x2 = cross3(w0, w1, w2, pa0, pa1, pa2)
+        y0, y1, y2 = cross3(v0, v1, v2, pl0, pl1, pl2)
+        W[i, 15] = fa0 + x0 + y0
+        W[i, 16] = fa1 + x1 + y1
+        W[i, 17] = fa2 + x2 + y2
     for i in range(n - 1, -1, -1):
-        row = packed[i]
-        a = row[12:15]
-        if row[15] == 0.0:
-            tau[i] = a[0] * fa[i, 0] + a[1] * fa[i, 1] + a[2] * fa[i, 2]
+        a0, a1, a2 = packed[i, 12], packed[i, 13], packed[i, 14]
+        if packed[i, 15] == 0.0:
+            tau[i] = a0 * W[i, 15] + a1 * W[i, 16] + a2 * W[i, 17] + packed[i, 29] * qdd[i]
         else:
-            tau[i] = a[0] * fl[i, 0] + a[1] * fl[i, 1] + a[2] * fl[i, 2]
-        tau[i] += row[29] * qdd[i]
+            tau[i] = a0 * W[i, 12] + a1 * W[i, 13] + a2 * W[i, 14] + packed[i, 29] * qdd[i]
         if i > 0:
-            # f_parent += X* f:  lin = R f_lin;  ang = R f_ang + p × (R f_lin)
-            mul(R[i], fl[i], t1)
-            mul(R[i], fa[i], t2)
-            cross(P[i], t1, t3)
-            for k in range(3):
-                fl[i - 1, k] += t1[k]
-                fa[i - 1, k] += t2[k] + t3[k]
+            f0, f1, f2 = W[i, 12], W[i, 13], W[i, 14]
+            g0, g1, g2 = W[i, 15], W[i, 16], W[i, 17]
+            r0 = W[i, 0] * f0 + W[i, 1] * f1 + W[i, 2] * f2
+            r1 = W[i, 3] * f0 + W[i, 4] * f1 + W[i, 5] * f2
+            r2 = W[i, 6] * f0 + W[i, 7] * f1 + W[i, 8] * f2
+            x0, x1, x2 = cross3(W[i, 9], W[i, 10], W[i, 11], r0, r1, r2)
+            W[i - 1, 12] += r0
+            W[i - 1, 13] += r1
+            W[i - 1, 14] += r2
+            W[i - 1, 15] += W[i, 0] * g0 + W[i, 1] * g1 + W[i, 2] * g2 + x0
+            W[i - 1, 16] += W[i, 3] * g0 + W[i, 4] * g1 + W[i, 5] * g2 + x1
+            W[i - 1, 17] += W[i, 6] * g0 + W[i, 7] * g1 + W[i, 8] * g2 + x2
 
 
 _SIG1 = "void(float64[:, ::1], float64[::1], float64[::1], float64[::1], float64[::1])"

@@ -3,7 +3,8 @@
 Pure numpy. Conventions (see also docs in DESIGN.md):
 
 - A rotation matrix ``R`` (3, 3) maps coordinates in the rotated frame to the reference (base)
-  frame: its columns are the rotated frame's axes expressed in the base frame.
+  frame: its columns are the rotated frame's axes expressed in the base frame. Functions taking
+  ``R`` check its shape and finiteness, not its orthonormality (that is the caller's job).
 - Angles are in [rad]; angular velocities ω in [rad/s] are expressed in the base (fixed) frame.
 - Euler angles are *intrinsic* (rotating axes): for a sequence ``"abc"`` and angles
   φ = (φ, θ, ψ), ``R = R_a(φ) R_b(θ) R_c(ψ)``. So ``"ZYZ"`` is Siciliano's ZYZ set,
@@ -111,6 +112,11 @@ def vee(S: ArrayLike) -> FloatArray:
     return 0.5 * np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
 
 
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """a × b for (3,) arrays (np.cross is ~10x slower on single vectors)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def _rodrigues(axis: FloatArray, angle: float) -> FloatArray:
     """Rodrigues' formula for a unit ``axis`` (no checks)."""
     x, y, z = axis
@@ -147,15 +153,19 @@ def rotation_about_axis(axis: ArrayLike, angle: float) -> FloatArray:
 
 
 def check_euler_sequence(seq: str) -> str:
-    """``seq`` in upper case if it is one of :data:`SUPPORTED_EULER_SEQUENCES`.
+    """``seq`` if it is one of :data:`SUPPORTED_EULER_SEQUENCES` (upper case, intrinsic).
+
+    Lower-case names are refused on purpose: in scipy, ``"zyz"`` means *extrinsic* axes.
 
     Raises:
         ValueError: an unknown sequence; the message lists the valid ones.
     """
-    if not isinstance(seq, str) or seq.upper() not in SUPPORTED_EULER_SEQUENCES:
+    if not isinstance(seq, str) or seq not in SUPPORTED_EULER_SEQUENCES:
         valid = ", ".join(repr(s) for s in SUPPORTED_EULER_SEQUENCES)
-        raise ValueError(f"seq: unknown Euler sequence {seq!r}; valid sequences are {valid}")
-    return seq.upper()
+        raise ValueError(
+            f"seq: unknown Euler sequence {seq!r}; valid sequences are {valid} (intrinsic, upper case)"
+        )
+    return seq
 
 
 _ELEMENTARY = {"X": rot_x, "Y": rot_y, "Z": rot_z}
@@ -246,8 +256,8 @@ def euler_rate_matrix_dot(phi: ArrayLike, phid: ArrayLike, seq: str = "ZYZ") -> 
     fd, td, _ = _checks.vector(phid, 3, "phid")
     c1, c2, c3 = T[:, 0], T[:, 1], T[:, 2]
     Td = np.zeros((3, 3))
-    Td[:, 1] = fd * np.cross(c1, c2)
-    Td[:, 2] = np.cross(fd * c1 + td * c2, c3)
+    Td[:, 1] = fd * _cross(c1, c2)
+    Td[:, 2] = _cross(fd * c1 + td * c2, c3)
     return Td
 
 
@@ -343,12 +353,11 @@ def slerp(q0: ArrayLike, q1: ArrayLike, s: float) -> FloatArray:
     a = _unit_quaternion(q0, "q0")
     b = _unit_quaternion(q1, "q1")
     u = _checks.scalar(s, "s")
-    d = float(a @ b)
-    if d < 0.0:
-        b, d = -b, -d
-    d = min(d, 1.0)
-    half = math.acos(d)
-    if half < 1e-9:  # (nearly) the same rotation: linear interpolation is exact to rounding
+    if float(a @ b) < 0.0:
+        b = -b
+    # half the rotation angle between them, accurate also for nearby quaternions
+    half = 2.0 * math.atan2(float(np.linalg.norm(b - a)), float(np.linalg.norm(b + a)))
+    if half < 1e-12:  # (nearly) the same rotation: linear interpolation is exact to rounding
         q = a + u * (b - a)
     else:
         sh = math.sin(half)
@@ -440,7 +449,7 @@ def orientation_error_quaternion(R_desired: ArrayLike, R: ArrayLike) -> FloatArr
     q = rotation_to_quaternion(R)
     eta_d, eps_d = qd[0], qd[1:]
     eta, eps = q[0], q[1:]
-    err = eta * eps_d - eta_d * eps - np.cross(eps_d, eps)
+    err = eta * eps_d - eta_d * eps - _cross(eps_d, eps)
     if eta_d * eta + float(eps_d @ eps) < 0.0:
         err = -err
     return err

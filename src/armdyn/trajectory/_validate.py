@@ -15,8 +15,6 @@ def vector(value: ArrayLike, size: int, name: str) -> FloatArray:
     """Finite float64 vector of length ``size``, else TrajectoryError naming ``name``."""
     try:
         return _checks.vector(value, size, name)
-    except TrajectoryError:
-        raise
     except ValueError as exc:
         raise TrajectoryError(str(exc)) from exc
 

@@ -1,0 +1,326 @@
+"""The task-space inverse dynamics law (thesis eq. 4.11–4.23) as one compiled kernel.
+
+One call does a whole control tick: end pose, Jacobian and J̇q̇ (one kinematic pass), the
+position and orientation errors, the resolved acceleration a, y = J⁻¹(a − J̇q̇) (exact,
+pseudo- or damped inverse), τ = B(q) y + N(q, q̇) = RNEA(q, q̇, y) and saturation at the
+effort limits. :class:`armdyn.control.TaskSpaceInverseDynamics` uses it where it applies
+and composes the same law from the Robot's methods otherwise (the tests hold the two equal).
+
+Array layouts (all float64 unless noted):
+    ref (24,):  p_d (3) | R_d (9, row-major) | v_d (3) | ω_d (3) | a_d (3) | ω̇_d (3), base frame
+    gains (12,): K_P position (3) | K_D position (3) | K_P orientation (3) | K_D orientation (3)
+    opts (int64, 3,): orientation error (0 axis-angle, 1 quaternion, 2 Euler) |
+                      Euler sequence (0 ZYZ, 1 XYZ, 2 ZYX) | inverse (0 exact, 1 pinv, 2 DLS)
+    params (4,): DLS ε (σ_min threshold) | DLS λ_max | saturate (1/0) | unused
+    effort (n,): effort limits [N·m]
+    out (3n + 13,): τ applied | τ commanded | y | e_p (3) | e_o (3) | ė_p (3) | ė_o (3) | σ_min
+Returns the number of joints saturated.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from armdyn.dynamics.rnea import rnea_core
+from armdyn.kinematics._spatial import finite_vector
+from armdyn.kinematics.task_terms import task_terms_core
+
+ORIENTATION_MODES = {"axis_angle": 0, "quaternion": 1, "euler": 2}
+EULER_CODES = {"ZYZ": 0, "XYZ": 1, "ZYX": 2}
+INVERSE_CODES = {"inverse": 0, "pinv": 1, "dls": 2}
+_AXES = np.array([[2, 1, 2], [0, 1, 2], [2, 1, 0]], dtype=np.int64)
+
+
+@njit(cache=True, inline="always")
+def _elementary(axis, angle, R):  # pragma: no cover - compiled
+    c = math.cos(angle)
+    s = math.sin(angle)
+    for r in range(3):
+        for k in range(3):
+            R[r, k] = 0.0
+    if axis == 0:
+        R[0, 0] = 1.0
+        R[1, 1] = c
+        R[1, 2] = -s
+        R[2, 1] = s
+        R[2, 2] = c
+    elif axis == 1:
+        R[1, 1] = 1.0
+        R[0, 0] = c
+        R[0, 2] = s
+        R[2, 0] = -s
+        R[2, 2] = c
+    else:
+        R[2, 2] = 1.0
+        R[0, 0] = c
+        R[0, 1] = -s
+        R[1, 0] = s
+        R[1, 1] = c
+
+
+@njit(cache=True)
+def euler_from_rotation(R, seq, phi):  # pragma: no cover - compiled
+    """Euler angles of R for sequence code seq (0 ZYZ, θ ∈ [0, π]; 1 XYZ and 2 ZYX,
+    θ ∈ [−π/2, π/2]); at a singularity the first angle takes the whole rotation."""
+    if seq == 0:
+        st = math.sqrt(R[0, 2] ** 2 + R[1, 2] ** 2)
+        phi[1] = math.atan2(st, R[2, 2])
+        if st > 1e-12:
+            phi[0] = math.atan2(R[1, 2], R[0, 2])
+            phi[2] = math.atan2(R[2, 1], -R[2, 0])
+        else:
+            phi[2] = 0.0
+            if R[2, 2] > 0:
+                phi[0] = math.atan2(R[1, 0], R[0, 0])
+            else:
+                phi[0] = math.atan2(-R[0, 1], -R[0, 0])
+    elif seq == 1:
+        ct = math.sqrt(R[0, 0] ** 2 + R[0, 1] ** 2)
+        phi[1] = math.atan2(R[0, 2], ct)
+        if ct > 1e-12:
+            phi[0] = math.atan2(-R[1, 2], R[2, 2])
+            phi[2] = math.atan2(-R[0, 1], R[0, 0])
+        else:
+            phi[2] = 0.0
+            phi[0] = math.atan2(R[2, 1], R[1, 1])
+    else:
+        ct = math.sqrt(R[2, 1] ** 2 + R[2, 2] ** 2)
+        phi[1] = math.atan2(-R[2, 0], ct)
+        if ct > 1e-12:
+            phi[0] = math.atan2(R[1, 0], R[0, 0])
+            phi[2] = math.atan2(R[2, 1], R[2, 2])
+        else:
+            phi[2] = 0.0
+            phi[0] = math.atan2(-R[0, 1], R[1, 1])
+
+
+@njit(cache=True)
+def euler_rate_terms(phi, phid, seq, T, Td):  # pragma: no cover - compiled
+    """T(φ) (ω = T φ̇, base frame) and Ṫ(φ, φ̇) for sequence code seq (intrinsic a-b-c):
+    columns e_a, R_a e_b, R_a R_b e_c; their rates are ω_a × (·) with ω_a = e_a φ̇ and
+    ω_ab = e_a φ̇ + R_a e_b θ̇."""
+    a = _AXES[seq, 0]
+    b = _AXES[seq, 1]
+    c = _AXES[seq, 2]
+    Ra = np.empty((3, 3))
+    Rb = np.empty((3, 3))
+    _elementary(a, phi[0], Ra)
+    _elementary(b, phi[1], Rb)
+    col1 = np.zeros(3)
+    col1[a] = 1.0
+    col2 = np.empty(3)
+    col3 = np.empty(3)
+    for r in range(3):
+        col2[r] = Ra[r, b]
+        s = 0.0
+        for k in range(3):
+            s += Ra[r, k] * Rb[k, c]
+        col3[r] = s
+    wa = col1 * phid[0]
+    wab = wa + col2 * phid[1]
+    for r in range(3):
+        T[r, 0] = col1[r]
+        T[r, 1] = col2[r]
+        T[r, 2] = col3[r]
+        Td[r, 0] = 0.0
+    Td[0, 1] = wa[1] * col2[2] - wa[2] * col2[1]
+    Td[1, 1] = wa[2] * col2[0] - wa[0] * col2[2]
+    Td[2, 1] = wa[0] * col2[1] - wa[1] * col2[0]
+    Td[0, 2] = wab[1] * col3[2] - wab[2] * col3[1]
+    Td[1, 2] = wab[2] * col3[0] - wab[0] * col3[2]
+    Td[2, 2] = wab[0] * col3[1] - wab[1] * col3[0]
+
+
+@njit(cache=True, inline="always")
+def _wrap(x):  # pragma: no cover - compiled
+    """x wrapped to (−π, π]."""
+    two_pi = 2.0 * math.pi
+    y = x - two_pi * math.floor((x + math.pi) / two_pi)   # in [−π, π)
+    if y == -math.pi:
+        y = math.pi
+    return y
+
+
+@njit(cache=True)
+def _error_rotation_vector(Rd, Re, out, quaternion):  # pragma: no cover - compiled
+    """Orientation error of Rd Reᵀ (base frame): its rotation vector (axis·angle, angle in
+    [0, π]) or, with ``quaternion``, the vector part of its unit quaternion taken with w ≥ 0."""
+    E = Rd @ Re.T
+    tr = E[0, 0] + E[1, 1] + E[2, 2]
+    # Shepperd's method
+    if tr > E[0, 0] and tr > E[1, 1] and tr > E[2, 2]:
+        w = 0.5 * math.sqrt(max(1.0 + tr, 0.0))
+        f = 0.25 / w
+        x = (E[2, 1] - E[1, 2]) * f
+        y = (E[0, 2] - E[2, 0]) * f
+        z = (E[1, 0] - E[0, 1]) * f
+    elif E[0, 0] >= E[1, 1] and E[0, 0] >= E[2, 2]:
+        x = 0.5 * math.sqrt(max(1.0 + 2.0 * E[0, 0] - tr, 0.0))
+        f = 0.25 / x
+        w = (E[2, 1] - E[1, 2]) * f
+        y = (E[0, 1] + E[1, 0]) * f
+        z = (E[0, 2] + E[2, 0]) * f
+    elif E[1, 1] >= E[2, 2]:
+        y = 0.5 * math.sqrt(max(1.0 + 2.0 * E[1, 1] - tr, 0.0))
+        f = 0.25 / y
+        w = (E[0, 2] - E[2, 0]) * f
+        x = (E[0, 1] + E[1, 0]) * f
+        z = (E[1, 2] + E[2, 1]) * f
+    else:
+        z = 0.5 * math.sqrt(max(1.0 + 2.0 * E[2, 2] - tr, 0.0))
+        f = 0.25 / z
+        w = (E[1, 0] - E[0, 1]) * f
+        x = (E[0, 2] + E[2, 0]) * f
+        y = (E[1, 2] + E[2, 1]) * f
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    if quaternion:
+        out[0] = x
+        out[1] = y
+        out[2] = z
+        return
+    s = math.sqrt(x * x + y * y + z * z)
+    if s < 1e-12:
+        k = 2.0
+    else:
+        k = 2.0 * math.atan2(s, w) / s
+    out[0] = k * x
+    out[1] = k * y
+    out[2] = k * z
+
+
+@njit(cache=True)
+def lu_solve(A, b):  # pragma: no cover - compiled
+    """x with A x = b by Gaussian elimination with partial pivoting (A, b unchanged; small
+    square systems). A singular A gives non-finite entries, which the caller sees."""
+    n = A.shape[0]
+    M = A.copy()
+    x = b.copy()
+    for k in range(n):
+        p = k
+        best = abs(M[k, k])
+        for i in range(k + 1, n):
+            if abs(M[i, k]) > best:
+                best = abs(M[i, k])
+                p = i
+        if p != k:
+            for j in range(n):
+                M[k, j], M[p, j] = M[p, j], M[k, j]
+            x[k], x[p] = x[p], x[k]
+        piv = M[k, k]
+        for i in range(k + 1, n):
+            f = M[i, k] / piv
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    M[i, j] -= f * M[k, j]
+                x[i] -= f * x[k]
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for j in range(i + 1, n):
+            s -= M[i, j] * x[j]
+        x[i] = s / M[i, i]
+    return x
+
+
+@njit(cache=True)
+def _solve_task(J, b, mode, eps, lam_max, y):  # pragma: no cover - compiled
+    """y from J y ≈ b: exact (LU, square J), pinv, or DLS y = Jᵀ(JJᵀ + λ²I)⁻¹b with
+    λ² = λ_max²(1 − (σ_min/ε)²) when σ_min < ε, else 0. Returns σ_min (NaN if not computed)."""
+    m, n = J.shape
+    if mode == 0:
+        y[:] = lu_solve(J, b)
+        return np.nan
+    if mode == 1 and n < m:
+        y[:] = lu_solve(J.T @ J, J.T @ b)
+        return np.nan
+    A = J @ J.T
+    sigma = np.nan
+    if mode == 2:
+        ev = np.linalg.eigvalsh(A)
+        sigma = math.sqrt(max(ev[0], 0.0))
+        if sigma < eps:
+            lam2 = lam_max * lam_max * (1.0 - (sigma / eps) ** 2)
+            for k in range(m):
+                A[k, k] += lam2
+    y[:] = J.T @ lu_solve(A, b)
+    return sigma
+
+
+@njit("int64(float64[:, ::1], float64[::1], float64[::1], float64[::1], float64[::1], "
+      "int64[::1], float64[::1], float64[::1], float64[::1])", cache=True)
+def tsid_tick(packed, q, qd, ref, gains, opts, params, effort, out):  # pragma: no cover
+    """One task-space inverse dynamics tick (see the module docstring for the layouts)."""
+    n = packed.shape[0] - 1
+    if not (finite_vector(q, n) and finite_vector(qd, n) and finite_vector(ref, 24)):
+        raise ValueError("tsid_tick: bad input")
+    T = np.empty((4, 4))
+    J = np.empty((6, n))
+    jdqd = np.empty(6)
+    task_terms_core(packed, q, qd, T, J, jdqd)
+    Re = np.ascontiguousarray(T[:3, :3])
+    Rd = np.empty((3, 3))
+    for r in range(3):
+        for c in range(3):
+            Rd[r, c] = ref[3 + 3 * r + c]
+    v = J @ qd
+    a = np.empty(6)
+    ep = out[3 * n:3 * n + 3]
+    eo = out[3 * n + 3:3 * n + 6]
+    dep = out[3 * n + 6:3 * n + 9]
+    deo = out[3 * n + 9:3 * n + 12]
+    for k in range(3):
+        ep[k] = ref[k] - T[k, 3]
+        dep[k] = ref[12 + k] - v[k]
+        a[k] = ref[18 + k] + gains[3 + k] * dep[k] + gains[k] * ep[k]
+    mode = opts[0]
+    if mode == 2:
+        seq = opts[1]
+        phe = np.empty(3)
+        phd = np.empty(3)
+        euler_from_rotation(Re, seq, phe)
+        euler_from_rotation(Rd, seq, phd)
+        Te = np.empty((3, 3))
+        Tde = np.empty((3, 3))
+        Td = np.empty((3, 3))
+        Tdd = np.empty((3, 3))
+        zero = np.zeros(3)
+        euler_rate_terms(phe, zero, seq, Te, Tde)
+        euler_rate_terms(phd, zero, seq, Td, Tdd)
+        phed = lu_solve(Te, np.ascontiguousarray(v[3:6]))
+        phdd = lu_solve(Td, np.ascontiguousarray(ref[15:18]))
+        euler_rate_terms(phe, phed, seq, Te, Tde)
+        euler_rate_terms(phd, phdd, seq, Td, Tdd)
+        phddd = lu_solve(Td, np.ascontiguousarray(ref[21:24]) - Tdd @ phdd)
+        u = np.empty(3)
+        for k in range(3):
+            eo[k] = _wrap(phd[k] - phe[k])
+            deo[k] = phdd[k] - phed[k]
+            u[k] = phddd[k] + gains[9 + k] * deo[k] + gains[6 + k] * eo[k]
+        ao = Te @ u + Tde @ phed
+        for k in range(3):
+            a[3 + k] = ao[k]
+    else:
+        _error_rotation_vector(Rd, Re, eo, mode == 1)
+        for k in range(3):
+            deo[k] = ref[15 + k] - v[3 + k]
+            a[3 + k] = ref[21 + k] + gains[9 + k] * deo[k] + gains[6 + k] * eo[k]
+    for k in range(6):
+        a[k] -= jdqd[k]
+    y = out[2 * n:3 * n]
+    out[3 * n + 12] = _solve_task(J, a, opts[2], params[0], params[1], y)
+    tau_cmd = out[n:2 * n]
+    rnea_core(packed, q, qd, y, tau_cmd)
+    saturated = 0
+    for i in range(n):
+        t = tau_cmd[i]
+        if params[2] != 0.0 and t > effort[i]:
+            t = effort[i]
+            saturated += 1
+        elif params[2] != 0.0 and t < -effort[i]:
+            t = -effort[i]
+            saturated += 1
+        out[i] = t
+    return saturated

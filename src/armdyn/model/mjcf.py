@@ -1,0 +1,220 @@
+"""MJCF export: a :class:`~armdyn.model.model.Model` -> a MuJoCo model of the same arm.
+
+Layout. ``worldbody`` holds body ``base`` at ``model.base`` (world <- base); inside it, one
+nested body per link: body i is joint frame J_i, placed in its parent by ``placement[i]``
+(``pos`` [m] and ``quat`` w, x, y, z), with a ``hinge`` (revolute) or ``slide`` (prismatic)
+joint at its origin along ``axis[i]``, and ``<inertial pos=com mass fullinertia>`` in the body
+frame (inertia about the CoM [kg·m²]). Site ``end_effector`` is the end frame
+(``link_offset[n-1] @ tool`` in the last body). One ``<motor>`` per joint, gear 1, no control
+clipping. Contacts are disabled; geoms are primitive visuals without mass or contact.
+
+Gravity. MuJoCo's gravity is in the world frame: the model's base-frame gravity is written
+rotated by ``model.base`` (R_wb g_b).
+
+Optional payload. ``payload_mass`` > 0 adds a body ``payload`` welded at the end frame (a point
+mass at ``payload_com`` [m], end-frame coordinates) so the plant carries a load that a
+controller built from ``model`` does not know: its effect equals that of
+``model.with_payload(payload_mass, payload_com)``.
+
+Massless links. MuJoCo refuses a moving body with zero mass or an inertia with a zero
+eigenvalue, so a link with mass 0 gets ``MIN_MASS`` = 1e-9 kg and an inertia whose smallest
+principal moment is below ``MIN_INERTIA`` = 1e-12 kg·m² gets ``MIN_INERTIA``·1 added (this keeps
+the triangle inequality). These change joint torques by about 1e-8 N·m at most on arm-sized
+links (1e-9 kg · 10 m/s² · 1 m), far below anything measurable; nonzero values are kept exactly.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from armdyn.errors import ModelError
+from armdyn.model.model import Model
+
+if TYPE_CHECKING:  # mujoco is an optional extra
+    import mujoco
+
+FloatArray = NDArray[np.float64]
+MIN_MASS = 1e-9
+MIN_INERTIA = 1e-12
+INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
+
+
+def _num(x: float) -> str:
+    v = float(x)
+    return "0" if v == 0.0 else repr(v)
+
+
+def _vec(v: ArrayLike) -> str:
+    return " ".join(_num(x) for x in np.asarray(v, dtype=float).ravel())
+
+
+def matrix_to_quat(R: FloatArray) -> FloatArray:
+    """(4,) unit quaternion [w, x, y, z] (w >= 0) of a 3x3 rotation (Shepperd's method)."""
+    t = np.trace(R)
+    if t > 0:
+        s = 2.0 * math.sqrt(1.0 + t)
+        q = [0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s]
+    elif R[0, 0] >= R[1, 1] and R[0, 0] >= R[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
+        q = [(R[2, 1] - R[1, 2]) / s, 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s]
+    elif R[1, 1] >= R[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
+        q = [(R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s]
+    else:
+        s = 2.0 * math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
+        q = [(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s]
+    qa = np.array(q)
+    qa /= np.linalg.norm(qa)
+    return -qa if qa[0] < 0 else qa
+
+
+def _pose(elem: ET.Element, T: FloatArray) -> None:
+    elem.set("pos", _vec(T[:3, 3]))
+    elem.set("quat", _vec(matrix_to_quat(T[:3, :3])))
+
+
+def _unique(names: list[str], taken: set[str]) -> list[str]:
+    out = []
+    for name in names:
+        candidate, k = name, 1
+        while candidate in taken:
+            k += 1
+            candidate = f"{name}_{k}"
+        taken.add(candidate)
+        out.append(candidate)
+    return out
+
+
+def _geoms(body: ET.Element, path: list[FloatArray], radius: float, rgba: str) -> None:
+    """Visual sphere at the body origin and capsules along origin -> ``path`` [m]."""
+    ET.SubElement(body, "geom", type="sphere", size=_num(1.5 * radius), rgba=rgba)
+    start = np.zeros(3)
+    for point in path:
+        if np.linalg.norm(point - start) > 1e-6:
+            ET.SubElement(body, "geom", type="capsule", size=_num(radius),
+                          fromto=_vec(np.concatenate([start, point])), rgba=rgba)
+        start = point
+
+
+def _safe_inertia(mass: float, inertia: FloatArray) -> tuple[float, FloatArray]:
+    """Mass and inertia that MuJoCo accepts (see the module docstring)."""
+    m = float(mass) if mass > 0 else MIN_MASS
+    I = np.array(inertia, dtype=float)
+    if np.linalg.eigvalsh(I)[0] < MIN_INERTIA:
+        I = I + MIN_INERTIA * np.eye(3)
+    return m, I
+
+
+def to_mjcf(model: Model, *, timestep: float = 0.001, integrator: str = "RK4",
+            payload_mass: float = 0.0, payload_com: ArrayLike | None = None,
+            gravity: bool = True, armature: bool = True, damping: bool = True,
+            geometry: bool = True) -> str:
+    """MJCF text of ``model`` (see the module docstring for the layout).
+
+    Args:
+        timestep: physics step [s].
+        integrator: one of ``INTEGRATORS``.
+        payload_mass: mass [kg] of a point payload welded at the end frame (0: none).
+        payload_com: (3,) payload position in the end frame [m] (default its origin).
+        gravity: write the model's gravity (else zero gravity).
+        armature: write the joints' armature (reflected rotor inertia) [kg·m²].
+        damping: write viscous friction as joint ``damping`` [N·m·s/rad] and Coulomb friction
+            as ``frictionloss`` [N·m].
+        geometry: add visual geoms (no mass, no contact).
+
+    Raises:
+        ValueError: a bad option (named).
+    """
+    if not (math.isfinite(timestep) and timestep > 0):
+        raise ValueError(f"timestep: must be a finite number > 0, got {timestep}")
+    if integrator not in INTEGRATORS:
+        raise ValueError(f"integrator: must be one of {INTEGRATORS}, got {integrator!r}")
+    if not (math.isfinite(payload_mass) and payload_mass >= 0):
+        raise ValueError(f"payload_mass: must be finite and >= 0, got {payload_mass}")
+    com_e = np.zeros(3) if payload_com is None else np.asarray(payload_com, dtype=float)
+    if com_e.shape != (3,) or not np.isfinite(com_e).all():
+        raise ValueError(f"payload_com: expected 3 finite numbers, got {payload_com!r}")
+
+    n = model.dof
+    end = model.link_offset[-1] @ model.tool
+    g_world = model.base[:3, :3] @ model.gravity if gravity else np.zeros(3)
+    body_names = _unique(["base", "payload", *model.link_names], {"world"})
+    base_name, payload_name, links = body_names[0], body_names[1], body_names[2:]
+    reach = float(sum(np.linalg.norm(model.placement[:, :3, 3], axis=1))
+                  + np.linalg.norm(end[:3, 3]))
+    radius = min(max(0.02 * reach, 0.004), 0.04)
+
+    root = ET.Element("mujoco", model=model.name)
+    ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false",
+                  autolimits="false")
+    option = ET.SubElement(root, "option", timestep=_num(timestep), integrator=integrator,
+                           gravity=_vec(g_world))
+    ET.SubElement(option, "flag", contact="disable")
+    default = ET.SubElement(root, "default")
+    ET.SubElement(default, "geom", contype="0", conaffinity="0", group="1")
+    world = ET.SubElement(root, "worldbody")
+    parent = ET.SubElement(world, "body", name=base_name)
+    _pose(parent, model.base)
+    if geometry:
+        _geoms(parent, [model.placement[0][:3, 3]], 1.5 * radius, "0.5 0.5 0.55 1")
+    for i in range(n):
+        body = ET.SubElement(parent, "body", name=links[i])
+        _pose(body, model.placement[i])
+        joint = ET.SubElement(body, "joint", name=model.joint_names[i],
+                              type="hinge" if model.joint_types[i] == 0 else "slide",
+                              pos="0 0 0", axis=_vec(model.axis[i]))
+        if np.isfinite(model.lower[i]) and np.isfinite(model.upper[i]):
+            joint.set("limited", "true")
+            joint.set("range", _vec([model.lower[i], model.upper[i]]))
+        else:
+            joint.set("limited", "false")
+        joint.set("armature", _num(model.armature[i] if armature else 0.0))
+        joint.set("damping", _num(model.viscous[i] if damping else 0.0))
+        joint.set("frictionloss", _num(model.coulomb[i] if damping else 0.0))
+        m, I = _safe_inertia(model.mass[i], model.inertia[i])
+        ET.SubElement(body, "inertial", pos=_vec(model.com[i]), mass=_num(m),
+                      fullinertia=_vec([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]))
+        if geometry:
+            nxt = model.placement[i + 1][:3, 3] if i + 1 < n else end[:3, 3]
+            _geoms(body, [model.link_offset[i][:3, 3], nxt], radius,
+                   "1 0.5 0.1 1" if i % 2 else "0.7 0.7 0.75 1")
+        parent = body
+    site = ET.SubElement(parent, "site", name="end_effector", size=_num(radius), group="2")
+    _pose(site, end)
+    if payload_mass > 0:
+        payload = ET.SubElement(parent, "body", name=payload_name)
+        _pose(payload, end)
+        ET.SubElement(payload, "inertial", pos=_vec(com_e), mass=_num(payload_mass),
+                      diaginertia="0 0 0")
+        if geometry:
+            ET.SubElement(payload, "geom", type="sphere", size=_num(radius), pos=_vec(com_e),
+                          rgba="0.2 0.4 1 1")
+    actuators = ET.SubElement(root, "actuator")
+    for joint_name in model.joint_names:
+        ET.SubElement(actuators, "motor", name=f"{joint_name}_motor", joint=joint_name,
+                      gear="1", ctrllimited="false")
+    ET.indent(root)
+    return ET.tostring(root, encoding="unicode") + "\n"
+
+
+def mujoco_model(model: Model, **kwargs: Any) -> "mujoco.MjModel":
+    """A compiled ``mujoco.MjModel`` of :func:`to_mjcf` (``kwargs`` go to it).
+
+    Raises:
+        ModelError: mujoco is not installed or refuses the model.
+    """
+    try:
+        import mujoco
+    except ImportError as exc:  # pragma: no cover - optional extra
+        raise ModelError("mujoco is not installed: pip install 'armdyn[mujoco]'") from exc
+    xml = to_mjcf(model, **kwargs)
+    try:
+        return mujoco.MjModel.from_xml_string(xml)
+    except ValueError as exc:
+        raise ModelError(f"robot {model.name!r}: MuJoCo refused the exported model: {exc}") \
+            from exc

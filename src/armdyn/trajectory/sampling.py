@@ -1,0 +1,116 @@
+"""Sample trajectories over a time grid into arrays (for plots, logs and tests)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from armdyn.errors import TrajectoryError
+from armdyn.trajectory import _validate
+from armdyn.trajectory.base import FloatArray, JointTrajectory, TaskTrajectory
+
+__all__ = ["TaskSamples", "JointSamples", "time_grid", "sample_task", "sample_joint"]
+
+
+@dataclass(frozen=True)
+class TaskSamples:
+    """A task-space reference sampled at N times (base frame, SI units).
+
+    Attributes:
+        t: (N,) [s].
+        position: (N, 3) [m].
+        rotation: (N, 3, 3).
+        linear_velocity: (N, 3) [m/s].
+        angular_velocity: (N, 3) [rad/s].
+        linear_acceleration: (N, 3) [m/s²].
+        angular_acceleration: (N, 3) [rad/s²].
+    """
+
+    t: FloatArray
+    position: FloatArray
+    rotation: FloatArray
+    linear_velocity: FloatArray
+    angular_velocity: FloatArray
+    linear_acceleration: FloatArray
+    angular_acceleration: FloatArray
+
+    @property
+    def speed(self) -> FloatArray:
+        """(N,) ‖linear velocity‖ [m/s]."""
+        return np.linalg.norm(self.linear_velocity, axis=1)
+
+    @property
+    def acceleration_norm(self) -> FloatArray:
+        """(N,) ‖linear acceleration‖ [m/s²]."""
+        return np.linalg.norm(self.linear_acceleration, axis=1)
+
+
+@dataclass(frozen=True)
+class JointSamples:
+    """A joint-space reference sampled at N times: t (N,) [s]; q, qd, qdd (N, n)."""
+
+    t: FloatArray
+    q: FloatArray
+    qd: FloatArray
+    qdd: FloatArray
+
+
+def time_grid(duration: float, dt: float, *, start: float = 0.0) -> FloatArray:
+    """(N,) times start, start + dt, ..., up to and including start + duration [s].
+
+    The last point is exactly start + duration (the step before it may be shorter than dt).
+    """
+    d = _validate.scalar(duration, "duration", nonnegative=True)
+    h = _validate.scalar(dt, "dt", positive=True)
+    t0 = _validate.scalar(start, "start")
+    n = int(np.floor(d / h + 1e-9))
+    t = t0 + h * np.arange(n + 1)
+    if d - n * h > 1e-9 * max(1.0, d):
+        t = np.append(t, t0 + d)
+    else:
+        t[-1] = t0 + d
+    return t
+
+
+def _times(times: ArrayLike) -> FloatArray:
+    try:
+        t = np.atleast_1d(np.asarray(times, dtype=np.float64))
+    except (TypeError, ValueError) as exc:
+        raise TrajectoryError(f"times: expected numbers, got {times!r}") from exc
+    if t.ndim != 1 or t.size == 0:
+        raise TrajectoryError(f"times: expected a non-empty 1-D array, got shape {t.shape}")
+    return _validate.vector(t, t.size, "times")
+
+
+def sample_task(trajectory: TaskTrajectory, times: ArrayLike) -> TaskSamples:
+    """Sample a task-space ``trajectory`` at ``times`` (N,) [s] into arrays."""
+    t = _times(times)
+    n = t.size
+    out = {k: np.empty((n, 3)) for k in ("p", "v", "w", "a", "wd")}
+    R = np.empty((n, 3, 3))
+    for i, ti in enumerate(t):
+        s = trajectory.sample(float(ti))
+        out["p"][i] = s.position
+        R[i] = s.rotation
+        out["v"][i] = s.linear_velocity
+        out["w"][i] = s.angular_velocity
+        out["a"][i] = s.linear_acceleration
+        out["wd"][i] = s.angular_acceleration
+    return TaskSamples(
+        t=t, position=out["p"], rotation=R, linear_velocity=out["v"], angular_velocity=out["w"],
+        linear_acceleration=out["a"], angular_acceleration=out["wd"],
+    )
+
+
+def sample_joint(trajectory: JointTrajectory, times: ArrayLike) -> JointSamples:
+    """Sample a joint-space ``trajectory`` at ``times`` (N,) [s] into arrays."""
+    t = _times(times)
+    first = trajectory.sample(float(t[0]))
+    n = first.q.shape[0]
+    q, qd, qdd = (np.empty((t.size, n)) for _ in range(3))
+    for i, ti in enumerate(t):
+        s = first if i == 0 else trajectory.sample(float(ti))
+        q[i], qd[i], qdd[i] = s.q, s.qd, s.qdd
+    return JointSamples(t=t, q=q, qd=qd, qdd=qdd)

@@ -1,0 +1,333 @@
+"""URDF import against Pinocchio's own URDF parser (public arms and small fixtures), and the
+import's error handling (unsafe XML, broken trees, unsupported joints)."""
+
+from __future__ import annotations
+
+import importlib.metadata
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import armdyn
+from armdyn.errors import ModelError
+from armdyn.model.urdf import load_urdf, model_from_urdf_string
+from armdyn.robot import Robot
+
+RTOL = 1e-9
+
+
+def robots_dir() -> Path:
+    """example-robot-data's robots folder (the package ships data only, through cmeel)."""
+    dist = importlib.metadata.distribution("example-robot-data")
+    return Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots")))
+
+
+# (file, base_link, tip_link): chains with fixed joints, continuous joints, unaligned axes,
+# branches by fixed joints (kinova fingers) and by moving joints (panda/so101/talos grippers)
+PUBLIC_ARMS = {
+    "ur5": ("ur_description/urdf/ur5_robot.urdf", None, "tool0"),
+    "ur10_from_base_link": ("ur_description/urdf/ur10_robot.urdf", "base_link", "ee_link"),
+    "panda": ("panda_description/urdf/panda.urdf", None, "panda_hand_tcp"),
+    "kinova": ("kinova_description/robots/kinova.urdf", None, "j2s6s200_end_effector"),
+    "xarm7": ("xarm_description/urdf/xarm7.urdf", None, None),
+    "z1": ("z1_description/urdf/z1.urdf", None, None),
+    "so100": ("so_arm_description/urdf/so100.urdf", None, None),
+    "so101": ("so_arm_description/urdf/so101.urdf", None, "gripper_frame_link"),
+    "talos_left_arm": ("talos_data/robots/talos_left_arm.urdf", None, "gripper_left_base_link"),
+    "double_pendulum": ("double_pendulum_description/urdf/double_pendulum_continuous.urdf",
+                        None, None),
+    "finger_edu": ("finger_edu_description/robots/finger_edu.urdf", None, None),
+}
+
+
+def assert_close(a: np.ndarray, b: np.ndarray, what: str) -> None:
+    scale = max(1.0, float(np.abs(b).max()))
+    np.testing.assert_allclose(a, b, rtol=RTOL, atol=RTOL * scale, err_msg=what)
+
+
+def pinocchio_chain(pm: pin.Model, tip_link: str) -> tuple[pin.Model, int]:
+    """Pinocchio's model of the chain to ``tip_link``: the joints that do not support the
+    tip are locked at zero with the bodies they carry made massless (armdyn ignores them)."""
+    tip_joint = pm.frames[pm.getFrameId(tip_link)].parentJoint
+    support = set(pm.supports[tip_joint])
+    off = [j for j in range(1, pm.njoints) if j not in support]
+    pm = pin.Model(pm)
+    for j in range(1, pm.njoints):
+        if any(a in off for a in pm.supports[j]):
+            pm.inertias[j] = pin.Inertia.Zero()
+    if off:
+        pm = pin.buildReducedModel(pm, off, pin.neutral(pm))
+    return pm, pm.getFrameId(tip_link)
+
+
+def pin_configuration(pm: pin.Model, names: list[str], q: np.ndarray) -> np.ndarray:
+    """Pinocchio's q for our joint angles (continuous joints are [cos, sin] there)."""
+    qp = np.zeros(pm.nq)
+    for name, qi in zip(names, q):
+        jm = pm.joints[pm.getJointId(name)]
+        if jm.nq == 2:
+            qp[jm.idx_q:jm.idx_q + 2] = np.cos(qi), np.sin(qi)
+        else:
+            qp[jm.idx_q] = qi
+    return qp
+
+
+def compare_with_pinocchio(robot: Robot, pm_full: pin.Model, tip_link: str, seed: int,
+                           states: int = 4) -> None:
+    """FK of the tip link (through ``model.base``), LOCAL_WORLD_ALIGNED Jacobian, RNEA with
+    gravity and CRBA at random states, against Pinocchio."""
+    m = robot.model
+    pm, fid = pinocchio_chain(pm_full, tip_link)
+    assert pm.nv == m.dof
+    names = list(m.joint_names)
+    # Pinocchio's joint order along the chain is ours
+    assert [pm.names[j] for j in range(1, pm.njoints)] == names
+    pd = pm.createData()
+    R_base = np.kron(np.eye(2), m.base[:3, :3])
+    rng = np.random.default_rng(seed)
+    for _ in range(states):
+        q, qd, qdd = rng.uniform(-np.pi, np.pi, (3, m.dof))
+        if (m.joint_types == 1).any():
+            q = np.where(m.joint_types == 1, 0.05 * q, q)
+        qp = pin_configuration(pm, names, q)
+        pin.framesForwardKinematics(pm, pd, qp)
+        assert_close(m.base @ robot.forward_kinematics(q), pd.oMf[fid].homogeneous, "FK")
+        Jp = pin.computeFrameJacobian(pm, pd, qp, fid, pin.LOCAL_WORLD_ALIGNED)
+        assert_close(R_base @ robot.jacobian(q), Jp, "jacobian")
+        assert_close(robot.inverse_dynamics(q, qd, qdd), pin.rnea(pm, pd, qp, qd, qdd), "rnea")
+        B = pin.crba(pm, pd, qp)
+        B = np.triu(B) + np.triu(B, 1).T
+        assert_close(robot.mass_matrix(q), B, "crba")
+
+
+@pytest.mark.parametrize("arm", sorted(PUBLIC_ARMS))
+def test_public_arm_matches_pinocchio(arm: str) -> None:
+    rel, base_link, tip_link = PUBLIC_ARMS[arm]
+    path = robots_dir() / rel
+    if not path.exists():
+        pytest.skip(f"{rel} not shipped by this example-robot-data")
+    robot = armdyn.load_robot(str(path), base_link=base_link, tip_link=tip_link)
+    model = robot.model
+    assert model.metadata["tip_link"] == (tip_link or model.metadata["urdf_links"][-1])
+    pm_full = pin.buildModelFromUrdf(str(path))
+    compare_with_pinocchio(robot, pm_full, model.metadata["tip_link"], seed=len(arm))
+
+
+def test_public_arm_details() -> None:
+    panda = load_urdf(robots_dir() / PUBLIC_ARMS["panda"][0], tip_link="panda_hand_tcp")
+    assert panda.dof == 7 and panda.metadata["base_link"] == "panda_link0"
+    assert panda.metadata["ignored_links"] == ["panda_leftfinger", "panda_rightfinger"]
+    assert "panda_hand" in panda.metadata["merged_links"]["panda_link7"]
+    assert np.isfinite(panda.upper).all() and np.isfinite(panda.effort_limit).all()
+    kinova = load_urdf(robots_dir() / PUBLIC_ARMS["kinova"][0],
+                       tip_link="j2s6s200_end_effector")
+    # continuous joints: no position limits
+    assert np.isinf(kinova.upper[0]) and np.isinf(kinova.lower[3])
+    assert "j2s6s200_link_finger_tip_1" in kinova.metadata["merged_links"]["j2s6s200_link_6"]
+
+
+# ------------------------------------------------------------------------- fixtures
+def _inertial(mass: float, xyz: str, rpy: str, ixx: float, iyy: float, izz: float,
+              ixy: float = 0.0, ixz: float = 0.0, iyz: float = 0.0) -> str:
+    return (f'<inertial><origin xyz="{xyz}" rpy="{rpy}"/><mass value="{mass}"/>'
+            f'<inertia ixx="{ixx}" iyy="{iyy}" izz="{izz}" ixy="{ixy}" ixz="{ixz}" '
+            f'iyz="{iyz}"/></inertial>')
+
+
+FIXTURE = f"""<?xml version="1.0"?>
+<robot name="fixture">
+  <link name="world"/>
+  <link name="pedestal">{_inertial(5.0, "0 0 0.1", "0 0 0", 1, 1, 1)}</link>
+  <link name="l1">{_inertial(1.2, "0.01 0.02 0.1", "0.3 -0.2 0.5", 0.02, 0.03, 0.025, 0.001)}</link>
+  <link name="l1_cover">{_inertial(0.3, "0.05 0 0", "0 0.4 0", 0.001, 0.002, 0.0025)}</link>
+  <link name="l1_sensor">{_inertial(0.2, "0 0.03 0", "0 0 0", 0.0004, 0.0004, 0.0004)}</link>
+  <link name="l2">{_inertial(0.8, "0.1 0 0", "0 0 0", 0.002, 0.01, 0.01)}</link>
+  <link name="l3">{_inertial(0.5, "0 0 0.05", "1 0 0", 0.001, 0.001, 0.0015, 0, 0.0001)}</link>
+  <link name="flange"/>
+  <link name="tcp">{_inertial(0.1, "0 0 0.02", "0 0 0", 1e-4, 1e-4, 1e-4)}</link>
+  <link name="finger">{_inertial(0.05, "0 0 0.01", "0 0 0", 1e-5, 1e-5, 1e-5)}</link>
+  <joint name="to_pedestal" type="fixed">
+    <parent link="world"/><child link="pedestal"/><origin xyz="0.1 0.2 0.3" rpy="0 0 0.7"/>
+  </joint>
+  <joint name="j1" type="continuous">
+    <parent link="pedestal"/><child link="l1"/><origin xyz="0 0 0.2"/><axis xyz="0 0 2"/>
+    <dynamics damping="0.3" friction="0.1"/>
+  </joint>
+  <joint name="cover" type="fixed">
+    <parent link="l1"/><child link="l1_cover"/><origin xyz="0 0.1 0" rpy="0.1 0.2 0.3"/>
+  </joint>
+  <joint name="sensor" type="fixed">
+    <parent link="l1_cover"/><child link="l1_sensor"/><origin xyz="0.02 0 0"/>
+  </joint>
+  <joint name="j2" type="revolute">
+    <parent link="l1"/><child link="l2"/><origin xyz="0 0 0.3" rpy="1.5707963 0 0"/>
+    <axis xyz="0.3 -0.5 0.8"/><limit lower="-2" upper="2.5" velocity="3" effort="40"/>
+  </joint>
+  <joint name="j3" type="prismatic">
+    <parent link="l2"/><child link="l3"/><origin xyz="0.4 0 0" rpy="0 0.5 0"/>
+    <axis xyz="1 0 0"/><limit lower="-0.1" upper="0.2" velocity="0.5" effort="100"/>
+  </joint>
+  <joint name="to_flange" type="fixed">
+    <parent link="l3"/><child link="flange"/><origin xyz="0 0 0.1" rpy="0 0 1"/>
+  </joint>
+  <joint name="to_tcp" type="fixed">
+    <parent link="flange"/><child link="tcp"/><origin xyz="0 0.01 0.05" rpy="0.2 0 0"/>
+  </joint>
+  <joint name="finger_joint" type="prismatic">
+    <parent link="flange"/><child link="finger"/><axis xyz="0 1 0"/>
+    <limit lower="0" upper="0.04" velocity="0.1" effort="10"/>
+  </joint>
+</robot>
+"""
+
+
+def test_fixture_matches_pinocchio() -> None:
+    model = model_from_urdf_string(FIXTURE, tip_link="tcp")
+    assert model.joint_names == ("j1", "j2", "j3")
+    assert model.link_names == ("l1", "l2", "l3")
+    assert model.metadata["urdf_links"] == ["world", "pedestal", "l1", "l2", "l3", "flange",
+                                            "tcp"]
+    assert model.metadata["ignored_links"] == ["finger"]
+    assert model.metadata["static_links"] == ["world", "pedestal"]
+    assert sorted(model.metadata["merged_links"]["l1"]) == ["l1", "l1_cover", "l1_sensor"]
+    np.testing.assert_allclose(np.linalg.norm(model.axis, axis=1), 1.0)
+    np.testing.assert_allclose(model.link_offset, np.tile(np.eye(4), (3, 1, 1)))
+    np.testing.assert_allclose(model.mass, [1.7, 0.8, 0.6])  # cover/sensor and tcp merged
+    compare_with_pinocchio(Robot(model), pin.buildModelFromXML(FIXTURE), "tcp", seed=1,
+                           states=6)
+
+
+def test_fixture_from_a_sub_base_and_a_mid_tip() -> None:
+    # base frame = pedestal (a fixed pose under world), chain ends at l2: j3 is off the chain
+    model = model_from_urdf_string(FIXTURE, base_link="pedestal", tip_link="l2")
+    assert model.joint_names == ("j1", "j2")
+    assert not np.allclose(model.base, np.eye(4))
+    np.testing.assert_allclose(model.base[:3, :3].T @ [0, 0, -9.81], model.gravity)
+    compare_with_pinocchio(Robot(model), pin.buildModelFromXML(FIXTURE), "l2", seed=2)
+
+
+def test_limits_and_friction() -> None:
+    model = model_from_urdf_string(FIXTURE, tip_link="tcp")
+    np.testing.assert_array_equal(model.lower, [-np.inf, -2.0, -0.1])
+    np.testing.assert_array_equal(model.upper, [np.inf, 2.5, 0.2])
+    np.testing.assert_array_equal(model.velocity_limit, [np.inf, 3.0, 0.5])
+    np.testing.assert_array_equal(model.effort_limit, [np.inf, 40.0, 100.0])
+    np.testing.assert_array_equal(model.viscous, [0.3, 0.0, 0.0])
+    np.testing.assert_array_equal(model.coulomb, [0.1, 0.0, 0.0])
+    np.testing.assert_array_equal(model.joint_types, [0, 0, 1])
+    np.testing.assert_array_equal(model.gravity, [0.0, 0.0, -9.81])
+
+
+def test_load_from_file_path(tmp_path: Path) -> None:
+    path = tmp_path / "fixture.urdf"
+    path.write_text(FIXTURE)
+    robot = armdyn.load_robot(path, tip_link="tcp")
+    assert robot.dof == 3 and robot.model.metadata["file"] == str(path)
+    assert load_urdf(str(path), tip_link="tcp").dof == 3
+
+
+MINIMAL = """<robot name="m">
+  <link name="a"/>
+  <link name="b"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0"
+    iyz="0"/></inertial></link>
+  <joint name="j" type="revolute"><parent link="a"/><child link="b"/>{extra}
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>"""
+
+
+def test_defaults_axis_origin_and_missing_inertial() -> None:
+    model = model_from_urdf_string(MINIMAL.format(extra=""))
+    np.testing.assert_array_equal(model.axis[0], [1.0, 0.0, 0.0])  # URDF default axis
+    np.testing.assert_array_equal(model.placement[0], np.eye(4))
+    np.testing.assert_array_equal(model.tool, np.eye(4))
+    massless = model_from_urdf_string(MINIMAL.replace("<inertial>", "<!--").replace(
+        "</inertial>", "-->").format(extra=""))
+    assert massless.mass[0] == 0.0 and not massless.inertia.any()
+
+
+# --------------------------------------------------------------------------- errors
+BILLION_LAUGHS = """<?xml version="1.0"?>
+<!DOCTYPE lolz [
+  <!ENTITY lol "lol">
+  <!ENTITY lol2 "&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;">
+  <!ENTITY lol3 "&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;">
+  <!ENTITY lol4 "&lol3;&lol3;&lol3;&lol3;&lol3;&lol3;&lol3;&lol3;&lol3;&lol3;">
+]>
+<robot name="&lol4;"><link name="a"/></robot>"""
+
+EXTERNAL_ENTITY = """<?xml version="1.0"?>
+<!DOCTYPE robot [<!ENTITY secret SYSTEM "file:///etc/passwd">]>
+<robot name="x"><link name="&secret;"/></robot>"""
+
+
+@pytest.mark.parametrize("text", [BILLION_LAUGHS, EXTERNAL_ENTITY], ids=["laughs", "external"])
+def test_unsafe_xml_is_refused(text: str, tmp_path: Path) -> None:
+    with pytest.raises(ModelError, match="unsafe XML"):
+        model_from_urdf_string(text)
+    path = tmp_path / "evil.urdf"
+    path.write_text(text)
+    with pytest.raises(ModelError, match="evil.urdf"):
+        armdyn.load_robot(path)
+
+
+def _replace(old: str, new: str) -> str:
+    assert old in FIXTURE
+    return FIXTURE.replace(old, new, 1)
+
+
+@pytest.mark.parametrize("text, kwargs, pattern", [
+    (FIXTURE, {}, r"3 leaf links below 'world': \['l1_sensor', 'tcp', 'finger'\]; pass tip"),
+    (FIXTURE, {"tip_link": "nope"}, r"unknown tip_link 'nope'; links are \[.*'tcp'"),
+    (FIXTURE, {"base_link": "nope", "tip_link": "tcp"}, r"unknown base_link 'nope'; links are"),
+    (FIXTURE, {"base_link": "l2", "tip_link": "l1"}, r"'l1' is not below base_link 'l2'"),
+    (FIXTURE, {"base_link": "world", "tip_link": "pedestal"}, "has no moving joint"),
+    (_replace('type="revolute"', 'type="floating"'), {"tip_link": "tcp"}, "'j2'.*floating"),
+    (_replace('type="revolute"', 'type="planar"'), {"tip_link": "tcp"}, "'j2'.*planar"),
+    (_replace('type="revolute"', 'type="hinge"'), {"tip_link": "tcp"}, "'j2' type: must be"),
+    (_replace('<axis xyz="0.3 -0.5 0.8"/>', '<axis xyz="0.3 -0.5 0.8"/><mimic joint="j1"/>'),
+     {"tip_link": "tcp"}, "'j2'.*mimic"),
+    (_replace('<axis xyz="0 0 2"/>', '<axis xyz="0 0 0"/>'), {"tip_link": "tcp"},
+     r"'j1' <axis> xyz: must be non-zero"),
+    (_replace('<axis xyz="0 0 2"/>', '<axis xyz="0 0"/>'), {"tip_link": "tcp"},
+     r"'j1' <axis> xyz: expected 3"),
+    (_replace('xyz="0 0 0.3"', 'xyz="0 0 abc"'), {"tip_link": "tcp"}, r"'j2' <origin> xyz"),
+    (_replace('<mass value="0.8"/>', '<mass value="-0.8"/>'), {"tip_link": "tcp"},
+     r"link 'l2' <inertial> <mass> value: must be >= 0"),
+    (_replace('ixx="0.002" iyy="0.01" izz="0.01"', 'ixx="0.002" iyy="0.01" izz="0.1"'),
+     {"tip_link": "tcp"}, r"link 'l2' <inertial> <inertia>.*triangle"),
+    (_replace('lower="-2" upper="2.5"', 'lower="2" upper="-2.5"'), {"tip_link": "tcp"},
+     r"'j2' <limit>: lower"),
+    (_replace('<child link="l3"/>', '<child link="l2"/>'), {"tip_link": "tcp"},
+     "child of two joints"),
+    (_replace('<child link="l3"/>', '<child link="ghost"/>'), {"tip_link": "tcp"},
+     "names link 'ghost', which is not defined"),
+    (_replace('<dynamics damping="0.3"', '<dynamics damping="-0.3"'), {"tip_link": "tcp"},
+     "'j1' <dynamics> damping: must be >= 0"),
+    ("<robot name='x'><link name='a'/><link name='a'/></robot>", {}, "'a' is defined twice"),
+    ("<robot name='x'><link name='a'/></robot", {}, "not well-formed XML"),
+    ("<sdf><link name='a'/></sdf>", {}, "root element must be <robot>"),
+    ("<robot name='x' xmlns:xacro='http://www.ros.org/wiki/xacro'><xacro:property "
+     "name='l' value='1'/><link name='a'/><link name='b'/><joint name='j' type='fixed'>"
+     "<parent link='a'/><child link='b'/><origin xyz='${l} 0 0'/></joint></robot>", {},
+     "run xacro first"),
+])
+def test_bad_urdf_gets_a_clear_error(text: str, kwargs: dict, pattern: str) -> None:
+    with pytest.raises(ModelError, match=pattern) as info:
+        model_from_urdf_string(text, **kwargs)
+    assert "<urdf string>" in str(info.value)
+
+
+def test_missing_file() -> None:
+    with pytest.raises(ModelError, match="cannot read the URDF file"):
+        load_urdf("/nonexistent/arm.urdf")
+
+
+def test_off_chain_problems_are_ignored() -> None:
+    # a floating joint and a mimic joint off the chain do not matter
+    text = FIXTURE.replace('<axis xyz="0 1 0"/>', '<axis xyz="0 1 0"/><mimic joint="j3"/>')
+    text = text.replace("</robot>", '<link name="drone"/><joint name="fly" type="floating">'
+                        '<parent link="world"/><child link="drone"/></joint></robot>')
+    model = model_from_urdf_string(text, tip_link="tcp")
+    assert model.dof == 3
