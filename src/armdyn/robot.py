@@ -51,6 +51,7 @@ class Robot:
         self._pk = [pack_extended(model, gravity=bool(g), armature=bool(a))
                     for g in (0, 1) for a in (0, 1)]
         self._pk_full = self._pk[3]
+        self._zeros = np.zeros(self._n)   # read-only by convention: passed as q̇ = 0 or q̈ = 0
 
     # ----------------------------------------------------------------- description
     @property
@@ -182,7 +183,8 @@ class Robot:
             f_ext: (6,) wrench [f; μ] that the environment applies to the end link, in the
                 base frame, moment about the end frame's origin [N, N·m]; τ −= Jᵀ f_ext.
         """
-        pk = self._pk[2 * bool(gravity) + bool(armature)]
+        pk = self._pk_full if (gravity is True and armature is True) else \
+            self._pk[2 * bool(gravity) + bool(armature)]
         if not friction and f_ext is None:
             tau = np.empty(self._n)
             try:
@@ -220,7 +222,7 @@ class Robot:
     def mass_matrix(self, q: ArrayLike, *, armature: bool = True) -> FloatArray:
         """(n, n) joint-space mass matrix B(q) [kg·m²], symmetric and filled whole, armature on
         the diagonal; (N, n, n) for a batch."""
-        pk = self._pk[2 + bool(armature)]
+        pk = self._pk_full if armature is True else self._pk[2]
         B = np.empty((self._n, self._n))
         try:
             _crba.crba(pk, q, B)
@@ -235,32 +237,48 @@ class Robot:
 
     def gravity_torques(self, q: ArrayLike) -> FloatArray:
         """(n,) gravity torques g(q) [N·m]; (N, n) for a batch."""
-        qa = self._q(q)
-        zero = np.zeros_like(qa)
-        if qa.ndim == 1:
-            tau = np.empty(self._n)
-            _rnea.rnea(self._pk[2], qa, zero, zero, tau)
+        tau = np.empty(self._n)
+        try:
+            _rnea.rnea(self._pk[2], q, self._zeros, self._zeros, tau)
             return tau
+        except (TypeError, ValueError):
+            pass
+        qa = self._q(q)
+        if qa.ndim == 1:
+            _rnea.rnea(self._pk[2], qa, self._zeros, self._zeros, tau)
+            return tau
+        zero = np.zeros_like(qa)
         return _rnea.rnea_batch(self._pk[2], qa, zero, zero)
 
     def nonlinear_effects(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
         """(n,) N(q, q̇) = C(q, q̇) q̇ + g(q) (thesis eq. 4.12)."""
+        tau = np.empty(self._n)
+        try:
+            _rnea.rnea(self._pk[2], q, qd, self._zeros, tau)
+            return tau
+        except (TypeError, ValueError):
+            pass
         qa = self._q(q)
         qda = self._same(qa, qd, "qd")
-        zero = np.zeros_like(qa)
         if qa.ndim == 1:
-            tau = np.empty(self._n)
-            _rnea.rnea(self._pk[2], qa, qda, zero, tau)
+            _rnea.rnea(self._pk[2], qa, qda, self._zeros, tau)
             return tau
-        return _rnea.rnea_batch(self._pk[2], qa, qda, zero)
+        return _rnea.rnea_batch(self._pk[2], qa, qda, np.zeros_like(qa))
 
     def coriolis_matrix(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
         """(n, n) C(q, q̇) with C q̇ the velocity-product torques and Ḃ − 2C skew-symmetric
         (the Christoffel-consistent factorisation); (N, n, n) for a batch."""
+        C = np.empty((self._n, self._n))
+        try:
+            _cor.coriolis(self._pk_full, q, qd, C)
+            return C
+        except (TypeError, ValueError):
+            pass
         qa = self._q(q)
         qda = self._same(qa, qd, "qd")
         if qa.ndim == 1:
-            return _cor.coriolis(self._pk_full, qa, qda)
+            _cor.coriolis(self._pk_full, qa, qda, C)
+            return C
         return _cor.coriolis_batch(self._pk_full, qa, qda)
 
     def forward_dynamics(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike, *,
@@ -270,7 +288,8 @@ class Robot:
         Raises:
             ValueError: B(q) is singular (a joint moves no mass).
         """
-        pk = self._pk[2 * bool(gravity) + bool(armature)]
+        pk = self._pk_full if (gravity is True and armature is True) else \
+            self._pk[2 * bool(gravity) + bool(armature)]
         qdd = np.empty(self._n)
         try:
             ok = _fd.forward_dynamics(pk, q, qd, tau, qdd)

@@ -24,6 +24,8 @@ import math
 import numpy as np
 from numba import njit
 
+from armdyn._jit import kernel
+
 from armdyn.dynamics.rnea import rnea_core
 from armdyn.kinematics._spatial import finite_vector
 from armdyn.kinematics.task_terms import task_terms_core
@@ -249,8 +251,8 @@ def _solve_task(J, b, mode, eps, lam_max, y):  # pragma: no cover - compiled
     return sigma
 
 
-@njit("int64(float64[:, ::1], float64[::1], float64[::1], float64[::1], float64[::1], "
-      "int64[::1], float64[::1], float64[::1], float64[::1])", cache=True)
+@kernel("int64(float64[:, ::1], float64[::1], float64[::1], float64[::1], float64[::1], "
+      "int64[::1], float64[::1], float64[::1], float64[::1])")
 def tsid_tick(packed, q, qd, ref, gains, opts, params, effort, out):  # pragma: no cover
     """One task-space inverse dynamics tick (see the module docstring for the layouts)."""
     n = packed.shape[0] - 1

@@ -16,7 +16,9 @@ Echeandia & Wensing 2021). Cost O(n²) with 6x6 blocks.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+
+from armdyn._jit import kernel
 
 from armdyn.kinematics._spatial import chain_poses, finite_batch, finite_vector
 
@@ -57,9 +59,9 @@ def coriolis_core(packed, q, qd, C):  # pragma: no cover - compiled
     X = np.empty((6, 6))
     Iw = np.empty((6, 6))
     Vk = np.zeros(6)
+    z = np.empty(3)
     for i in range(n):
         a = packed[i, 12:15]
-        z = np.empty(3)
         for r in range(3):
             z[r] = Rw[i, r, 0] * a[0] + Rw[i, r, 1] * a[1] + Rw[i, r, 2] * a[2]
         p = pw[i]
@@ -79,19 +81,21 @@ def coriolis_core(packed, q, qd, C):  # pragma: no cover - compiled
             Vk[k] += S[i, k] * qd[i]
             V[i, k] = Vk[k]
     # world inertias and their D terms, accumulated from the tip
+    h = np.empty(3)
+    hw = np.empty(3)
+    RI = np.empty((3, 3))
+    f = np.empty(6)
+    D = np.empty((6, 6))
     for i in range(n - 1, -1, -1):
         R = Rw[i]
         p = pw[i]
         m = packed[i, 16]
-        hb = packed[i, 17:20]
-        Ib = packed[i, 20:29]
-        h = np.empty(3)
         for r in range(3):
-            h[r] = R[r, 0] * hb[0] + R[r, 1] * hb[1] + R[r, 2] * hb[2]
-        RI = np.empty((3, 3))
+            h[r] = R[r, 0] * packed[i, 17] + R[r, 1] * packed[i, 18] + R[r, 2] * packed[i, 19]
         for r in range(3):
             for c in range(3):
-                RI[r, c] = R[r, 0] * Ib[c] + R[r, 1] * Ib[3 + c] + R[r, 2] * Ib[6 + c]
+                RI[r, c] = (R[r, 0] * packed[i, 20 + c] + R[r, 1] * packed[i, 23 + c]
+                            + R[r, 2] * packed[i, 26 + c])
         pp = p[0] * p[0] + p[1] * p[1] + p[2] * p[2]
         ph = p[0] * h[0] + p[1] * h[1] + p[2] * h[2]
         for r in range(6):
@@ -105,8 +109,6 @@ def coriolis_core(packed, q, qd, C):  # pragma: no cover - compiled
                     val += m * pp + 2.0 * ph
                 Iw[3 + r, 3 + c] = val
             Iw[r, r] = m
-        hw = np.empty(3)
-        for r in range(3):
             hw[r] = h[r] + m * p[r]
         # lin/ang coupling: f_lin = m a_lin − hw × a_ang, f_ang = hw × a_lin + Ī a_ang
         Iw[0, 4] = hw[2]
@@ -119,10 +121,19 @@ def coriolis_core(packed, q, qd, C):  # pragma: no cover - compiled
             for c in range(3):
                 Iw[3 + r, c] = Iw[c, 3 + r]
         # f = I V
-        f = Iw @ V[i]
+        for r in range(6):
+            acc = 0.0
+            for c in range(6):
+                acc += Iw[r, c] * V[i, c]
+            f[r] = acc
         _crm(V[i], X)
         # D = ½ (V×*) I − ½ I (V×) + ½ K,  V×* = −(V×)ᵀ,  K m = m ×* f
-        D = 0.5 * (-(X.T @ Iw) - Iw @ X)
+        for r in range(6):
+            for c in range(6):
+                acc = 0.0
+                for k in range(6):
+                    acc += X[k, r] * Iw[k, c] + Iw[r, k] * X[k, c]
+                D[r, c] = -0.5 * acc
         fl0, fl1, fl2, n0, n1, n2 = f[0], f[1], f[2], f[3], f[4], f[5]
         # K = −[[0, [f_lin]×], [[f_lin]×, [n]×]]
         D[0, 4] += 0.5 * fl2
@@ -143,12 +154,14 @@ def coriolis_core(packed, q, qd, C):  # pragma: no cover - compiled
         D[4, 5] += 0.5 * n0
         D[5, 3] += 0.5 * n1
         D[5, 4] += -0.5 * n0
-        if i < n - 1:
-            Ic[i] = Ic[i + 1] + Iw
-            Dc[i] = Dc[i + 1] + D
-        else:
-            Ic[i] = Iw
-            Dc[i] = D
+        for r in range(6):
+            for c in range(6):
+                if i < n - 1:
+                    Ic[i, r, c] = Ic[i + 1, r, c] + Iw[r, c]
+                    Dc[i, r, c] = Dc[i + 1, r, c] + D[r, c]
+                else:
+                    Ic[i, r, c] = Iw[r, c]
+                    Dc[i, r, c] = D[r, c]
     VxS = np.empty(6)
     x = np.empty(6)
     for k in range(n):
@@ -169,24 +182,23 @@ def coriolis_core(packed, q, qd, C):  # pragma: no cover - compiled
                        + S[j, 3] * x[3] + S[j, 4] * x[4] + S[j, 5] * x[5])
 
 
-@njit("float64[:, ::1](float64[:, ::1], float64[::1], float64[::1])", cache=True)
-def coriolis(packed, q, qd):  # pragma: no cover - compiled
-    """(n, n) C(q, q̇); raises ValueError on a wrong length or a non-finite value."""
+@kernel("void(float64[:, ::1], float64[::1], float64[::1], float64[:, ::1])")
+def coriolis(packed, q, qd, C):  # pragma: no cover - compiled
+    """Write into C (n, n) the Coriolis matrix; raises ValueError on a wrong length or a
+    non-finite value."""
     n = packed.shape[0] - 1
     if not (finite_vector(q, n) and finite_vector(qd, n)):
         raise ValueError("coriolis_matrix: bad input")
-    C = np.empty((n, n))
     coriolis_core(packed, q, qd, C)
-    return C
 
 
-@njit("float64[:, :, ::1](float64[:, ::1], float64[:, ::1], float64[:, ::1])", cache=True)
+@kernel("float64[:, :, ::1](float64[:, ::1], float64[:, ::1], float64[:, ::1])", parallel=True)
 def coriolis_batch(packed, q, qd):  # pragma: no cover - compiled
     """(N, n, n) Coriolis matrices for a batch (N, n)."""
     n = packed.shape[0] - 1
     if not (finite_batch(q, n) and qd.shape[0] == q.shape[0] and finite_batch(qd, n)):
         raise ValueError("coriolis_matrix: bad input")
     C = np.empty((q.shape[0], n, n))
-    for b in range(q.shape[0]):
+    for b in prange(q.shape[0]):
         coriolis_core(packed, q[b], qd[b], C[b])
     return C

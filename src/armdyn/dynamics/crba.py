@@ -8,7 +8,9 @@ moved to the parent frame with the parallel-axis rule, so no 6x6 matrix is forme
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+
+from armdyn._jit import kernel
 
 from armdyn.kinematics._spatial import cross3, finite_batch, finite_vector, joint_rp
 
@@ -88,7 +90,7 @@ def crba_core(packed, q, B):  # pragma: no cover - compiled
             K[i - 1, 0] += m
 
 
-@njit("void(float64[:, ::1], float64[::1], float64[:, ::1])", cache=True)
+@kernel("void(float64[:, ::1], float64[::1], float64[:, ::1])")
 def crba(packed, q, B):  # pragma: no cover - compiled
     """Write into B (n, n) the mass matrix; raises ValueError on a wrong length or a
     non-finite value."""
@@ -98,13 +100,13 @@ def crba(packed, q, B):  # pragma: no cover - compiled
     crba_core(packed, q, B)
 
 
-@njit("float64[:, :, ::1](float64[:, ::1], float64[:, ::1])", cache=True)
+@kernel("float64[:, :, ::1](float64[:, ::1], float64[:, ::1])", parallel=True)
 def crba_batch(packed, q):  # pragma: no cover - compiled
     """(N, n, n) mass matrices for a batch q (N, n)."""
     n = packed.shape[0] - 1
     if not finite_batch(q, n):
         raise ValueError("crba: bad input")
     B = np.empty((q.shape[0], n, n))
-    for b in range(q.shape[0]):
+    for b in prange(q.shape[0]):
         crba_core(packed, q[b], B[b])
     return B

@@ -6,7 +6,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+
+from armdyn._jit import kernel
 
 from armdyn.dynamics.crba import crba_core
 from armdyn.dynamics.rnea import rnea_core
@@ -63,7 +65,7 @@ _SIG2 = ("Tuple((float64[:, ::1], boolean))"
          "(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1])")
 
 
-@njit(_SIG1, cache=True)
+@kernel(_SIG1)
 def forward_dynamics(packed, q, qd, tau, qdd):  # pragma: no cover - compiled
     """Write into qdd (n,) the accelerations for one state; returns False if B(q) is
     singular. Raises ValueError on a wrong length or a non-finite input."""
@@ -73,7 +75,7 @@ def forward_dynamics(packed, q, qd, tau, qdd):  # pragma: no cover - compiled
     return forward_dynamics_core(packed, q, qd, tau, qdd)
 
 
-@njit(_SIG2, cache=True)
+@kernel(_SIG2, parallel=True)
 def forward_dynamics_batch(packed, q, qd, tau):  # pragma: no cover - compiled
     """((N, n) q̈, ok) for a batch; ok is False if any B(q) is singular."""
     n = packed.shape[0] - 1
@@ -82,8 +84,7 @@ def forward_dynamics_batch(packed, q, qd, tau):  # pragma: no cover - compiled
             and finite_batch(qd, n) and finite_batch(tau, n)):
         raise ValueError("forward_dynamics: bad input")
     qdd = np.empty((N, n))
-    ok = True
-    for b in range(N):
-        if not forward_dynamics_core(packed, q[b], qd[b], tau[b], qdd[b]):
-            ok = False
-    return qdd, ok
+    good = np.empty(N, dtype=np.bool_)
+    for b in prange(N):
+        good[b] = forward_dynamics_core(packed, q[b], qd[b], tau[b], qdd[b])
+    return qdd, good.all()

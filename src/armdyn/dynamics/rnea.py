@@ -8,7 +8,9 @@ base acceleration −g), a backward pass for the link forces.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+
+from armdyn._jit import kernel
 
 from armdyn.kinematics._spatial import cross3, finite_batch, finite_vector, joint_rp
 
@@ -141,7 +143,7 @@ _SIG1 = "void(float64[:, ::1], float64[::1], float64[::1], float64[::1], float64
 _SIG2 = "float64[:, ::1](float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1])"
 
 
-@njit(_SIG1, cache=True)
+@kernel(_SIG1)
 def rnea(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
     """Write into tau (n,) the torques for one state; raises ValueError on a wrong length or
     a non-finite value."""
@@ -152,7 +154,7 @@ def rnea(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
     rnea_core(packed, q, qd, qdd, tau)
 
 
-@njit(_SIG2, cache=True)
+@kernel(_SIG2, parallel=True)
 def rnea_batch(packed, q, qd, qdd):  # pragma: no cover - compiled
     """(N, n) torques for a batch of states (N, n)."""
     n = packed.shape[0] - 1
@@ -161,6 +163,6 @@ def rnea_batch(packed, q, qd, qdd):  # pragma: no cover - compiled
             and finite_batch(qd, n) and finite_batch(qdd, n)):
         raise ValueError("rnea: bad input")
     tau = np.empty((N, n))
-    for b in range(N):
+    for b in prange(N):
         rnea_core(packed, q[b], qd[b], qdd[b], tau[b])
     return tau

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+
+from armdyn._jit import kernel
 
 from armdyn.kinematics._spatial import chain_poses, end_offset_of, finite_batch, finite_vector
 
@@ -31,7 +33,7 @@ def end_pose_core(packed, q, T):  # pragma: no cover - compiled
     T[3, 3] = 1.0
 
 
-@njit("void(float64[:, ::1], float64[::1], float64[:, ::1])", cache=True)
+@kernel("void(float64[:, ::1], float64[::1], float64[:, ::1])")
 def end_pose(packed, q, T):  # pragma: no cover - compiled
     """Write into T (4, 4) the end-frame pose; raises ValueError on a wrong length or a
     non-finite value."""
@@ -40,13 +42,13 @@ def end_pose(packed, q, T):  # pragma: no cover - compiled
     end_pose_core(packed, q, T)
 
 
-@njit("float64[:, :, ::1](float64[:, ::1], float64[:, ::1])", cache=True)
+@kernel("float64[:, :, ::1](float64[:, ::1], float64[:, ::1])", parallel=True)
 def end_pose_batch(packed, q):  # pragma: no cover - compiled
     """(N, 4, 4) end-frame poses for q (N, n)."""
     if not finite_batch(q, packed.shape[0] - 1):
         raise ValueError("forward_kinematics: bad input")
     T = np.empty((q.shape[0], 4, 4))
-    for b in range(q.shape[0]):
+    for b in prange(q.shape[0]):
         end_pose_core(packed, q[b], T[b])
     return T
 

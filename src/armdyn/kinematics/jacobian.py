@@ -9,7 +9,9 @@ with z_i the joint axis and p_i the joint frame's origin in the base frame.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+
+from armdyn._jit import kernel
 
 from armdyn.kinematics._spatial import chain_poses, end_offset_of, finite_batch, finite_vector
 
@@ -56,7 +58,7 @@ def jacobian_core(packed, q, J):  # pragma: no cover - compiled
     _columns(packed, Rw, pw, pe, J)
 
 
-@njit("void(float64[:, ::1], float64[::1], float64[:, ::1])", cache=True)
+@kernel("void(float64[:, ::1], float64[::1], float64[:, ::1])")
 def jacobian(packed, q, J):  # pragma: no cover - compiled
     """Write into J (6, n) the Jacobian; raises ValueError on a wrong length or a non-finite
     value."""
@@ -66,13 +68,13 @@ def jacobian(packed, q, J):  # pragma: no cover - compiled
     jacobian_core(packed, q, J)
 
 
-@njit("float64[:, :, ::1](float64[:, ::1], float64[:, ::1])", cache=True)
+@kernel("float64[:, :, ::1](float64[:, ::1], float64[:, ::1])", parallel=True)
 def jacobian_batch(packed, q):  # pragma: no cover - compiled
     """(N, 6, n) Jacobians for q (N, n)."""
     n = packed.shape[0] - 1
     if not finite_batch(q, n):
         raise ValueError("jacobian: bad input")
     J = np.empty((q.shape[0], 6, n))
-    for b in range(q.shape[0]):
+    for b in prange(q.shape[0]):
         jacobian_core(packed, q[b], J[b])
     return J

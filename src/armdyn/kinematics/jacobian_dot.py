@@ -11,7 +11,9 @@ revolute  [ż_i × (p_e − p_i) + z_i × (ṗ_e − ṗ_i); ż_i],  prismatic [
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+
+from armdyn._jit import kernel
 
 from armdyn.kinematics._spatial import (chain_poses, cross, end_offset_of, finite_batch,
                                         finite_vector, joint_transform, mul, mul_t)
@@ -194,7 +196,7 @@ def jdqd_core(packed, q, qd, out):  # pragma: no cover - compiled
 _SIG1 = "void(float64[:, ::1], float64[::1], float64[::1], float64[::1])"
 
 
-@njit(_SIG1, cache=True)
+@kernel(_SIG1)
 def jdqd(packed, q, qd, out):  # pragma: no cover - compiled
     """Write into out (6,) J̇q̇; raises ValueError on a wrong length or a non-finite value."""
     n = packed.shape[0] - 1
@@ -203,19 +205,19 @@ def jdqd(packed, q, qd, out):  # pragma: no cover - compiled
     jdqd_core(packed, q, qd, out)
 
 
-@njit("float64[:, ::1](float64[:, ::1], float64[:, ::1], float64[:, ::1])", cache=True)
+@kernel("float64[:, ::1](float64[:, ::1], float64[:, ::1], float64[:, ::1])", parallel=True)
 def jdqd_batch(packed, q, qd):  # pragma: no cover - compiled
     """(N, 6) J̇q̇ for a batch (N, n)."""
     n = packed.shape[0] - 1
     if not (finite_batch(q, n) and qd.shape[0] == q.shape[0] and finite_batch(qd, n)):
         raise ValueError("jacobian_dot_qdot: bad input")
     out = np.empty((q.shape[0], 6))
-    for b in range(q.shape[0]):
+    for b in prange(q.shape[0]):
         jdqd_core(packed, q[b], qd[b], out[b])
     return out
 
 
-@njit("float64[:, ::1](float64[:, ::1], float64[::1], float64[::1])", cache=True)
+@kernel("float64[:, ::1](float64[:, ::1], float64[::1], float64[::1])")
 def jacobian_dot(packed, q, qd):  # pragma: no cover - compiled
     """(6, n) J̇(q, q̇); raises ValueError on a wrong length or a non-finite value."""
     n = packed.shape[0] - 1

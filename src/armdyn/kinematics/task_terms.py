@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from armdyn._jit import kernel
+
 from armdyn.kinematics._spatial import end_offset_of, finite_vector
 from armdyn.kinematics.jacobian import _columns
 from armdyn.kinematics.jacobian_dot import _world_rates
@@ -70,8 +72,8 @@ def task_terms_core(packed, q, qd, T, J, jdqd):  # pragma: no cover - compiled
             jdqd[2] += zd2
 
 
-@njit("void(float64[:, ::1], float64[::1], float64[::1], float64[:, ::1], float64[:, ::1], "
-      "float64[::1])", cache=True)
+@kernel("void(float64[:, ::1], float64[::1], float64[::1], float64[:, ::1], float64[:, ::1], "
+      "float64[::1])")
 def task_terms(packed, q, qd, T, J, jdqd):  # pragma: no cover - compiled
     """Checked :func:`task_terms_core`; raises ValueError on a wrong length or a NaN."""
     n = packed.shape[0] - 1
