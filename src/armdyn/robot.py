@@ -310,7 +310,8 @@ class Robot:
     def kinetic_energy(self, q: ArrayLike, qd: ArrayLike, *, armature: bool = True) -> float:
         """½ q̇ᵀ B(q) q̇ [J]."""
         qda = _checks.vector(qd, self._n, "qd")
-        return float(0.5 * qda @ self.mass_matrix(q, armature=armature) @ qda)
+        B = self.mass_matrix(_checks.vector(q, self._n, "q"), armature=armature)
+        return float(0.5 * qda @ B @ qda)
 
     def potential_energy(self, q: ArrayLike) -> float:
         """−Σ m_i gᵀ c_i(q) [J], c_i the centre of mass of link i in the base frame (zero at

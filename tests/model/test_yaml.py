@@ -131,6 +131,9 @@ BAD = {
     "negative friction": (_set(J2 + ("friction",), {"viscous": -1.0}), ["joint2", "viscous"]),
     "bad gravity": (_set(("gravity",), [0.0, 9.81]), ["gravity"]),
     "no joints": (_set(("joints",), []), ["joints"]),
+    "duplicate joint name": (_set(("joints", 2, "name"), "joint2"), ["joint2", "unique"]),
+    "bool as number": (_set(J2 + ("d",), True), ["joint2", "d"]),
+    "zero effort limit": (_set(J2 + ("limits", "effort"), 0.0), ["joint2", "effort"]),
 }
 
 
