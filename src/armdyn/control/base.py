@@ -32,6 +32,11 @@ class TickInfo:
         joint_error: (n,) q_d − q (joint-space controllers), else None.
         commanded_acceleration: (n,) y = q̈ the law asked for, where it has one.
         extra: anything else a controller wants logged.
+        task_acceleration: (6,) resolved task acceleration a = [a_p; a_o] (task-space inverse
+            dynamics), else None.
+        task_velocity_error: (6,) [ṗ_d − ṗ; orientation-rate error] of a task-space law: the
+            Euler-angle rate error φ̇_d − φ̇ with Euler angles, else ω_d − ω [m/s; rad/s].
+        joint_velocity_error: (n,) q̇_d − q̇ (joint-space controllers), else None.
     """
 
     t: float
@@ -43,6 +48,9 @@ class TickInfo:
     joint_error: FloatArray | None = None
     commanded_acceleration: FloatArray | None = None
     extra: dict[str, object] = field(default_factory=dict)
+    task_acceleration: FloatArray | None = None
+    task_velocity_error: FloatArray | None = None
+    joint_velocity_error: FloatArray | None = None
 
 
 @runtime_checkable
