@@ -123,7 +123,7 @@ def bench_itech(quick: bool) -> dict:
     gains = np.array([1000.0] * 3 + [50.0] * 3 + [1000.0] * 3 + [50.0] * 3)
     opts = np.array([0, 0, 0], dtype=np.int64)
     params = np.array([0.04, 0.04, 1.0, 0.0])
-    out = np.empty(3 * 6 + 13)
+    out = np.empty(3 * 6 + 19)
     eff = model.effort_limit.copy()
     pk = robot._pk_full
     a_des = rng.normal(size=6)

@@ -13,7 +13,8 @@ Array layouts (all float64 unless noted):
                       Euler sequence (0 ZYZ, 1 XYZ, 2 ZYX) | inverse (0 exact, 1 pinv, 2 DLS)
     params (4,): DLS ε (σ_min threshold) | DLS λ_max | saturate (1/0) | unused
     effort (n,): effort limits [N·m]
-    out (3n + 13,): τ applied | τ commanded | y | e_p (3) | e_o (3) | ė_p (3) | ė_o (3) | σ_min
+    out (3n + 19,): τ applied | τ commanded | y | e_p (3) | e_o (3) | ė_p (3) | ė_o (3) | σ_min |
+                    a (6): the resolved acceleration [a_p; a_o] before J̇q̇ is taken off
 Returns the number of joints saturated.
 """
 
@@ -256,7 +257,9 @@ def _solve_task(J, b, mode, eps, lam_max, y):  # pragma: no cover - compiled
 def tsid_tick(packed, q, qd, ref, gains, opts, params, effort, out):  # pragma: no cover
     """One task-space inverse dynamics tick (see the module docstring for the layouts)."""
     n = packed.shape[0] - 1
-    if not (finite_vector(q, n) and finite_vector(qd, n) and finite_vector(ref, 24)):
+    if not (finite_vector(q, n) and finite_vector(qd, n) and finite_vector(ref, 24)
+            and out.shape[0] == 3 * n + 19 and effort.shape[0] == n and gains.shape[0] == 12
+            and opts.shape[0] == 3 and params.shape[0] == 4):
         raise ValueError("tsid_tick: bad input")
     T = np.empty((4, 4))
     J = np.empty((6, n))
@@ -310,6 +313,7 @@ def tsid_tick(packed, q, qd, ref, gains, opts, params, effort, out):  # pragma: 
             deo[k] = ref[15 + k] - v[3 + k]
             a[3 + k] = ref[21 + k] + gains[9 + k] * deo[k] + gains[6 + k] * eo[k]
     for k in range(6):
+        out[3 * n + 13 + k] = a[k]
         a[k] -= jdqd[k]
     y = out[2 * n:3 * n]
     out[3 * n + 12] = _solve_task(J, a, opts[2], params[0], params[1], y)

@@ -39,8 +39,7 @@ a tick runs as the compiled kernel :func:`armdyn.control.fused.tsid_tick`; other
 ``fused=False``) it is composed from the Robot's methods (``task_terms``, ``inverse_dynamics``)
 and :mod:`armdyn.kinematics.rotations`. The tests hold the two equal. A fused tick hands over
 to the composed one when its result is not finite (an exactly singular J or T(φ)), when the
-input is not a finite float64 vector (so the error names the argument), and for an Euler
-tick with DLS damping active (the kernel does not report a_o then).
+input is not a finite float64 vector (so the error names the argument).
 """
 
 from __future__ import annotations
@@ -236,9 +235,8 @@ class TaskSpaceInverseDynamics(ControllerBase):
     def _torques_fused(self, t: float, q: FloatArray, qd: FloatArray,
                        reference: TaskSample) -> FloatArray | None:
         """The tick by the compiled kernel, or None to let the composed path handle it (input
-        that is not a finite float64 vector — it then raises the named error —, a non-finite
-        result such as an exactly singular J or T(φ), or an Euler tick with active DLS
-        damping, whose resolved acceleration the kernel does not report)."""
+        that is not a finite float64 vector — it then raises the named error — or a
+        non-finite result such as an exactly singular J or T(φ))."""
         n = self._n
         ref = self._ref24
         try:
@@ -248,7 +246,7 @@ class TaskSpaceInverseDynamics(ControllerBase):
             ref[15:18] = reference.angular_velocity
             ref[18:21] = reference.linear_acceleration
             ref[21:24] = reference.angular_acceleration
-            out = np.empty(3 * n + 13)
+            out = np.empty(3 * n + 19)
             _fused.tsid_tick(self._pk, q, qd, ref, self._gains24, self._opts, self._params,
                              self._effort, out)
         except (TypeError, ValueError):
@@ -264,16 +262,7 @@ class TaskSpaceInverseDynamics(ControllerBase):
         e_o = out[3 * n + 3:3 * n + 6]
         ed = out[3 * n + 6:3 * n + 12]
         y = out[2 * n:3 * n]
-        a = np.empty(6)
-        a[:3] = reference.linear_acceleration + self._kdp * ed[:3] + self._kpp * e_p
-        if self._kind == "euler":
-            if damping > 0.0:
-                return None
-            # undamped, J y = a − J̇q̇ holds, so the commanded a_o is read back from y
-            _, J, jdqd = self._robot.task_terms(q, qd)
-            a[3:] = J[3:] @ y + jdqd[3:]
-        else:
-            a[3:] = reference.angular_acceleration + self._kdo * ed[3:] + self._kpo * e_o
+        a = out[3 * n + 13:3 * n + 19]
         tau = out[:n]
         sat = (np.abs(tau_cmd) > self._limit) if self._saturate else self._no_sat
         self._last = TickInfo(
