@@ -1,0 +1,181 @@
+"""Run a scenario: build it, simulate it, compute the criteria, and save the log.
+
+    from armdyn.experiments import load_scenario, run_scenario
+    result = run_scenario(load_scenario("circle", {"rates.control_hz": 100}))
+    result.summary()            # the JSON-able figures (DESIGN.md keys and a few more)
+    result.save_log("results/") # log.npz (armdyn.sim.SimLog) and log.csv (pandas-friendly)
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from armdyn.errors import ScenarioError
+from armdyn.experiments.build import Built, build
+from armdyn.experiments.metrics import ErrorSeries, Metrics, compute_metrics, error_series
+from armdyn.experiments.scenario import Scenario
+from armdyn.sim import SimLog, simulate
+
+__all__ = ["RunResult", "run_scenario", "write_csv"]
+
+#: the keys DESIGN.md fixes for `armdyn run --json`, in order
+JSON_KEYS = ("scenario", "backend", "rate_hz", "kp", "kd", "payload_kg", "delay_s", "stable",
+             "iae_position_mm_s", "max_position_error_mm", "iae_orientation_deg_s",
+             "max_orientation_error_deg", "peak_speed_m_s", "peak_acceleration_m_s2",
+             "duration_s")
+
+_FIGURES = ("iae_position_mm_s", "max_position_error_mm", "iae_orientation_deg_s",
+            "max_orientation_error_deg", "peak_speed_m_s", "peak_acceleration_m_s2",
+            "iae_geodesic_deg_s", "max_geodesic_error_deg", "rms_position_error_mm",
+            "final_position_error_mm", "peak_tangential_acceleration_m_s2",
+            "reference_peak_speed_m_s", "reference_peak_acceleration_m_s2",
+            "saturation_fraction")
+
+
+@dataclass
+class RunResult:
+    """One run: what it was built from, its log, its errors and its figures.
+
+    Attributes:
+        built: robot, controller, reference, settings, plant.
+        log: the simulator's log (physics rate).
+        errors: error series (None if the run diverged before its second sample).
+        metrics: the criteria (None if the run diverged: the thesis's "Unstable").
+        wall_time_s: time the simulation took [s].
+    """
+
+    built: Built
+    log: SimLog
+    errors: ErrorSeries | None
+    metrics: Metrics | None
+    wall_time_s: float
+
+    @property
+    def scenario(self) -> Scenario:
+        return self.built.scenario
+
+    @property
+    def stable(self) -> bool:
+        return bool(self.log.stable)
+
+    def summary(self) -> dict[str, Any]:
+        """The figures as a JSON-able dict: DESIGN.md's keys first, then extras.
+
+        An unstable run has ``"stable": false`` and every figure null.
+        """
+        s = self.scenario
+        out: dict[str, Any] = {
+            "scenario": s.name,
+            "backend": self.log.backend,
+            "rate_hz": float(s.control_hz),
+            "kp": float(s.controller.kp_position),
+            "kd": float(s.controller.kd_position),
+            "payload_kg": float(s.payload.mass_kg),
+            "delay_s": float(s.delay_s),
+            "stable": self.stable,
+        }
+        m = self.metrics.as_dict() if (self.metrics is not None and self.stable) else {}
+        for k in _FIGURES[:6]:
+            out[k] = _json_number(m.get(k))
+        out["duration_s"] = float(self.built.settings.duration_s)
+        for k in _FIGURES[6:]:
+            out[k] = _json_number(m.get(k))
+        out.update({
+            "kp_orientation": float(s.controller.kp_orientation),
+            "kd_orientation": float(s.controller.kd_orientation),
+            "physics_hz": float(s.physics_hz),
+            "jitter_s": float(s.jitter_s),
+            "euler_sequence": s.metrics_euler_sequence,
+            "simulated_s": float(self.log.duration),
+            "reason": self.log.reason or None,
+            "seed": int(s.seed),
+            "wall_time_s": round(self.wall_time_s, 3),
+        })
+        return out
+
+    def save_log(self, out_dir: str | Path) -> list[Path]:
+        """Write ``log.npz`` (:meth:`armdyn.sim.SimLog.save`; ``numpy.load`` reads it) and
+        ``log.csv`` (:func:`write_csv`) into ``out_dir`` (created); returns the paths."""
+        d = Path(out_dir)
+        d.mkdir(parents=True, exist_ok=True)
+        npz = d / "log.npz"
+        self.log.save(npz)
+        csv = d / "log.csv"
+        write_csv(self, csv)
+        return [npz, csv]
+
+
+def _json_number(x: object) -> float | None:
+    if x is None:
+        return None
+    v = float(x)  # type: ignore[arg-type]
+    return v if math.isfinite(v) else None
+
+
+def write_csv(result: RunResult, path: str | Path) -> None:
+    """One CSV table at the physics rate, SI units in the column names:
+    t_s; q_i_rad, qd_i_rad_s, tau_i_Nm, tau_command_i_Nm; p_{x,y,z}_m and p_ref_*; the Euler
+    angles (the metric's sequence) eul_{1,2,3}_rad and eul_ref_*; v_* and v_ref_* [m/s];
+    a_* [m/s²]; e_p_{x,y,z}_m (p_ref − p), e_p_m = ‖p_ref − p‖, e_eul_{1,2,3}_rad,
+    e_o_rad = Σ|e_eul| (eq. 5.3), e_geodesic_rad; payload_attached (0/1).
+    ``pandas.read_csv(path)`` reads it as is."""
+    log = result.log
+    es = result.errors if result.errors is not None else error_series(log, result.scenario.metrics_euler_sequence)
+    n = log.dof
+    cols: list[tuple[str, np.ndarray]] = [("t_s", log.t)]
+    for name, arr, unit in (("q", log.q, "rad"), ("qd", log.qd, "rad_s"), ("tau", log.tau, "Nm"),
+                            ("tau_command", log.tau_command, "Nm")):
+        cols += [(f"{name}{i + 1}_{unit}", arr[:, i]) for i in range(n)]
+    xyz = "xyz"
+    for name, arr, unit in (("p", log.position, "m"), ("p_ref", log.position_ref, "m")):
+        cols += [(f"{name}_{xyz[k]}_{unit}", arr[:, k]) for k in range(3)]
+    for name, arr in (("eul", es.euler), ("eul_ref", es.euler_ref)):
+        cols += [(f"{name}_{k + 1}_rad", arr[:, k]) for k in range(3)]
+    for name, arr, unit in (("v", log.linear_velocity, "m_s"), ("v_ref", log.linear_velocity_ref, "m_s"),
+                            ("w", log.angular_velocity, "rad_s"), ("a", log.linear_acceleration, "m_s2"),
+                            ("a_ref", log.linear_acceleration_ref, "m_s2")):
+        cols += [(f"{name}_{xyz[k]}_{unit}", arr[:, k]) for k in range(3)]
+    cols += [(f"e_p_{xyz[k]}_m", es.position[:, k]) for k in range(3)]
+    cols.append(("e_p_m", es.position_abs))
+    cols += [(f"e_eul_{k + 1}_rad", es.euler_error[:, k]) for k in range(3)]
+    cols += [("e_o_rad", es.orientation_abs), ("e_geodesic_rad", es.geodesic),
+             ("payload_attached", np.asarray(log.payload_attached, dtype=np.float64))]
+    table = np.column_stack([np.asarray(c, dtype=np.float64) for _, c in cols])
+    np.savetxt(Path(path), table, fmt="%.10g", delimiter=",",
+               header=",".join(name for name, _ in cols), comments="")
+
+
+def run_scenario(scenario: Scenario, *, progress: Callable[[float], None] | None = None,
+                 built: Built | None = None) -> RunResult:
+    """Build and simulate ``scenario``; compute the criteria from the log.
+
+    A run that diverges is a result (``stable`` False, ``metrics`` None), not an error.
+
+    Raises:
+        ScenarioError: the scenario cannot be built or simulated as given (bad robot, q0,
+            segments, rates, an unavailable backend).
+    """
+    b = built if built is not None else build(scenario)
+    t0 = time.perf_counter()
+    try:
+        log = simulate(b.robot, b.controller, b.reference, b.settings, b.plant,
+                       backend=scenario.backend,  # type: ignore[arg-type]
+                       q0=b.q0, progress=progress)
+    except ImportError as exc:
+        raise ScenarioError(f"backend {scenario.backend}: not available ({exc}); "
+                            f"install it with: pip install 'armdyn[mujoco]'") from exc
+    wall = time.perf_counter() - t0
+    errors = metrics = None
+    if log.t.size >= 2:
+        errors = error_series(log, scenario.metrics_euler_sequence)
+        if log.stable:
+            metrics = compute_metrics(log, scenario.metrics_euler_sequence,
+                                      effort_limits=b.robot.model.effort_limit, errors=errors)
+    return RunResult(built=b, log=log, errors=errors, metrics=metrics, wall_time_s=wall)

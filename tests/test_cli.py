@@ -1,0 +1,191 @@
+"""`armdyn`: the run command's table and JSON (DESIGN.md's keys), files, and exit codes."""
+
+from __future__ import annotations
+
+import io
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from armdyn.cli import main
+from armdyn.experiments.scenario import bundled_scenario_path
+
+DESIGN_KEYS = ["scenario", "backend", "rate_hz", "kp", "kd", "payload_kg", "delay_s", "stable",
+               "iae_position_mm_s", "max_position_error_mm", "iae_orientation_deg_s",
+               "max_orientation_error_deg", "peak_speed_m_s", "peak_acceleration_m_s2",
+               "duration_s"]
+ERROR_FIGURES = ["iae_position_mm_s", "max_position_error_mm", "iae_orientation_deg_s",
+                 "max_orientation_error_deg"]
+
+
+def cli(*argv: str) -> tuple[int, str, str]:
+    out, err = io.StringIO(), io.StringIO()
+    code = main(list(argv), stdout=out, stderr=err)
+    return code, out.getvalue(), err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def circle_json(tmp_path_factory):
+    d = tmp_path_factory.mktemp("circle")
+    code, out, err = cli("run", "circle", "--json", "--out", str(d))
+    return code, out, err, d
+
+
+def test_run_circle_json_has_the_design_keys(circle_json):
+    code, out, _, _ = circle_json
+    assert code == 0
+    lines = out.splitlines()
+    assert len(lines) == 1
+    data = json.loads(lines[0])
+    assert list(data)[:len(DESIGN_KEYS)] == DESIGN_KEYS
+    assert data["scenario"] == "circle" and data["backend"] == "builtin"
+    assert (data["rate_hz"], data["kp"], data["kd"]) == (250.0, 1000.0, 50.0)
+    assert (data["payload_kg"], data["delay_s"], data["stable"]) == (0.0, 0.0, True)
+    for k in DESIGN_KEYS[8:]:
+        assert isinstance(data[k], float) and data[k] >= 0.0, k
+    assert data["max_position_error_mm"] < 10.0
+    assert data["peak_speed_m_s"] == pytest.approx(0.86, abs=0.03)
+
+
+def test_run_writes_figures_and_log(circle_json):
+    _, _, err, d = circle_json
+    names = {p.name for p in Path(d).iterdir()}
+    assert {"log.npz", "log.csv", "fig_5_1_path.png", "fig_5_9_torques_b.png"} <= names
+    assert len([n for n in names if n.endswith(".png")]) == 9
+    assert "wrote" in err and "{" not in err          # nothing JSON-like on stderr
+
+
+def test_run_table_and_options(tmp_path):
+    code, out, err = cli("run", "circle", "--rate", "100", "--kp", "900", "--kd", "50",
+                         "--no-save")
+    assert code == 0 and err == ""
+    assert "100 Hz" in out and "KP=900" in out and "mm·s" in out and "deg·s" in out
+    code, out, _ = cli("run", "circle", "--payload", "2", "--json", "--no-save")
+    data = json.loads(out)
+    assert code == 0 and data["payload_kg"] == 2.0 and data["stable"] is True
+
+
+def test_unstable_run_is_a_result_with_null_figures():
+    code, out, err = cli("run", "circle", "--rate", "50", "--kp", "200", "--kd", "50",
+                         "--delay", "0.02", "--json", "--no-save")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["stable"] is False and data["delay_s"] == 0.02 and data["rate_hz"] == 50.0
+    for k in ERROR_FIGURES:
+        assert data[k] is None
+    code, out, _ = cli("run", "circle", "--rate", "50", "--kp", "200", "--kd", "50",
+                       "--delay", "0.02", "--no-save")
+    assert code == 0 and "UNSTABLE" in out
+
+
+def _broken(tmp_path: Path, kind: str) -> str:
+    p = tmp_path / f"{kind}.yaml"
+    if kind == "yaml":
+        p.write_text("name: x\ninitial: {q: [0, 0\n")
+    else:
+        raw = yaml.safe_load(bundled_scenario_path("circle").read_text())
+        raw["controller"]["kpp"] = 1.0
+        p.write_text(yaml.safe_dump(raw))
+    return str(p)
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", "circle", "--rate", "-5"],
+    ["run", "circle", "--rate", "abc"],
+    ["run", "circle", "--rate", "300"],
+    ["run", "circle", "--kp", "-1"],
+    ["run", "circle", "--backend", "foo"],
+    ["run", "circle", "--bogus"],
+    ["run", "no-such-scenario"],
+    ["run"],
+    ["frobnicate"],
+    ["info", "no-such-robot"],
+    ["run", "BROKEN_YAML"],
+    ["run", "UNKNOWN_FIELD"],
+])
+def test_bad_input_exits_2_with_one_line(tmp_path, argv):
+    argv = [_broken(tmp_path, "yaml") if a == "BROKEN_YAML" else
+            _broken(tmp_path, "field") if a == "UNKNOWN_FIELD" else a for a in argv]
+    code, out, err = cli(*argv, "--no-save") if argv[0] == "run" and len(argv) > 1 else cli(*argv)
+    assert code == 2
+    assert out == ""
+    assert err.count("\n") == 1 and err.startswith("armdyn: error: ")
+    assert "Traceback" not in err
+
+
+def test_unknown_field_message_names_it(tmp_path):
+    code, _, err = cli("run", _broken(tmp_path, "field"))
+    assert code == 2 and "controller.kpp" in err
+
+
+def test_overview_robots_scenarios_info():
+    code, out, _ = cli()
+    assert code == 0 and "armdyn run" in out and "circle" in out
+    code, out, _ = cli("robots")
+    assert code == 0 and "itech" in out.split()
+    code, out, _ = cli("scenarios")
+    assert code == 0 and "circle" in out and "pick-place" in out
+    code, out, _ = cli("info", "itech")
+    assert code == 0 and "joint6" in out and "0.64918" in out
+
+
+def _armdyn() -> list[str]:
+    exe = Path(sys.executable).with_name("armdyn")
+    return [str(exe)] if exe.exists() else [sys.executable, "-m", "armdyn.cli"]
+
+
+def test_subprocess_json_and_exit_codes(tmp_path):
+    p = subprocess.run(_armdyn() + ["run", "circle", "--json", "--no-save"],
+                       capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert list(json.loads(p.stdout))[:len(DESIGN_KEYS)] == DESIGN_KEYS
+    assert p.stderr == ""            # not a TTY: no progress line
+    p = subprocess.run(_armdyn() + ["run", "circle", "--backend", "foo"],
+                       capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert p.returncode == 2 and p.stdout == "" and len(p.stderr.splitlines()) == 1
+
+
+def test_progress_goes_to_stderr_only(tmp_path):
+    code, out, err = cli("run", "circle", "--json", "--no-save", "--progress")
+    assert code == 0
+    json.loads(out)                   # stdout is exactly the JSON object
+    # the run takes less than the 1 s threshold here, so the line may or may not appear,
+    # but it never reaches stdout
+    assert "%" not in out
+
+
+def test_progress_line_appears_after_the_threshold_and_ends_with_a_newline():
+    from armdyn.cli import _Progress
+
+    s = io.StringIO()
+    p = _Progress("armdyn run circle", s, enabled=True, delay_s=0.0)
+    for f in (0.0, 0.5, 0.5, 1.0):
+        p(f)
+    p.close()
+    text = s.getvalue()
+    assert "  0 %" in text and " 50 %" in text and "100 %" in text and text.endswith("\n")
+    assert text.count(" 50 %") == 1
+    quiet = io.StringIO()
+    q = _Progress("x", quiet, enabled=True, delay_s=60.0)
+    q(0.5)
+    q.close()
+    assert quiet.getvalue() == ""
+
+
+def test_mujoco_backend_runs_the_circle():
+    pytest.importorskip("mujoco")
+    code, out, err = cli("run", "circle", "--backend", "mujoco", "--json", "--no-save")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["backend"] == "mujoco" and data["stable"] is True
+    assert data["max_position_error_mm"] < 10.0
+
+
+def test_payload_option_keeps_the_pick_place_schedule():
+    code, out, _ = cli("run", "pick-place", "--payload", "0.2", "--json", "--no-save")
+    data = json.loads(out)
+    assert code == 0 and data["payload_kg"] == 0.2 and data["stable"] is True
