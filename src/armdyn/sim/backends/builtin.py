@@ -1,0 +1,55 @@
+"""The builtin backend: armdyn's own plant, m physics steps per call in one compiled kernel
+(:func:`armdyn.sim.integrators.advance_kernel`)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from armdyn.sim import integrators as ig
+from armdyn.sim.divergence import Bounds
+from armdyn.sim.plant import Plant
+from armdyn.sim.settings import SimSettings
+
+FloatArray = NDArray[np.float64]
+
+__all__ = ["BuiltinBackend"]
+
+
+class BuiltinBackend:
+    """Integrates the :class:`~armdyn.sim.plant.Plant` with RK4 or semi-implicit Euler."""
+
+    name = "builtin"
+    fills_qdd = True
+
+    def __init__(self, plant: Plant, settings: SimSettings, bounds: Bounds) -> None:
+        n = plant.dof
+        self._packs = plant.packs
+        self._dt = float(settings.dt)
+        self._method = ig.RK4 if settings.integrator == "rk4" else ig.SEMI_IMPLICIT
+        self._mode = int(plant.friction_code)
+        self._fv = np.ascontiguousarray(plant.viscous, dtype=np.float64)
+        self._fc = np.ascontiguousarray(plant.coulomb, dtype=np.float64)
+        self._fs = np.ascontiguousarray(plant.static, dtype=np.float64)
+        self._vs = np.ascontiguousarray(plant.smoothing_velocity, dtype=np.float64)
+        self._band = float(plant.stick_velocity)
+        self._limits = bool(settings.joint_limits)
+        self._lower = np.ascontiguousarray(plant.model.lower, dtype=np.float64)
+        self._upper = np.ascontiguousarray(plant.model.upper, dtype=np.float64)
+        self._vbound = np.ascontiguousarray(bounds.velocity, dtype=np.float64)
+        self.q = np.zeros(n)
+        self.qd = np.zeros(n)
+        self.bad = np.zeros((2, n))
+        self.message = ""
+
+    def reset(self, q0: FloatArray, qd0: FloatArray) -> None:
+        self.q[:] = q0
+        self.qd[:] = qd0
+
+    def advance(self, taus: FloatArray, plant_index: NDArray[np.int64], out_q: FloatArray,
+                out_qd: FloatArray, out_qdd: FloatArray) -> tuple[int, int, int]:
+        k, status, joint = ig.advance_kernel(
+            self._packs, plant_index, self.q, self.qd, taus, self._dt, self._method, self._mode,
+            self._fv, self._fc, self._fs, self._vs, self._band, self._limits, self._lower,
+            self._upper, self._vbound, out_q, out_qd, out_qdd, self.bad)
+        return int(k), int(status), int(joint)

@@ -1,0 +1,392 @@
+"""The closed loop: a controller at its own rate driving a plant integrated at the physics rate.
+
+Timeline (dt = 1 / physics_rate, m = physics_rate / control_rate steps per tick):
+
+- tick k at t_k = k m dt: the sensors read the true state (quantisation, noise, velocity
+  estimate), the controller gets (t_k, q_meas, q̇_meas, reference.sample(t_k)) and returns a
+  torque command;
+- the command reaches the actuators after the latency delay_s + jitter (rounded to whole physics
+  steps, so a delay of one controller period at 250 Hz is 4 steps) and is then held (zero-order
+  hold) until a newer command arrives; a command overtaken by a newer one is dropped. Before the
+  first command arrives the actuators apply the first command (``initial_torque =
+  "first_command"``) or nothing (``"zero"``);
+- the actuators saturate the command at the effort limits (``saturate``) and the backend
+  integrates the plant step by step with the torque of each step held constant.
+
+The run stops at the first divergence (:mod:`armdyn.sim.divergence`) and returns the log up to
+there with ``stable=False``; it never raises for a diverging run. End-frame quantities and the
+reference are filled in for every physics step after the run, in batch.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from typing import Callable, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from armdyn import _checks
+from armdyn.control.base import Controller
+from armdyn.errors import ScenarioError
+from armdyn.robot import Robot
+from armdyn.sim import divergence as dv
+from armdyn.sim import integrators as ig
+from armdyn.sim.backends import BACKEND_ERROR, make_backend
+from armdyn.sim.log import SimLog
+from armdyn.sim.plant import Plant, build_plant
+from armdyn.sim.sensors import Sensors
+from armdyn.sim.settings import BACKENDS, PlantSpec, SimSettings
+from armdyn.trajectory.base import JointSample, JointTrajectory, TaskSample, TaskTrajectory
+
+FloatArray = NDArray[np.float64]
+
+__all__ = ["simulate"]
+
+_CONTROLLER_FAILURES = (ArithmeticError, np.linalg.LinAlgError)
+
+
+def _arrival(item: tuple[int, int, FloatArray, FloatArray]) -> tuple[int, int]:
+    return item[0], item[1]
+
+
+def _start_state(robot: Robot, first: TaskSample | JointSample, settings: SimSettings,
+                 q0: object, qd0: object) -> tuple[FloatArray, FloatArray]:
+    n = robot.dof
+    if q0 is None:
+        if isinstance(first, JointSample):
+            q0 = first.q
+        else:
+            raise ScenarioError("q0: a task-space reference needs the start configuration q0 "
+                                "(e.g. from inverse kinematics of the reference's start pose)")
+    q = _checks.vector(q0, n, "q0").copy()
+    qd = np.zeros(n) if qd0 is None else _checks.vector(qd0, n, "qd0").copy()
+    if settings.joint_limits:
+        lo, hi = robot.model.lower, robot.model.upper
+        out = np.flatnonzero((q < lo - 1e-12) | (q > hi + 1e-12))
+        if out.size:
+            i = int(out[0])
+            raise ScenarioError(f"q0: joint {robot.joint_names[i]!r} starts at {q[i]:.6g}, "
+                                f"outside its limits [{lo[i]:.6g}, {hi[i]:.6g}]")
+    return q, qd
+
+
+def simulate(robot: Robot, controller: Controller,
+             reference: TaskTrajectory | JointTrajectory,
+             settings: SimSettings, plant: PlantSpec = PlantSpec(),
+             backend: Literal["builtin", "mujoco"] = "builtin",
+             q0: FloatArray | None = None, qd0: FloatArray | None = None,
+             progress: Callable[[float], None] | None = None) -> SimLog:
+    """Run ``controller`` on the plant built from ``robot`` and ``plant`` following
+    ``reference`` for ``settings.duration_s`` (see the module docstring for the timeline).
+
+    Args:
+        robot: the model the plant is built from (the controller holds its own).
+        controller: anything with the :class:`~armdyn.control.base.Controller` protocol.
+        reference: a task-space or joint-space trajectory (``duration``, ``sample(t)``),
+            sampled at the controller's tick times for the controller and at every physics step
+            for the log.
+        settings: rates, integrator, latency, sensors, limits, divergence bounds.
+        plant: payload, friction, model errors.
+        backend: ``"builtin"`` or ``"mujoco"``.
+        q0, qd0: (n,) start state; default: at rest (qd0 = 0) at the joint reference's start
+            (a task-space reference needs q0).
+        progress: called with the simulated fraction in [0, 1] at least every 5 % of the run
+            and with 1.0 at the end.
+
+    Returns:
+        The :class:`~armdyn.sim.log.SimLog`, cut at the divergence time if the run diverged.
+
+    Raises:
+        ValueError / ScenarioError: bad arguments (wrong sizes, unknown backend, q0 outside
+            the limits, a controller returning the wrong shape). Divergence never raises.
+    """
+    if backend not in BACKENDS:
+        raise ScenarioError(f"backend: must be one of {', '.join(BACKENDS)}; got {backend!r}")
+    n = robot.dof
+    if int(controller.dof) != n:
+        raise ValueError(f"controller: has {controller.dof} joints, the robot {n}")
+    first = reference.sample(0.0)
+    if not isinstance(first, (TaskSample, JointSample)):
+        raise ValueError(f"reference: sample() must return a TaskSample or JointSample, "
+                         f"got {type(first).__name__}")
+    is_task = isinstance(first, TaskSample)
+    if not is_task and first.q.shape != (n,):
+        raise ValueError(f"reference: joint reference has {first.q.shape[0]} joints, "
+                         f"the robot {n}")
+    q_start, qd_start = _start_state(robot, first, settings, q0, qd0)
+
+    P = build_plant(robot, plant, settings, q_start)
+    bounds = dv.bounds_for(robot.model, settings)
+    be = make_backend(backend, P, settings, bounds)
+    be.reset(q_start, qd_start)
+    sensors = Sensors(P.model, settings)
+    controller.reset()
+
+    N = settings.n_steps
+    m = settings.steps_per_tick
+    dt = settings.dt
+    K = -(-N // m)
+    Q = np.empty((N + 1, n))
+    QD = np.empty((N + 1, n))
+    QDD = np.zeros((N + 1, n))
+    TAU = np.empty((N + 1, n))
+    TAUC = np.empty((N + 1, n))
+    tick_t = np.empty(K)
+    tick_qm = np.empty((K, n))
+    tick_qdm = np.empty((K, n))
+    tick_cmd = np.empty((K, n))
+    tick_lat = np.empty(K)
+    effort = np.asarray(robot.model.effort_limit, dtype=np.float64)
+    neg_effort = -effort
+    saturate = settings.saturate
+    tbound = bounds.torque
+    ebound = bounds.position_error
+    fk = robot.forward_kinematics
+    step_payload = P.step_payload
+
+    cur_s = np.zeros(n)
+    cur_c = np.zeros(n)
+    cur_k = -1
+    pending: list[tuple[int, int, FloatArray, FloatArray]] = []
+    reason = ""
+    end = N           # index of the last valid row
+    ticks = K
+    progress_every = max(1, K // 50)
+    tick_refs: list[TaskSample | JointSample] = []
+
+    for k in range(K):
+        i0 = k * m
+        i1 = min(i0 + m, N)
+        t = i0 * dt
+        qm, qdm = sensors.measure(be.q, be.qd)
+        ref = first if k == 0 else reference.sample(t)
+        tick_refs.append(ref)
+        try:
+            tc = np.array(controller.torques(t, qm, qdm, ref), dtype=np.float64)
+        except _CONTROLLER_FAILURES as exc:
+            reason = f"controller failed at t={t:.3f} s: {type(exc).__name__}: {exc}"
+            tc = None
+        if tc is not None:
+            if tc.shape != (n,):
+                raise ValueError(f"controller: torques() returned shape {tc.shape}, "
+                                 f"expected ({n},)")
+            if not (np.abs(tc) <= tbound).all():
+                reason = dv.torque_violation(tc, bounds, t)
+            else:
+                T0 = fk(be.q)
+                pr = ref.position if is_task else fk(ref.q)[:3, 3]  # type: ignore[union-attr]
+                err = math.sqrt(float(((pr - T0[:3, 3]) ** 2).sum()))
+                if not err <= ebound:
+                    reason = dv.position_reason(err, ebound, t)
+        if reason:
+            end, ticks = i0, k
+            Q[i0] = be.q
+            QD[i0] = be.qd
+            TAU[i0] = cur_s
+            TAUC[i0] = cur_c
+            break
+        ts = np.minimum(np.maximum(tc, neg_effort), effort) if saturate else tc
+        lat_steps = int(round(sensors.latency() / dt))
+        tick_t[k] = t
+        tick_qm[k] = qm
+        tick_qdm[k] = qdm
+        tick_cmd[k] = tc
+        tick_lat[k] = lat_steps * dt
+        if k == 0 and settings.initial_torque == "first_command":
+            cur_s, cur_c = ts, tc
+        item = (i0 + lat_steps, k, ts, tc)
+        if not pending or pending[-1][0] <= item[0]:
+            pending.append(item)          # the usual case: arrivals in tick order
+        else:
+            bisect.insort(pending, item, key=_arrival)
+        s = i0
+        while pending and pending[0][0] < i1:
+            a, kk, ps, pc = pending.pop(0)
+            if kk <= cur_k:
+                continue            # overtaken by a newer command
+            if a > s:
+                TAU[s:a] = cur_s
+                TAUC[s:a] = cur_c
+                s = a
+            cur_s, cur_c, cur_k = ps, pc, kk
+        TAU[s:i1] = cur_s
+        TAUC[s:i1] = cur_c
+        done, status, joint = be.advance(TAU[i0:i1], step_payload[i0:i1], Q[i0:i1], QD[i0:i1],
+                                         QDD[i0:i1])
+        if status != ig.OK:
+            end, ticks = i0 + done, k + 1
+            tf = (end + 1) * dt
+            if status == ig.VELOCITY:
+                reason = dv.velocity_reason(float(be.bad[1, joint]), joint,
+                                            float(bounds.velocity[joint]), tf)
+            elif status == ig.SINGULAR:
+                reason = f"mass matrix singular at t={tf:.3f} s"
+            elif status == BACKEND_ERROR:
+                reason = f"{be.name} failed at t={tf:.3f} s: {be.message}"
+            else:
+                reason = f"non-finite state at t={tf:.3f} s"
+            break
+        if progress is not None and k % progress_every == 0:
+            progress(i1 / N)
+    else:
+        Q[N] = be.q
+        QD[N] = be.qd
+        TAU[N] = cur_s
+        TAUC[N] = cur_c
+
+    qdd = QDD if be.fills_qdd else None
+    log = _finish(robot, P, reference, is_task, settings, plant, backend, Q, QD, qdd, TAU, TAUC,
+                  end + 1, tick_t, tick_qm, tick_qdm, tick_cmd, tick_lat, ticks, reason, bounds,
+                  tick_refs)
+    if progress is not None:
+        progress(1.0)
+    return log
+
+
+def _reference_arrays(robot: Robot, reference: TaskTrajectory | JointTrajectory, is_task: bool,
+                      t: FloatArray, tick_refs: list, m: int) -> dict[str, FloatArray]:
+    """The reference at every physics step. A trajectory with a vectorised
+    ``sample_many(times) -> TaskSamples | JointSamples`` (:mod:`armdyn.trajectory.sampling`) is
+    sampled in one call; otherwise sample by sample, reusing the controller's tick samples."""
+    N, n = t.size, robot.dof
+    nk = len(tick_refs)
+    many = getattr(reference, "sample_many", None)
+    batch = many(t) if callable(many) else None
+    if batch is not None and is_task:
+        return {"position_ref": np.asarray(batch.position, dtype=np.float64),
+                "rotation_ref": np.asarray(batch.rotation, dtype=np.float64),
+                "linear_velocity_ref": np.asarray(batch.linear_velocity, dtype=np.float64),
+                "angular_velocity_ref": np.asarray(batch.angular_velocity, dtype=np.float64),
+                "linear_acceleration_ref": np.asarray(batch.linear_acceleration,
+                                                      dtype=np.float64),
+                "q_ref": np.empty((0, n)), "qd_ref": np.empty((0, n))}
+
+    def at(i: int):  # noqa: ANN202
+        if i % m == 0 and i // m < nk:
+            return tick_refs[i // m]
+        return reference.sample(float(t[i]))
+
+    if is_task:
+        p = np.empty((N, 3))
+        R = np.empty((N, 3, 3))
+        v = np.empty((N, 3))
+        w = np.empty((N, 3))
+        a = np.empty((N, 3))
+        for i in range(N):
+            s = at(i)
+            p[i] = s.position
+            R[i] = s.rotation
+            v[i] = s.linear_velocity
+            w[i] = s.angular_velocity
+            a[i] = s.linear_acceleration
+        return {"position_ref": p, "rotation_ref": R, "linear_velocity_ref": v,
+                "angular_velocity_ref": w, "linear_acceleration_ref": a,
+                "q_ref": np.empty((0, n)), "qd_ref": np.empty((0, n))}
+    if batch is not None:
+        qr = np.ascontiguousarray(batch.q, dtype=np.float64)
+        qdr = np.ascontiguousarray(batch.qd, dtype=np.float64)
+        qddr = np.ascontiguousarray(batch.qdd, dtype=np.float64)
+    else:
+        qr = np.empty((N, n))
+        qdr = np.empty((N, n))
+        qddr = np.empty((N, n))
+        for i in range(N):
+            s = at(i)
+            qr[i] = s.q
+            qdr[i] = s.qd
+            qddr[i] = s.qdd
+    T = robot.forward_kinematics(qr)
+    J = robot.jacobian(qr)
+    jd = robot.jacobian_dot_qdot(qr, qdr)
+    return {"position_ref": T[:, :3, 3].copy(), "rotation_ref": T[:, :3, :3].copy(),
+            "linear_velocity_ref": np.einsum("bki,bi->bk", J[:, :3], qdr),
+            "angular_velocity_ref": np.einsum("bki,bi->bk", J[:, 3:], qdr),
+            "linear_acceleration_ref": np.einsum("bki,bi->bk", J[:, :3], qddr) + jd[:, :3],
+            "q_ref": qr, "qd_ref": qdr}
+
+
+def _accelerations(P: Plant, Q: FloatArray, QD: FloatArray, TAU: FloatArray,
+                   which: NDArray[np.int64]) -> FloatArray:
+    qdd = np.zeros_like(Q)
+    tau = TAU - P.friction_torques(QD)
+    for p, rob in enumerate(P.robots):
+        mask = which == p
+        if not mask.any():
+            continue
+        try:
+            qdd[mask] = rob.forward_dynamics(Q[mask], QD[mask], tau[mask], armature=P.armature)
+        except ValueError:
+            pass
+    return qdd
+
+
+def _finish(robot: Robot, P: Plant, reference: TaskTrajectory | JointTrajectory, is_task: bool,
+            settings: SimSettings, spec: PlantSpec, backend: str, Q: FloatArray, QD: FloatArray,
+            QDD: FloatArray | None, TAU: FloatArray, TAUC: FloatArray, rows: int,
+            tick_t: FloatArray,
+            tick_qm: FloatArray, tick_qdm: FloatArray, tick_cmd: FloatArray,
+            tick_lat: FloatArray, ticks: int, reason: str, bounds: dv.Bounds,
+            tick_refs: list) -> SimLog:
+    dt = settings.dt
+    t = np.arange(rows) * dt
+    Q, QD, TAU, TAUC = Q[:rows], QD[:rows], TAU[:rows], TAUC[:rows]
+    which = P.step_payload[:rows]
+    T = robot.forward_kinematics(Q)
+    J = robot.jacobian(Q)
+    jd = robot.jacobian_dot_qdot(Q, QD)
+    if QDD is None or rows < 2:
+        qdd = _accelerations(P, Q, QD, TAU, which)
+    else:
+        qdd = QDD[:rows].copy()
+        # the last row (end state, or the state a failed step started from) was not stepped
+        qdd[rows - 1] = _accelerations(P, Q[rows - 1:], QD[rows - 1:], TAU[rows - 1:],
+                                       which[rows - 1:])[0]
+    arrays: dict[str, FloatArray] = {
+        "t": t, "q": Q, "qd": QD, "tau": TAU, "tau_command": TAUC,
+        "position": T[:, :3, 3].copy(), "rotation": T[:, :3, :3].copy(),
+        "linear_velocity": np.einsum("bki,bi->bk", J[:, :3], QD),
+        "angular_velocity": np.einsum("bki,bi->bk", J[:, 3:], QD),
+        "linear_acceleration": np.einsum("bki,bi->bk", J[:, :3], qdd) + jd[:, :3],
+        "payload_attached": which.astype(bool),
+    }
+    arrays.update(_reference_arrays(robot, reference, is_task, t, tick_refs,
+                                    settings.steps_per_tick))
+
+    # the position-error bound, checked at every physics step (the loop checks it at ticks)
+    err = np.linalg.norm(arrays["position_ref"] - arrays["position"], axis=1)
+    cut = dv.first_position_violation(err, bounds.position_error)
+    if cut >= 0:
+        reason = dv.position_reason(float(err[cut]), bounds.position_error, float(t[cut]))
+        rows = cut + 1
+    # never a non-finite sample in a log
+    per_row = [np.isfinite(a.reshape(a.shape[0], -1)).all(axis=1)
+               for k, a in arrays.items() if a.shape[0] == t.size and a.dtype != bool]
+    finite = np.logical_and.reduce(per_row)
+    if not finite[:rows].all():
+        bad = int(np.argmin(finite))
+        rows = max(bad, 1)
+        reason = reason or f"non-finite value at t={t[bad]:.3f} s"
+    for k, a in list(arrays.items()):
+        if a.shape[0] == t.size and not (k in ("q_ref", "qd_ref") and a.shape[0] == 0):
+            arrays[k] = a[:rows]
+    tmax = arrays["t"][-1]
+    nt = int(np.searchsorted(tick_t[:ticks], tmax, side="right"))
+    info = {
+        "robot": robot.name,
+        "reference": "task" if is_task else "joint",
+        "steps_per_tick": settings.steps_per_tick,
+        "friction_code": int(P.friction_code),
+        "friction_smoothing_velocity": P.smoothing_velocity.tolist(),
+        "divergence_bounds": {"velocity": bounds.velocity.tolist(),
+                              "torque": bounds.torque.tolist(),
+                              "position_error_m": bounds.position_error},
+    }
+    return SimLog(
+        **arrays,
+        control_times=tick_t[:nt].copy(), q_measured=tick_qm[:nt].copy(),
+        qd_measured=tick_qdm[:nt].copy(), tick_command=tick_cmd[:nt].copy(),
+        tick_latency=tick_lat[:nt].copy(),
+        stable=not reason, reason=reason, backend=backend, settings=settings, plant=spec,
+        info=info)

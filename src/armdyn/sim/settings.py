@@ -1,0 +1,267 @@
+"""Settings of a closed-loop run (:class:`SimSettings`) and of the plant the controller does not
+know (:class:`PlantSpec`).
+
+Both are frozen dataclasses checked on construction: a bad value raises
+:class:`~armdyn.errors.ScenarioError` (a ValueError) naming the field. Units are SI: s, Hz,
+rad, rad/s, m, kg, N·m.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+from typing import Any, Literal
+
+from armdyn.errors import ScenarioError
+
+__all__ = ["SimSettings", "PlantSpec", "INTEGRATORS", "FRICTION_MODELS", "BACKENDS"]
+
+INTEGRATORS = ("rk4", "semi_implicit")
+FRICTION_MODELS = ("none", "model", "smooth", "stick_slip")
+VELOCITY_SOURCES = ("true", "difference")
+INITIAL_TORQUES = ("first_command", "zero")
+BACKENDS = ("builtin", "mujoco")
+
+
+def _finite(name: str, value: object, *, positive: bool = False,
+            nonnegative: bool = False) -> float:
+    try:
+        x = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError) as exc:
+        raise ScenarioError(f"{name}: expected a number, got {value!r}") from exc
+    if not math.isfinite(x):
+        raise ScenarioError(f"{name}: must be finite, got {value!r}")
+    if positive and x <= 0:
+        raise ScenarioError(f"{name}: must be > 0, got {value!r}")
+    if nonnegative and x < 0:
+        raise ScenarioError(f"{name}: must be >= 0, got {value!r}")
+    return x
+
+
+def _choice(name: str, value: object, options: tuple[str, ...]) -> None:
+    if value not in options:
+        raise ScenarioError(f"{name}: must be one of {', '.join(options)}; got {value!r}")
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """How a run is simulated: rates, integrator, latency, sensors, limits, divergence bounds.
+
+    Attributes:
+        duration_s: simulated time [s] (> 0), rounded to whole physics steps.
+        physics_rate_hz: plant integration rate [Hz] (step dt = 1 / rate).
+        control_rate_hz: controller rate [Hz]; ``physics_rate_hz / control_rate_hz`` must be an
+            integer (the controller ticks every that many physics steps, torques held between
+            ticks: zero-order hold).
+        integrator: ``"rk4"`` (classical Runge–Kutta, torques constant over the step) or
+            ``"semi_implicit"`` (symplectic Euler: q̇ first, then q with the new q̇). MuJoCo:
+            its own ``RK4`` or ``Euler`` (semi-implicit, implicit in joint damping).
+        delay_s: sensor-to-actuator latency [s]: the torques computed from the state measured
+            at t act from t + delay, rounded to whole physics steps.
+        jitter_s: scale σ [s] of a random extra latency per tick, |N(0, σ²)| (half-normal,
+            seeded), added to ``delay_s`` before rounding. A command that arrives after a newer
+            one is dropped (the actuators keep the newest command).
+        encoder_counts_per_motor_turn: quantise the measured q to the encoder resolution
+            2π / (counts · gear_ratio) for revolute joints (1 / (counts · gear_ratio) m for
+            prismatic ones, gear_ratio in motor turns per metre); the reading is
+            floor(q / resolution) · resolution, as a counter reads it. None: no quantisation.
+        position_noise_std: std of Gaussian noise added to the measured q [rad] (after
+            quantisation).
+        velocity_noise_std: std of Gaussian noise added to the measured q̇ [rad/s].
+        velocity_from: measured q̇ is the true q̇ (+ noise) (``"true"``) or the backward
+            difference of the measured q over one controller period (``"difference"``; the
+            first tick uses the true q̇).
+        saturate: clip applied torques at the model's effort limits (plant side).
+        joint_limits: builtin plant: a joint that crosses a position limit is put back on it and
+            its velocity, if outward, set to zero (an inelastic stop). MuJoCo: limited joints.
+        seed: seed of every random draw (noise, jitter): equal seeds give bit-for-bit equal runs.
+        max_position_error_m: the run is unstable once the end-frame position error exceeds it.
+        max_joint_velocity_factor: ... once |q̇_i| exceeds factor · velocity_limit_i (where the
+            limit is finite) or the absolute bound ``max_joint_velocity_abs``.
+        max_torque_factor: ... once a commanded |τ_i| exceeds factor · effort_limit_i (where
+            finite) or ``max_torque_abs``.
+        max_joint_velocity_abs: absolute joint velocity bound [rad/s or m/s].
+        max_torque_abs: absolute commanded torque bound [N·m or N].
+        initial_torque: what the actuators apply before the first command arrives (when there is
+            a delay): the first command itself (``"first_command"``: as if the loop had been
+            running at the start state before t = 0) or zero (``"zero"``).
+    """
+
+    duration_s: float
+    physics_rate_hz: float = 1000.0
+    control_rate_hz: float = 250.0
+    integrator: Literal["rk4", "semi_implicit"] = "rk4"
+    delay_s: float = 0.0
+    jitter_s: float = 0.0
+    encoder_counts_per_motor_turn: int | None = None
+    position_noise_std: float = 0.0
+    velocity_noise_std: float = 0.0
+    velocity_from: Literal["true", "difference"] = "true"
+    saturate: bool = True
+    joint_limits: bool = True
+    seed: int = 0
+    max_position_error_m: float = 0.5
+    max_joint_velocity_factor: float = 5.0
+    max_torque_factor: float = 20.0
+    max_joint_velocity_abs: float = 100.0
+    max_torque_abs: float = 1.0e6
+    initial_torque: Literal["first_command", "zero"] = "first_command"
+
+    def __post_init__(self) -> None:
+        _finite("duration_s", self.duration_s, positive=True)
+        _finite("physics_rate_hz", self.physics_rate_hz, positive=True)
+        _finite("control_rate_hz", self.control_rate_hz, positive=True)
+        ratio = self.physics_rate_hz / self.control_rate_hz
+        if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
+            raise ScenarioError(
+                f"control_rate_hz: physics_rate_hz / control_rate_hz must be a whole number of "
+                f"physics steps per controller tick; got {self.physics_rate_hz:g} / "
+                f"{self.control_rate_hz:g} = {ratio:g}")
+        _choice("integrator", self.integrator, INTEGRATORS)
+        _finite("delay_s", self.delay_s, nonnegative=True)
+        _finite("jitter_s", self.jitter_s, nonnegative=True)
+        c = self.encoder_counts_per_motor_turn
+        if c is not None and (isinstance(c, bool) or not isinstance(c, int) or c <= 0):
+            raise ScenarioError(
+                f"encoder_counts_per_motor_turn: must be a positive integer or None, got {c!r}")
+        _finite("position_noise_std", self.position_noise_std, nonnegative=True)
+        _finite("velocity_noise_std", self.velocity_noise_std, nonnegative=True)
+        _choice("velocity_from", self.velocity_from, VELOCITY_SOURCES)
+        for name in ("saturate", "joint_limits"):
+            if not isinstance(getattr(self, name), bool):
+                raise ScenarioError(f"{name}: must be true or false, got {getattr(self, name)!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ScenarioError(f"seed: must be a non-negative integer, got {self.seed!r}")
+        _finite("max_position_error_m", self.max_position_error_m, positive=True)
+        _finite("max_joint_velocity_factor", self.max_joint_velocity_factor, positive=True)
+        _finite("max_torque_factor", self.max_torque_factor, positive=True)
+        _finite("max_joint_velocity_abs", self.max_joint_velocity_abs, positive=True)
+        _finite("max_torque_abs", self.max_torque_abs, positive=True)
+        _choice("initial_torque", self.initial_torque, INITIAL_TORQUES)
+
+    # ------------------------------------------------------------------ derived
+    @property
+    def dt(self) -> float:
+        """Physics step [s]."""
+        return 1.0 / self.physics_rate_hz
+
+    @property
+    def steps_per_tick(self) -> int:
+        """Physics steps per controller tick."""
+        return int(round(self.physics_rate_hz / self.control_rate_hz))
+
+    @property
+    def n_steps(self) -> int:
+        """Number of physics steps of the whole run."""
+        return max(1, int(round(self.duration_s * self.physics_rate_hz)))
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "SimSettings":
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ScenarioError(f"simulation settings: unknown field(s) {unknown}; "
+                                f"valid: {sorted(known)}")
+        return cls(**data)
+
+
+@dataclass(frozen=True)
+class PlantSpec:
+    """What the plant has and the controller's model does not.
+
+    Attributes:
+        payload_kg: point mass at the end frame [kg] (>= 0).
+        payload_com_m: (3,) its position in the end frame [m].
+        payload_schedule: ((t_attach, t_release), ...) [s]: the payload is carried only inside
+            these intervals (switched at the nearest physics step; the joint velocities are kept
+            at a switch). None: attached the whole run.
+        friction: ``"none"``; ``"model"`` (the robot file's viscous + Coulomb friction, the
+            Coulomb term smoothed as f_c tanh(q̇ / v_s)); ``"smooth"`` (the same law, meant with
+            the ``viscous`` / ``coulomb`` overrides); ``"stick_slip"`` (Karnopp: inside the
+            band |q̇| < ``stick_velocity`` a joint sticks while the friction needed to hold it
+            stays within the static level, else kinetic Coulomb + viscous).
+        viscous: per-joint override of the viscous coefficient [N·m·s/rad].
+        coulomb: per-joint override of the Coulomb (kinetic) level [N·m].
+        static_friction: per-joint static (breakaway) level for ``stick_slip`` [N·m];
+            default the Coulomb level.
+        friction_smoothing_velocity: v_s of the tanh [rad/s]. The plant raises it per joint
+            where the slope f_c / v_s would make the explicit integrator unstable
+            (to f_c · dt / B_ii(q0), see :mod:`armdyn.sim.plant`).
+        stick_velocity: half-width of the Karnopp zero-velocity band [rad/s].
+        mass_scale: the plant's link masses and inertias are the model's times this factor
+            (a model error the controller does not know).
+        armature: include the model's armature (reflected rotor inertia) in the plant.
+    """
+
+    payload_kg: float = 0.0
+    payload_com_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    payload_schedule: tuple[tuple[float, float], ...] | None = None
+    friction: Literal["none", "model", "smooth", "stick_slip"] = "model"
+    viscous: tuple[float, ...] | None = None
+    coulomb: tuple[float, ...] | None = None
+    static_friction: tuple[float, ...] | None = None
+    friction_smoothing_velocity: float = 1.0e-3
+    stick_velocity: float = 1.0e-3
+    mass_scale: float = 1.0
+    armature: bool = True
+
+    def __post_init__(self) -> None:
+        _finite("payload_kg", self.payload_kg, nonnegative=True)
+        com = tuple(self.payload_com_m)
+        if len(com) != 3:
+            raise ScenarioError(f"payload_com_m: expected 3 numbers, got {self.payload_com_m!r}")
+        for i, c in enumerate(com):
+            _finite(f"payload_com_m[{i}]", c)
+        object.__setattr__(self, "payload_com_m", tuple(float(c) for c in com))
+        if self.payload_schedule is not None:
+            sched = []
+            for k, iv in enumerate(self.payload_schedule):
+                if len(iv) != 2:
+                    raise ScenarioError(f"payload_schedule[{k}]: expected (t_attach, t_release), "
+                                        f"got {iv!r}")
+                a = _finite(f"payload_schedule[{k}][0]", iv[0], nonnegative=True)
+                b = _finite(f"payload_schedule[{k}][1]", iv[1], nonnegative=True)
+                if b < a:
+                    raise ScenarioError(f"payload_schedule[{k}]: release {b} before attach {a}")
+                sched.append((a, b))
+            object.__setattr__(self, "payload_schedule", tuple(sched))
+        _choice("friction", self.friction, FRICTION_MODELS)
+        for name in ("viscous", "coulomb", "static_friction"):
+            v = getattr(self, name)
+            if v is None:
+                continue
+            vals = tuple(_finite(f"{name}[{i}]", x, nonnegative=True) for i, x in enumerate(v))
+            object.__setattr__(self, name, vals)
+        _finite("friction_smoothing_velocity", self.friction_smoothing_velocity, positive=True)
+        _finite("stick_velocity", self.stick_velocity, positive=True)
+        _finite("mass_scale", self.mass_scale, positive=True)
+        if not isinstance(self.armature, bool):
+            raise ScenarioError(f"armature: must be true or false, got {self.armature!r}")
+
+    def payload_attached(self, t: float) -> bool:
+        """True if the payload is carried at time t [s]."""
+        if self.payload_kg <= 0:
+            return False
+        if self.payload_schedule is None:
+            return True
+        return any(a <= t < b for a, b in self.payload_schedule)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "PlantSpec":
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ScenarioError(f"plant: unknown field(s) {unknown}; valid: {sorted(known)}")
+        d = dict(data)
+        for k in ("payload_com_m", "viscous", "coulomb", "static_friction"):
+            if d.get(k) is not None:
+                d[k] = tuple(d[k])
+        if d.get("payload_schedule") is not None:
+            d["payload_schedule"] = tuple(tuple(iv) for iv in d["payload_schedule"])
+        return cls(**d)
