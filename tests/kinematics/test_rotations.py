@@ -364,3 +364,62 @@ def test_slerp_of_nearby_quaternions_is_accurate() -> None:
         R1 = R0 @ rot.rotation_about_axis([0.3, -1.0, 0.2], a)
         q = rot.slerp(rot.rotation_to_quaternion(R0), rot.rotation_to_quaternion(R1), 0.25)
         assert rot.geodesic_angle(R0, rot.quaternion_to_rotation(q)) == pytest.approx(0.25 * a, rel=1e-4, abs=1e-15)
+
+
+def _singular_rotations(seq: str) -> list[np.ndarray]:
+    """Exactly singular rotations of ``seq`` (first and third axes aligned), built from the
+    elementary rotations so that the gimbal entries are exact zeros or rounding-level."""
+    out = []
+    for a, c in ((0.3, -1.1), (2.9, 0.4), (-math.pi, 0.0), (0.0, 0.0)):
+        if seq == "ZYZ":
+            out += [rot.rot_z(a) @ rot.rot_z(c), rot.rot_z(a) @ rot.rot_y(math.pi) @ rot.rot_z(c)]
+        else:
+            first = rot.rot_x if seq == "XYZ" else rot.rot_z
+            last = rot.rot_z if seq == "XYZ" else rot.rot_x
+            for b in (math.pi / 2, -math.pi / 2):
+                out.append(first(a) @ rot.rot_y(b) @ last(c))
+    return out
+
+
+@pytest.mark.parametrize("seq", SEQUENCES)
+def test_rotation_to_euler_many_equals_the_loop(seq: str) -> None:
+    Rs = np.concatenate([ScipyRotation.random(200, random_state=7).as_matrix(),
+                         np.asarray(_singular_rotations(seq)), np.eye(3)[None]])
+    batch = rot.rotation_to_euler_many(Rs, seq)
+    loop = np.array([rot.rotation_to_euler(R, seq) for R in Rs])
+    assert batch.shape == (Rs.shape[0], 3)
+    np.testing.assert_allclose(batch, loop, rtol=0.0, atol=1e-12)
+    back = rot.euler_to_rotation_many(batch, seq)
+    np.testing.assert_allclose(back, Rs, rtol=0.0, atol=1e-12)
+    assert rot.rotation_to_euler_many(np.empty((0, 3, 3)), seq).shape == (0, 3)
+
+
+@pytest.mark.parametrize("seq", SEQUENCES)
+def test_batched_euler_helpers_equal_the_scalar_ones(seq: str) -> None:
+    rng = np.random.default_rng(3)
+    phi = rng.uniform(-math.pi, math.pi, (50, 3))
+    phid = rng.normal(size=(50, 3))
+    np.testing.assert_allclose(rot.euler_to_rotation_many(phi, seq),
+                               [rot.euler_to_rotation(p, seq) for p in phi], rtol=0.0, atol=1e-14)
+    np.testing.assert_allclose(rot.euler_rate_matrix_many(phi, seq),
+                               [rot.euler_rate_matrix(p, seq) for p in phi], rtol=0.0, atol=1e-14)
+    np.testing.assert_allclose(rot.euler_rate_matrix_dot_many(phi, phid, seq),
+                               [rot.euler_rate_matrix_dot(p, d, seq) for p, d in zip(phi, phid)],
+                               rtol=0.0, atol=1e-14)
+
+
+def test_rotation_exp_many_equals_the_loop() -> None:
+    rng = np.random.default_rng(5)
+    w = np.concatenate([rng.normal(size=(40, 3)), 1e-8 * rng.normal(size=(5, 3)), np.zeros((1, 3)),
+                        (math.pi - 1e-9) * np.array([[0.0, 0.6, 0.8]])])
+    np.testing.assert_allclose(rot.rotation_exp_many(w), [rot.rotation_exp(x) for x in w],
+                               rtol=0.0, atol=1e-14)
+
+
+def test_rotation_to_euler_many_checks_its_input() -> None:
+    with pytest.raises(ValueError, match="R"):
+        rot.rotation_to_euler_many(np.eye(3), "ZYZ")
+    with pytest.raises(ValueError, match="NaN"):
+        rot.rotation_to_euler_many(np.full((2, 3, 3), np.nan), "ZYZ")
+    with pytest.raises(ValueError, match="upper case"):
+        rot.rotation_to_euler_many(np.eye(3)[None], "zyz")

@@ -79,14 +79,12 @@ def position_errors(p_ref: ArrayLike, p: ArrayLike) -> FloatArray:
 
 def euler_angles(R: ArrayLike, seq: str = "ZYZ") -> FloatArray:
     """(N, 3) Euler angles [rad] of ``seq`` for (N, 3, 3) rotations (standard branch, see
-    :func:`armdyn.kinematics.rotations.rotation_to_euler`)."""
+    :func:`armdyn.kinematics.rotations.rotation_to_euler`; computed for all rows at once by
+    :func:`~armdyn.kinematics.rotations.rotation_to_euler_many`)."""
     Ra = np.asarray(R, dtype=np.float64)
     if Ra.ndim != 3 or Ra.shape[1:] != (3, 3):
         raise ValueError(f"R: expected shape (N, 3, 3), got {Ra.shape}")
-    out = np.empty((Ra.shape[0], 3))
-    for k in range(Ra.shape[0]):
-        out[k] = rot.rotation_to_euler(Ra[k], seq)
-    return out
+    return rot.rotation_to_euler_many(Ra, seq)
 
 
 def euler_angle_errors(R_ref: ArrayLike, R: ArrayLike, seq: str = "ZYZ") -> FloatArray:

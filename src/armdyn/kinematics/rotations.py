@@ -51,12 +51,17 @@ __all__ = [
     "rotation_about_axis",
     "euler_to_rotation",
     "rotation_to_euler",
+    "rotation_to_euler_many",
+    "euler_to_rotation_many",
     "euler_rate_matrix",
     "euler_rate_matrix_dot",
+    "euler_rate_matrix_many",
+    "euler_rate_matrix_dot_many",
     "rotation_to_axis_angle",
     "axis_angle_to_rotation",
     "rotation_log",
     "rotation_exp",
+    "rotation_exp_many",
     "rotation_to_quaternion",
     "quaternion_to_rotation",
     "quaternion_multiply",
@@ -261,6 +266,125 @@ def euler_rate_matrix_dot(phi: ArrayLike, phid: ArrayLike, seq: str = "ZYZ") -> 
     return Td
 
 
+def _batch(value: ArrayLike, tail: tuple[int, ...], name: str) -> FloatArray:
+    """``value`` as a finite float64 array of shape (N, *tail), else ValueError naming ``name``."""
+    try:
+        arr = np.ascontiguousarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name}: expected an array of shape (N, {', '.join(map(str, tail))})") from exc
+    if arr.ndim != 1 + len(tail) or arr.shape[1:] != tail:
+        shape = ", ".join(map(str, tail))
+        raise ValueError(f"{name}: expected shape (N, {shape}), got {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{name}: contains NaN or infinite values")
+    return arr
+
+
+def _elementary_many(axis: str, angle: FloatArray) -> FloatArray:
+    """(N, 3, 3) elementary rotations about ``axis`` ("X", "Y" or "Z") by ``angle`` (N,) [rad]."""
+    c, s = np.cos(angle), np.sin(angle)
+    out = np.zeros((angle.shape[0], 3, 3))
+    i, j = {"X": (1, 2), "Y": (2, 0), "Z": (0, 1)}[axis]
+    k = 3 - i - j
+    out[:, k, k] = 1.0
+    out[:, i, i] = c
+    out[:, j, j] = c
+    out[:, i, j] = -s
+    out[:, j, i] = s
+    return out
+
+
+def euler_to_rotation_many(phi: ArrayLike, seq: str = "ZYZ") -> FloatArray:
+    """(N, 3, 3) rotations for N sets of intrinsic Euler angles ``phi`` (N, 3) [rad].
+
+    Row k equals :func:`euler_to_rotation` of ``phi[k]``.
+    """
+    s = check_euler_sequence(seq)
+    a = _batch(phi, (3,), "phi")
+    return _elementary_many(s[0], a[:, 0]) @ _elementary_many(s[1], a[:, 1]) @ _elementary_many(s[2], a[:, 2])
+
+
+def rotation_to_euler_many(R: ArrayLike, seq: str = "ZYZ") -> FloatArray:
+    """(N, 3) intrinsic Euler angles (φ, θ, ψ) [rad] of N rotations ``R`` (N, 3, 3).
+
+    Row k equals :func:`rotation_to_euler` of ``R[k]``: the same standard branch and the same
+    singularity convention (ψ = 0 where the gimbal quantity is ≤ 1e-10), in array arithmetic.
+    """
+    s = check_euler_sequence(seq)
+    M = _batch(R, (3, 3), "R")
+    if s == "ZYZ":
+        gimbal = np.hypot(M[:, 0, 2], M[:, 1, 2])
+        theta = np.arctan2(gimbal, M[:, 2, 2])
+        phi_regular = np.arctan2(M[:, 1, 2], M[:, 0, 2])
+        psi_regular = np.arctan2(M[:, 2, 1], -M[:, 2, 0])
+        phi_singular = np.arctan2(-M[:, 0, 1], M[:, 1, 1])
+    elif s == "XYZ":
+        gimbal = np.hypot(M[:, 0, 0], M[:, 0, 1])
+        theta = np.arctan2(M[:, 0, 2], gimbal)
+        phi_regular = np.arctan2(-M[:, 1, 2], M[:, 2, 2])
+        psi_regular = np.arctan2(-M[:, 0, 1], M[:, 0, 0])
+        phi_singular = np.arctan2(M[:, 2, 1], M[:, 1, 1])
+    else:  # ZYX
+        gimbal = np.hypot(M[:, 0, 0], M[:, 1, 0])
+        theta = np.arctan2(-M[:, 2, 0], gimbal)
+        phi_regular = np.arctan2(M[:, 1, 0], M[:, 0, 0])
+        psi_regular = np.arctan2(M[:, 2, 1], M[:, 2, 2])
+        phi_singular = np.arctan2(-M[:, 0, 1], M[:, 1, 1])
+    regular = gimbal > _EULER_SINGULAR_EPS
+    out = np.empty((M.shape[0], 3))
+    out[:, 0] = np.where(regular, phi_regular, phi_singular)
+    out[:, 1] = theta
+    out[:, 2] = np.where(regular, psi_regular, 0.0)
+    return out
+
+
+def euler_rate_matrix_many(phi: ArrayLike, seq: str = "ZYZ") -> FloatArray:
+    """(N, 3, 3) T(φ_k) for Euler angles ``phi`` (N, 3) [rad]; row k equals
+    :func:`euler_rate_matrix` of ``phi[k]``."""
+    s = check_euler_sequence(seq)
+    a = _batch(phi, (3,), "phi")
+    f, t = a[:, 0], a[:, 1]
+    cf, sf, ct, st = np.cos(f), np.sin(f), np.cos(t), np.sin(t)
+    T = np.zeros((a.shape[0], 3, 3))
+    if s == "ZYZ":
+        T[:, 0, 1], T[:, 0, 2] = -sf, cf * st
+        T[:, 1, 1], T[:, 1, 2] = cf, sf * st
+        T[:, 2, 0], T[:, 2, 2] = 1.0, ct
+    elif s == "XYZ":
+        T[:, 0, 0], T[:, 0, 2] = 1.0, st
+        T[:, 1, 1], T[:, 1, 2] = cf, -sf * ct
+        T[:, 2, 1], T[:, 2, 2] = sf, cf * ct
+    else:  # ZYX
+        T[:, 0, 1], T[:, 0, 2] = -sf, cf * ct
+        T[:, 1, 1], T[:, 1, 2] = cf, sf * ct
+        T[:, 2, 0], T[:, 2, 2] = 1.0, -st
+    return T
+
+
+def _cross_many(a: FloatArray, b: FloatArray) -> FloatArray:
+    """(N, 3) row-wise a × b, with the same arithmetic as :func:`_cross`."""
+    return np.stack(
+        [a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+         a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
+
+
+def euler_rate_matrix_dot_many(phi: ArrayLike, phid: ArrayLike, seq: str = "ZYZ") -> FloatArray:
+    """(N, 3, 3) Ṫ(φ_k, φ̇_k) [1/s] for ``phi`` (N, 3) [rad] and ``phid`` (N, 3) [rad/s]; row k
+    equals :func:`euler_rate_matrix_dot` of ``phi[k]``, ``phid[k]``."""
+    T = euler_rate_matrix_many(phi, seq)
+    rates = _batch(phid, (3,), "phid")
+    if rates.shape[0] != T.shape[0]:
+        raise ValueError(
+            f"phi, phid: expected the same number of rows, got {T.shape[0]} and {rates.shape[0]}"
+        )
+    fd, td = rates[:, 0:1], rates[:, 1:2]
+    c1, c2, c3 = T[:, :, 0], T[:, :, 1], T[:, :, 2]
+    Td = np.zeros_like(T)
+    Td[:, :, 1] = fd * _cross_many(c1, c2)
+    Td[:, :, 2] = _cross_many(fd * c1 + td * c2, c3)
+    return Td
+
+
 # ---------------------------------------------------------------------------------------------
 # Unit quaternions (w, x, y, z)
 # ---------------------------------------------------------------------------------------------
@@ -417,6 +541,25 @@ def rotation_exp(w: ArrayLike) -> FloatArray:
         a = math.sin(theta) / theta
         b = (1.0 - math.cos(theta)) / (theta * theta)
     return np.eye(3) + a * S + b * (S @ S)
+
+
+def rotation_exp_many(w: ArrayLike) -> FloatArray:
+    """(N, 3, 3) rotations exp(S(w_k)) of N rotation vectors ``w`` (N, 3) [rad] (Rodrigues).
+
+    Row k equals :func:`rotation_exp` of ``w[k]`` (same small-angle series below 1e-6 rad).
+    """
+    v = _batch(w, (3,), "w")
+    theta = np.sqrt(np.einsum("ij,ij->i", v, v))
+    S = np.zeros((v.shape[0], 3, 3))
+    S[:, 0, 1], S[:, 0, 2] = -v[:, 2], v[:, 1]
+    S[:, 1, 0], S[:, 1, 2] = v[:, 2], -v[:, 0]
+    S[:, 2, 0], S[:, 2, 1] = -v[:, 1], v[:, 0]
+    small = theta < _SMALL_ANGLE
+    th2 = theta * theta
+    safe = np.where(small, 1.0, theta)
+    a = np.where(small, 1.0 - th2 / 6.0, np.sin(safe) / safe)
+    b = np.where(small, 0.5 - th2 / 24.0, (1.0 - np.cos(safe)) / (safe * safe))
+    return np.eye(3) + a[:, None, None] * S + b[:, None, None] * (S @ S)
 
 
 # ---------------------------------------------------------------------------------------------

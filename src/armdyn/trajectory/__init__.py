@@ -4,6 +4,9 @@ sequences, and sampling helpers.
 Every trajectory has a ``duration`` [s] and ``sample(t)`` returning a
 :class:`~armdyn.trajectory.base.TaskSample` or :class:`~armdyn.trajectory.base.JointSample`
 with analytic first and second derivatives; times outside [0, duration] are clamped.
+Each also has a vectorised ``sample_many(times)`` returning
+:class:`~armdyn.trajectory.sampling.TaskSamples` / :class:`~armdyn.trajectory.sampling.JointSamples`
+(equal to ``sample`` row by row), built on the timing laws' ``evaluate_many``.
 """
 
 from armdyn.trajectory.base import JointSample, JointTrajectory, TaskSample, TaskTrajectory

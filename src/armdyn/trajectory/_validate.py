@@ -46,3 +46,16 @@ def rotation(value: ArrayLike, name: str, tol: float = 1e-6) -> FloatArray:
 def time(t: object) -> float:
     """A finite sampling time [s]."""
     return scalar(t, "t")
+
+
+def times(value: ArrayLike) -> FloatArray:
+    """(N,) finite float64 sampling times [s] (N ≥ 1), else TrajectoryError."""
+    try:
+        t = np.atleast_1d(np.asarray(value, dtype=np.float64))
+    except (TypeError, ValueError) as exc:
+        raise TrajectoryError(f"times: expected numbers, got {value!r}") from exc
+    if t.ndim != 1 or t.size == 0:
+        raise TrajectoryError(f"times: expected a non-empty 1-D array, got shape {t.shape}")
+    if not np.isfinite(t).all():
+        raise TrajectoryError(f"times: contains NaN or infinite values: {t}")
+    return t

@@ -11,6 +11,7 @@ from numpy.typing import ArrayLike
 from armdyn.errors import TrajectoryError
 from armdyn.trajectory import _validate
 from armdyn.trajectory.base import FloatArray, TaskSample
+from armdyn.trajectory.sampling import TaskSamples
 from armdyn.trajectory.timing import LawLike, TimingLaw, resolve_law, timing_law
 
 __all__ = ["Circle", "plane_basis"]
@@ -178,12 +179,9 @@ class Circle:
         taus = np.linspace(0.0, 1.0, 20001)
         extra = [x for b in self._law.breakpoints for x in (np.nextafter(b, 0.0), np.nextafter(b, 1.0))]
         tf = self._law.duration
-        best = 0.0
-        for tau in np.concatenate([taus, np.asarray(extra, dtype=np.float64)]):
-            _, dr, ddr = self._law.shape(float(tau))
-            sd, sdd = self._length * dr / tf, self._length * ddr / (tf * tf)
-            best = max(best, math.hypot(sdd, sd * sd / self._rho))
-        return best
+        _, dr, ddr = self._law.shape_many(np.concatenate([taus, np.asarray(extra, dtype=np.float64)]))
+        sd, sdd = self._length * dr / tf, self._length * ddr / (tf * tf)
+        return float(np.max(np.hypot(sdd, sd * sd / self._rho)))
 
     def point(self, angle: float) -> FloatArray:
         """(3,) point of the circle at polar angle ``angle`` [rad] from u towards v."""
@@ -220,4 +218,29 @@ class Circle:
             angular_velocity=z,
             linear_acceleration=sdd * e_t - (sd * sd / rho) * e_r,
             angular_acceleration=z.copy(),
+        )
+
+    def sample_many(self, times: ArrayLike) -> TaskSamples:
+        """The reference at ``times`` (N,) [s] (clamped to [0, duration]), in array arithmetic.
+
+        Row k equals :meth:`sample` at ``times[k]``: positions (N, 3) [m], rotations (N, 3, 3),
+        linear velocities (N, 3) [m/s] and accelerations (N, 3) [m/s²]; ω = ω̇ = 0.
+        """
+        t = _validate.times(times)
+        r, rd, rdd = self._law.evaluate_many(t)
+        L, rho = self._length, self._rho
+        s, sd, sdd = L * r, L * rd, L * rdd
+        alpha = self._theta0 + self._sigma * s / rho
+        ca, sa = np.cos(alpha)[:, None], np.sin(alpha)[:, None]
+        e_r = ca * self._u + sa * self._v
+        e_t = self._sigma * (-sa * self._u + ca * self._v)
+        n = t.size
+        return TaskSamples(
+            t=t,
+            position=self._c + rho * e_r,
+            rotation=np.tile(self._R, (n, 1, 1)),
+            linear_velocity=sd[:, None] * e_t,
+            angular_velocity=np.zeros((n, 3)),
+            linear_acceleration=sdd[:, None] * e_t - ((sd * sd / rho)[:, None]) * e_r,
+            angular_acceleration=np.zeros((n, 3)),
         )

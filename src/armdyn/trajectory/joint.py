@@ -8,6 +8,7 @@ from numpy.typing import ArrayLike
 from armdyn.errors import TrajectoryError
 from armdyn.trajectory import _validate
 from armdyn.trajectory.base import FloatArray, JointSample
+from armdyn.trajectory.sampling import JointSamples
 from armdyn.trajectory.timing import LawLike, TimingLaw, fastest_timing_law, resolve_law
 
 __all__ = ["JointSegment", "synchronized"]
@@ -79,6 +80,18 @@ class JointSegment:
         r, rd, rdd = self._law.evaluate(t)
         return JointSample(
             t=float(t), q=self._q_start + r * self._delta, qd=rd * self._delta, qdd=rdd * self._delta
+        )
+
+    def sample_many(self, times: ArrayLike) -> JointSamples:
+        """Joint reference at ``times`` (N,) [s] (clamped to [0, duration]): q, q̇, q̈ (N, n).
+
+        Row k equals :meth:`sample` at ``times[k]``.
+        """
+        t = _validate.times(times)
+        r, rd, rdd = self._law.evaluate_many(t)
+        D = self._delta
+        return JointSamples(
+            t=t, q=self._q_start + r[:, None] * D, qd=rd[:, None] * D, qdd=rdd[:, None] * D
         )
 
 

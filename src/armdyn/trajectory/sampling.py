@@ -7,7 +7,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from armdyn.errors import TrajectoryError
 from armdyn.trajectory import _validate
 from armdyn.trajectory.base import FloatArray, JointTrajectory, TaskTrajectory
 
@@ -74,19 +73,16 @@ def time_grid(duration: float, dt: float, *, start: float = 0.0) -> FloatArray:
     return t
 
 
-def _times(times: ArrayLike) -> FloatArray:
-    try:
-        t = np.atleast_1d(np.asarray(times, dtype=np.float64))
-    except (TypeError, ValueError) as exc:
-        raise TrajectoryError(f"times: expected numbers, got {times!r}") from exc
-    if t.ndim != 1 or t.size == 0:
-        raise TrajectoryError(f"times: expected a non-empty 1-D array, got shape {t.shape}")
-    return _validate.vector(t, t.size, "times")
-
-
 def sample_task(trajectory: TaskTrajectory, times: ArrayLike) -> TaskSamples:
-    """Sample a task-space ``trajectory`` at ``times`` (N,) [s] into arrays."""
-    t = _times(times)
+    """Sample a task-space ``trajectory`` at ``times`` (N,) [s] into arrays.
+
+    Uses the trajectory's vectorised ``sample_many(times) -> TaskSamples`` when it has one,
+    otherwise calls ``sample(t)`` once per time.
+    """
+    t = _validate.times(times)
+    many = getattr(trajectory, "sample_many", None)
+    if callable(many):
+        return many(t)  # type: ignore[no-any-return]
     n = t.size
     out = {k: np.empty((n, 3)) for k in ("p", "v", "w", "a", "wd")}
     R = np.empty((n, 3, 3))
@@ -105,8 +101,15 @@ def sample_task(trajectory: TaskTrajectory, times: ArrayLike) -> TaskSamples:
 
 
 def sample_joint(trajectory: JointTrajectory, times: ArrayLike) -> JointSamples:
-    """Sample a joint-space ``trajectory`` at ``times`` (N,) [s] into arrays."""
-    t = _times(times)
+    """Sample a joint-space ``trajectory`` at ``times`` (N,) [s] into arrays.
+
+    Uses the trajectory's vectorised ``sample_many(times) -> JointSamples`` when it has one,
+    otherwise calls ``sample(t)`` once per time.
+    """
+    t = _validate.times(times)
+    many = getattr(trajectory, "sample_many", None)
+    if callable(many):
+        return many(t)  # type: ignore[no-any-return]
     first = trajectory.sample(float(t[0]))
     n = first.q.shape[0]
     q, qd, qdd = (np.empty((t.size, n)) for _ in range(3))

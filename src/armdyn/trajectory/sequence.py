@@ -14,6 +14,7 @@ from armdyn.errors import TrajectoryError
 from armdyn.kinematics import rotations as rot
 from armdyn.trajectory import _validate
 from armdyn.trajectory.base import TaskSample, TaskTrajectory
+from armdyn.trajectory.sampling import TaskSamples, sample_task
 from armdyn.trajectory.task import Hold, LineSegment, OrientationInterpolation
 from armdyn.trajectory.timing import LawLike
 
@@ -182,6 +183,37 @@ class TaskSequence:
             t=float(t), position=s.position, rotation=s.rotation, linear_velocity=s.linear_velocity,
             angular_velocity=s.angular_velocity, linear_acceleration=s.linear_acceleration,
             angular_acceleration=s.angular_acceleration,
+        )
+
+
+    def sample_many(self, times: ArrayLike) -> TaskSamples:
+        """The reference at ``times`` (N,) [s], in array arithmetic; row k equals :meth:`sample`.
+
+        The times are grouped by phase (the later phase at a boundary, clamped to the first and
+        last phase like :meth:`phase_at`) and each phase is sampled at its local times
+        t − start in one call (its ``sample_many`` if it has one, else sample by sample).
+        Positions (N, 3) [m], rotations (N, 3, 3), velocities (N, 3) [m/s, rad/s],
+        accelerations (N, 3) [m/s², rad/s²].
+        """
+        t = _validate.times(times)
+        n = t.size
+        which = np.searchsorted(np.asarray(self._starts), t, side="right") - 1
+        np.clip(which, 0, len(self._phases) - 1, out=which)
+        p, v, w, a, wd = (np.empty((n, 3)) for _ in range(5))
+        R = np.empty((n, 3, 3))
+        for k in np.unique(which):
+            phase = self._phases[int(k)]
+            idx = np.flatnonzero(which == k)
+            part = sample_task(phase.trajectory, t[idx] - phase.start)
+            p[idx] = part.position
+            R[idx] = part.rotation
+            v[idx] = part.linear_velocity
+            w[idx] = part.angular_velocity
+            a[idx] = part.linear_acceleration
+            wd[idx] = part.angular_acceleration
+        return TaskSamples(
+            t=t, position=p, rotation=R, linear_velocity=v, angular_velocity=w,
+            linear_acceleration=a, angular_acceleration=wd,
         )
 
 

@@ -16,6 +16,7 @@ from armdyn.errors import TrajectoryError
 from armdyn.kinematics import rotations as rot
 from armdyn.trajectory import _validate
 from armdyn.trajectory.base import FloatArray, TaskSample
+from armdyn.trajectory.sampling import TaskSamples
 from armdyn.trajectory.timing import LawLike, TimingLaw, fastest_timing_law, resolve_law
 
 OrientationInterpolation = Literal["slerp", "euler"]
@@ -253,6 +254,38 @@ class LineSegment:
             angular_acceleration=omegad,
         )
 
+    def sample_many(self, times: ArrayLike) -> TaskSamples:
+        """The reference at ``times`` (N,) [s] (clamped to [0, duration]), in array arithmetic.
+
+        Row k equals :meth:`sample` at ``times[k]``: positions (N, 3) [m], rotations (N, 3, 3),
+        velocities (N, 3) [m/s, rad/s], accelerations (N, 3) [m/s², rad/s²].
+        """
+        t = _validate.times(times)
+        r, rd, rdd = self._law.evaluate_many(t)
+        r_, rd_, rdd_ = r[:, None], rd[:, None], rdd[:, None]
+        if self._mode == "slerp":
+            R = rot.rotation_exp_many(r_ * self._w) @ self._R0
+            omega = rd_ * self._w
+            omegad = rdd_ * self._w
+        else:
+            phi = self._phi0 + r_ * self._dphi
+            phid = rd_ * self._dphi
+            phidd = rdd_ * self._dphi
+            R = rot.euler_to_rotation_many(phi, self._seq)
+            T = rot.euler_rate_matrix_many(phi, self._seq)
+            Td = rot.euler_rate_matrix_dot_many(phi, phid, self._seq)
+            omega = np.einsum("nij,nj->ni", T, phid)
+            omegad = np.einsum("nij,nj->ni", T, phidd) + np.einsum("nij,nj->ni", Td, phid)
+        return TaskSamples(
+            t=t,
+            position=self._p0 + r_ * self._dp,
+            rotation=R,
+            linear_velocity=rd_ * self._dp,
+            angular_velocity=omega,
+            linear_acceleration=rdd_ * self._dp,
+            angular_acceleration=omegad,
+        )
+
 
 class Hold:
     """Rest at a fixed pose for ``duration`` [s] (zero velocities and accelerations).
@@ -287,6 +320,17 @@ class Hold:
         return TaskSample(
             t=float(t), position=self._p.copy(), rotation=self._R.copy(), linear_velocity=z,
             angular_velocity=z.copy(), linear_acceleration=z.copy(), angular_acceleration=z.copy(),
+        )
+
+    def sample_many(self, times: ArrayLike) -> TaskSamples:
+        """The held pose at every one of ``times`` (N,) [s]: positions (N, 3) [m], rotations
+        (N, 3, 3), zero (N, 3) velocities and accelerations."""
+        t = _validate.times(times)
+        n = t.size
+        return TaskSamples(
+            t=t, position=np.tile(self._p, (n, 1)), rotation=np.tile(self._R, (n, 1, 1)),
+            linear_velocity=np.zeros((n, 3)), angular_velocity=np.zeros((n, 3)),
+            linear_acceleration=np.zeros((n, 3)), angular_acceleration=np.zeros((n, 3)),
         )
 
 

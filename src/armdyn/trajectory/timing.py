@@ -32,6 +32,7 @@ from numpy.typing import ArrayLike
 
 from armdyn.errors import TrajectoryError
 from armdyn.trajectory import _validate
+from armdyn.trajectory._validate import FloatArray
 
 LawName = Literal["linear", "cubic", "quintic", "trapezoidal"]
 
@@ -72,6 +73,15 @@ class TimingLaw(ABC):
     def shape(self, tau: float) -> tuple[float, float, float]:
         """(r, dr/dτ, d²r/dτ²) at normalised time ``tau`` ∈ [0, 1]."""
 
+    def shape_many(self, tau: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(r, dr/dτ, d²r/dτ²), each (N,), at normalised times ``tau`` (N,) ∈ [0, 1].
+
+        The same numbers as :meth:`shape` sample by sample. This default loops over ``tau``;
+        the bundled laws override it with array arithmetic.
+        """
+        out = np.array([self.shape(float(x)) for x in tau], dtype=np.float64).reshape(-1, 3)
+        return out[:, 0].copy(), out[:, 1].copy(), out[:, 2].copy()
+
     @property
     @abstractmethod
     def velocity_factor(self) -> float:
@@ -103,6 +113,28 @@ class TimingLaw(ABC):
             return 1.0, 0.0, 0.0
         r, dr, ddr = self.shape(t / tf)
         return r, dr / tf, ddr / (tf * tf)
+
+    def evaluate_many(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(r, ṙ [1/s], r̈ [1/s²]), each (N,), at times ``t`` (N,) [s].
+
+        Equal to :meth:`evaluate` sample by sample: (0, 0, 0) before 0, (1, 0, 0) after t_f,
+        and the law's shape on [0, t_f] (both ends included).
+
+        Raises:
+            TrajectoryError: ``t`` not a 1-D array of finite numbers.
+        """
+        ta = _validate.times(t)
+        tf = self._duration
+        before, after = ta < 0.0, ta > tf
+        r, dr, ddr = self.shape_many(np.clip(ta, 0.0, tf) / tf)
+        rd = dr / tf
+        rdd = ddr / (tf * tf)
+        outside = before | after
+        if outside.any():
+            r = np.where(before, 0.0, np.where(after, 1.0, r))
+            rd = np.where(outside, 0.0, rd)
+            rdd = np.where(outside, 0.0, rdd)
+        return r, rd, rdd
 
     @property
     def peak_velocity(self) -> float:
@@ -164,6 +196,10 @@ class Linear(TimingLaw):
     def shape(self, tau: float) -> tuple[float, float, float]:
         return tau, 1.0, 0.0
 
+    def shape_many(self, tau: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        t = np.asarray(tau, dtype=np.float64)
+        return t.copy(), np.ones_like(t), np.zeros_like(t)
+
     @property
     def velocity_factor(self) -> float:
         return 1.0
@@ -188,6 +224,10 @@ class Cubic(TimingLaw):
 
     def shape(self, tau: float) -> tuple[float, float, float]:
         return tau * tau * (3.0 - 2.0 * tau), 6.0 * tau * (1.0 - tau), 6.0 - 12.0 * tau
+
+    def shape_many(self, tau: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        t = np.asarray(tau, dtype=np.float64)
+        return t * t * (3.0 - 2.0 * t), 6.0 * t * (1.0 - t), 6.0 - 12.0 * t
 
     @property
     def velocity_factor(self) -> float:
@@ -214,6 +254,15 @@ class Quintic(TimingLaw):
         r = t2 * tau * (10.0 + tau * (-15.0 + 6.0 * tau))
         dr = 30.0 * t2 * (1.0 - tau) ** 2
         ddr = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau)
+        return r, dr, ddr
+
+    def shape_many(self, tau: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        t = np.asarray(tau, dtype=np.float64)
+        t2 = t * t
+        u = 1.0 - t
+        r = t2 * t * (10.0 + t * (-15.0 + 6.0 * t))
+        dr = 30.0 * t2 * (u * u)
+        ddr = 60.0 * t * u * (1.0 - 2.0 * t)
         return r, dr, ddr
 
     @property
@@ -262,6 +311,18 @@ class Trapezoidal(TimingLaw):
             return (tau - 0.5 * b) / (1.0 - b), 1.0 / (1.0 - b), 0.0
         u = 1.0 - tau
         return 1.0 - 0.5 * acc * u * u, acc * u, -acc
+
+    def shape_many(self, tau: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        t = np.asarray(tau, dtype=np.float64)
+        b, acc = self._blend, self._acc
+        accel = t < b
+        cruise = ~accel & (t <= 1.0 - b)
+        u = 1.0 - t
+        r = np.where(accel, 0.5 * acc * t * t,
+                     np.where(cruise, (t - 0.5 * b) / (1.0 - b), 1.0 - 0.5 * acc * u * u))
+        dr = np.where(accel, acc * t, np.where(cruise, 1.0 / (1.0 - b), acc * u))
+        ddr = np.where(accel, acc, np.where(cruise, 0.0, -acc))
+        return r, dr, ddr
 
     @property
     def velocity_factor(self) -> float:
