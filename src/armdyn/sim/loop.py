@@ -155,13 +155,21 @@ def simulate(robot: Robot, controller: Controller,
     ticks = K
     progress_every = max(1, K // 50)
     tick_refs: list[TaskSample | JointSample] = []
+    # the reference does not depend on the state: sample every tick time in one call if it can
+    many = getattr(reference, "sample_many", None)
+    tick_batch = many(np.arange(K) * (m * dt)) if callable(many) else None
 
     for k in range(K):
         i0 = k * m
         i1 = min(i0 + m, N)
         t = i0 * dt
         qm, qdm = sensors.measure(be.q, be.qd)
-        ref = first if k == 0 else reference.sample(t)
+        if k == 0:
+            ref = first
+        elif tick_batch is not None:
+            ref = tick_batch.at(k)
+        else:
+            ref = reference.sample(t)
         tick_refs.append(ref)
         try:
             tc = np.array(controller.torques(t, qm, qdm, ref), dtype=np.float64)

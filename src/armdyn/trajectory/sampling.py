@@ -8,7 +8,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from armdyn.trajectory import _validate
-from armdyn.trajectory.base import FloatArray, JointTrajectory, TaskTrajectory
+from armdyn.trajectory.base import (FloatArray, JointSample, JointTrajectory, TaskSample,
+                                    TaskTrajectory)
 
 __all__ = ["TaskSamples", "JointSamples", "time_grid", "sample_task", "sample_joint"]
 
@@ -35,6 +36,12 @@ class TaskSamples:
     linear_acceleration: FloatArray
     angular_acceleration: FloatArray
 
+    def at(self, k: int) -> TaskSample:
+        """Row ``k`` as one :class:`TaskSample` (views into these arrays, no copies)."""
+        return TaskSample(float(self.t[k]), self.position[k], self.rotation[k],
+                          self.linear_velocity[k], self.angular_velocity[k],
+                          self.linear_acceleration[k], self.angular_acceleration[k])
+
     @property
     def speed(self) -> FloatArray:
         """(N,) ‖linear velocity‖ [m/s]."""
@@ -54,6 +61,10 @@ class JointSamples:
     q: FloatArray
     qd: FloatArray
     qdd: FloatArray
+
+    def at(self, k: int) -> JointSample:
+        """Row ``k`` as one :class:`JointSample` (views into these arrays, no copies)."""
+        return JointSample(float(self.t[k]), self.q[k], self.qd[k], self.qdd[k])
 
 
 def time_grid(duration: float, dt: float, *, start: float = 0.0) -> FloatArray:
