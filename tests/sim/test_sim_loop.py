@@ -333,3 +333,45 @@ def test_vectorised_reference_sampling_gives_the_same_log(itech):
     np.testing.assert_array_equal(a.q, b.q)
     np.testing.assert_allclose(b.position_ref, a.position_ref, atol=1e-14)
     np.testing.assert_allclose(b.q_ref, a.q_ref, atol=1e-14)
+
+
+def test_controller_error_after_the_first_tick_is_an_unstable_result():
+    """A ControlError raised mid-run (e.g. an Euler singularity reached by the measured state)
+    ends the run as unstable; the same error on the first tick is a configuration error."""
+    import armdyn
+    from armdyn.errors import ControlError
+    from armdyn.trajectory.base import JointSample
+
+    robot = armdyn.load_robot("itech")
+    n = robot.dof
+
+    class FailsAt:
+        dof = n
+        last = None
+
+        def __init__(self, k_fail: int) -> None:
+            self.k_fail = k_fail
+            self.calls = 0
+
+        def reset(self) -> None:
+            self.calls = 0
+
+        def torques(self, t, q, qd, reference):
+            self.calls += 1
+            if self.calls > self.k_fail:
+                raise ControlError("T(φ) is singular")
+            return robot.gravity_torques(q)
+
+    class Rest:
+        duration = 1.0
+
+        def sample(self, t):
+            z = np.zeros(n)
+            return JointSample(t, z.copy(), z.copy(), z.copy())
+
+    log = simulate(robot, FailsAt(10), Rest(), SimSettings(duration_s=0.5))
+    assert not log.stable
+    assert "ControlError" in log.reason
+    assert log.t[-1] < 0.5
+    with pytest.raises(ControlError):
+        simulate(robot, FailsAt(0), Rest(), SimSettings(duration_s=0.5))

@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 
 from armdyn import _checks
 from armdyn.control.base import Controller
-from armdyn.errors import ScenarioError
+from armdyn.errors import ControlError, ScenarioError
 from armdyn.robot import Robot
 from armdyn.sim import divergence as dv
 from armdyn.sim import integrators as ig
@@ -45,6 +45,9 @@ FloatArray = NDArray[np.float64]
 __all__ = ["simulate"]
 
 _CONTROLLER_FAILURES = (ArithmeticError, np.linalg.LinAlgError)
+# after the first tick, a ControlError from the controller is the state's doing (e.g. the
+# measured orientation reached an Euler-angle singularity): a result, not a bad input
+_LATER_FAILURES = _CONTROLLER_FAILURES + (ControlError,)
 
 
 def _arrival(item: tuple[int, int, FloatArray, FloatArray]) -> tuple[int, int]:
@@ -173,7 +176,7 @@ def simulate(robot: Robot, controller: Controller,
         tick_refs.append(ref)
         try:
             tc = np.array(controller.torques(t, qm, qdm, ref), dtype=np.float64)
-        except _CONTROLLER_FAILURES as exc:
+        except (_LATER_FAILURES if k > 0 else _CONTROLLER_FAILURES) as exc:
             reason = f"controller failed at t={t:.3f} s: {type(exc).__name__}: {exc}"
             tc = None
         if tc is not None:
