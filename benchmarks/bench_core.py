@@ -33,6 +33,8 @@ import pinocchio as pin  # noqa: E402
 
 import armdyn  # noqa: E402
 from armdyn.control.fused import tsid_tick  # noqa: E402
+from armdyn.dynamics import forward as cholesky_path  # noqa: E402
+from armdyn.model.packed import pack_extended  # noqa: E402
 from armdyn.model.random import random_dh_model  # noqa: E402
 from peers import to_pinocchio  # noqa: E402
 
@@ -192,8 +194,16 @@ def bench_scaling(quick: bool) -> dict:
         p = per_call_us(lambda: pin.rnea(pm, pd, q, qd, qdd), N)
         am = per_call_us(lambda: robot.mass_matrix(q), N)
         pmm = per_call_us(lambda: pin.crba(pm, pd, q), N)
+        tau = rng.uniform(-1, 1, size=n)
+        pk = pack_extended(model)
+        out_qdd = np.empty(n)
+        af = per_call_us(lambda: robot.forward_dynamics(q, qd, tau), N)
+        ac = per_call_us(lambda: cholesky_path.forward_dynamics(pk, q, qd, tau, out_qdd), N)
+        pf = per_call_us(lambda: pin.aba(pm, pd, q, qd, tau), N)
         out[str(n)] = {"rnea_armdyn_us": a, "rnea_pinocchio_us": p, "rnea_ratio": a / p,
-                       "crba_armdyn_us": am, "crba_pinocchio_us": pmm, "crba_ratio": am / pmm}
+                       "crba_armdyn_us": am, "crba_pinocchio_us": pmm, "crba_ratio": am / pmm,
+                       "fd_aba_armdyn_us": af, "fd_cholesky_armdyn_us": ac,
+                       "fd_aba_pinocchio_us": pf, "fd_ratio": af / pf}
     return out
 
 
@@ -256,6 +266,10 @@ def main() -> int:
         print(f"{n:10s} {r['rnea_armdyn_us']:12.2f} {r['rnea_pinocchio_us']:10.2f} "
               f"{r['rnea_ratio']:7.2f} {r['crba_armdyn_us']:12.2f} {r['crba_pinocchio_us']:10.2f} "
               f"{r['crba_ratio']:7.2f}")
+    print(f"{'scaling n':10s} {'fd aba':>12s} {'fd chol':>10s} {'aba pin':>10s} {'ratio':>7s}")
+    for n, r in res["scaling"].items():
+        print(f"{n:10s} {r['fd_aba_armdyn_us']:12.2f} {r['fd_cholesky_armdyn_us']:10.2f} "
+              f"{r['fd_aba_pinocchio_us']:10.2f} {r['fd_ratio']:7.2f}")
     s = res["startup"]
     print(f"first result: cold (compile) {s['cold_first_result_s']:.1f} s, warm "
           f"{s['warm_first_result_s']:.2f} s; peak RSS {res['peak_rss_mb']:.0f} MB")

@@ -13,9 +13,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from armdyn import _checks
+from armdyn.dynamics import aba as _aba
 from armdyn.dynamics import coriolis as _cor
 from armdyn.dynamics import crba as _crba
-from armdyn.dynamics import forward as _fd
 from armdyn.dynamics import rnea as _rnea
 from armdyn.kinematics import forward as _fk
 from armdyn.kinematics import jacobian as _jac
@@ -285,6 +285,9 @@ class Robot:
                          gravity: bool = True, armature: bool = True) -> FloatArray:
         """(n,) joint accelerations q̈ = B⁻¹(τ − C q̇ − g); (N, n) for a batch.
 
+        Computed by the articulated-body algorithm (:mod:`armdyn.dynamics.aba`, O(n));
+        :mod:`armdyn.dynamics.forward` keeps the CRBA + Cholesky path as the cross-check.
+
         Raises:
             ValueError: B(q) is singular (a joint moves no mass).
         """
@@ -292,15 +295,15 @@ class Robot:
             self._pk[2 * bool(gravity) + bool(armature)]
         qdd = np.empty(self._n)
         try:
-            ok = _fd.forward_dynamics(pk, q, qd, tau, qdd)
+            ok = _aba.aba(pk, q, qd, tau, qdd)
         except (TypeError, ValueError):
             qa = self._q(q)
             qda = self._same(qa, qd, "qd")
             taua = self._same(qa, tau, "tau")
             if qa.ndim == 1:
-                ok = _fd.forward_dynamics(pk, qa, qda, taua, qdd)
+                ok = _aba.aba(pk, qa, qda, taua, qdd)
             else:
-                qdd, ok = _fd.forward_dynamics_batch(pk, qa, qda, taua)
+                qdd, ok = _aba.aba_batch(pk, qa, qda, taua)
         if not ok:
             raise ValueError("forward_dynamics: the mass matrix is singular at q "
                              "(a joint moves no mass or inertia)")

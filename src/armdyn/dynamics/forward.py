@@ -1,5 +1,9 @@
 """Forward dynamics q̈ = B(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)) by a Cholesky factorisation of the
-CRBA mass matrix (Featherstone 2008 §6.5; O(n³), the fastest choice for arms of a few joints)."""
+CRBA mass matrix (Featherstone 2008 §6.5; O(n³)).
+
+The engine of ``Robot.forward_dynamics`` and of the simulator is the articulated-body
+algorithm (:mod:`armdyn.dynamics.aba`, O(n): about as fast at 6 joints, 1.2x at 12, 3x at 48);
+this path stays as its independent cross-check and for the simulator's locked-joint solve."""
 
 from __future__ import annotations
 

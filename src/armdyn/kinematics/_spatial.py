@@ -3,7 +3,8 @@
 Conventions: a joint's transform is (R, p) with R the rotation parent <- child and p the
 child origin in parent coordinates. Motion vectors are (linear, angular) pairs of 3-vectors
 taken at a frame's origin and expressed in that frame (Featherstone's spatial vectors split in
-two). All functions write into preallocated arrays so the kernels allocate once per call.
+two). The array helpers write into preallocated arrays; :func:`joint_local` and :func:`compose`
+return tuples of scalars, so the kinematics kernels keep the running pose in registers.
 """
 
 from __future__ import annotations
@@ -14,94 +15,42 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True, inline="always")
-def joint_transform(row, q, R, p):  # pragma: no cover - compiled
-    """Write into R (3,3) and p (3,) the transform J_{i-1} <- J_i at joint value q."""
-    ax, ay, az = row[12], row[13], row[14]
-    if row[15] == 0.0:
-        # Rodrigues: Rot(axis, q) = I + s K + (1 - c) K²
-        c = math.cos(q)
-        s = math.sin(q)
-        v = 1.0 - c
-        m00 = c + ax * ax * v
-        m01 = ax * ay * v - az * s
-        m02 = ax * az * v + ay * s
-        m10 = ay * ax * v + az * s
-        m11 = c + ay * ay * v
-        m12 = ay * az * v - ax * s
-        m20 = az * ax * v - ay * s
-        m21 = az * ay * v + ax * s
-        m22 = c + az * az * v
-        for r in range(3):
-            a0 = row[3 * r]
-            a1 = row[3 * r + 1]
-            a2 = row[3 * r + 2]
-            R[r, 0] = a0 * m00 + a1 * m10 + a2 * m20
-            R[r, 1] = a0 * m01 + a1 * m11 + a2 * m21
-            R[r, 2] = a0 * m02 + a1 * m12 + a2 * m22
-            p[r] = row[9 + r]
-    else:
-        for r in range(3):
-            a0 = row[3 * r]
-            a1 = row[3 * r + 1]
-            a2 = row[3 * r + 2]
-            R[r, 0] = a0
-            R[r, 1] = a1
-            R[r, 2] = a2
-            p[r] = row[9 + r] + (a0 * ax + a1 * ay + a2 * az) * q
 
 
-@njit(cache=True, inline="always")
-def cross(a, b, out):  # pragma: no cover - compiled
-    """out = a × b (out must not alias a or b)."""
-    out[0] = a[1] * b[2] - a[2] * b[1]
-    out[1] = a[2] * b[0] - a[0] * b[2]
-    out[2] = a[0] * b[1] - a[1] * b[0]
 
 
-@njit(cache=True, inline="always")
-def mul_t(R, v, out):  # pragma: no cover - compiled
-    """out = Rᵀ v."""
-    for k in range(3):
-        out[k] = R[0, k] * v[0] + R[1, k] * v[1] + R[2, k] * v[2]
 
 
-@njit(cache=True, inline="always")
-def mul(R, v, out):  # pragma: no cover - compiled
-    """out = R v."""
-    for k in range(3):
-        out[k] = R[k, 0] * v[0] + R[k, 1] * v[1] + R[k, 2] * v[2]
 
 
-@njit(cache=True, inline="always")
-def inertia_times(row_or_m, h, Ibar, a_lin, a_ang, f_lin, f_ang):  # pragma: no cover
-    """Spatial inertia (m, h, Ī about the origin) times a motion vector (a_lin, a_ang):
-    f_lin = m a_lin + a_ang × h;  f_ang = h × a_lin + Ī a_ang."""
-    m = row_or_m
-    f_lin[0] = m * a_lin[0] + a_ang[1] * h[2] - a_ang[2] * h[1]
-    f_lin[1] = m * a_lin[1] + a_ang[2] * h[0] - a_ang[0] * h[2]
-    f_lin[2] = m * a_lin[2] + a_ang[0] * h[1] - a_ang[1] * h[0]
-    f_ang[0] = h[1] * a_lin[2] - h[2] * a_lin[1] + Ibar[0] * a_ang[0] + Ibar[1] * a_ang[1] + Ibar[2] * a_ang[2]
-    f_ang[1] = h[2] * a_lin[0] - h[0] * a_lin[2] + Ibar[3] * a_ang[0] + Ibar[4] * a_ang[1] + Ibar[5] * a_ang[2]
-    f_ang[2] = h[0] * a_lin[1] - h[1] * a_lin[0] + Ibar[6] * a_ang[0] + Ibar[7] * a_ang[1] + Ibar[8] * a_ang[2]
 
 
 @njit(cache=True)
 def chain_poses(packed, q, Rw, pw):  # pragma: no cover - compiled
-    """Poses of every joint frame in the base frame: Rw (n,3,3), pw (n,3)."""
+    """Poses of every joint frame in the base frame: Rw (n,3,3), pw (n,3).
+
+    The running base-frame pose is kept in scalars; each joint's local transform comes from
+    :func:`joint_local` (no temporary arrays).
+    """
     n = Rw.shape[0]
-    R = np.empty((3, 3))
-    p = np.empty(3)
+    A00 = A11 = A22 = 1.0
+    A01 = A02 = A10 = A12 = A20 = A21 = 0.0
+    t0 = t1 = t2 = 0.0
     for i in range(n):
-        joint_transform(packed[i], q[i], R, p)
-        if i == 0:
-            Rw[0] = R
-            pw[0] = p
-        else:
-            for r in range(3):
-                for c in range(3):
-                    Rw[i, r, c] = Rw[i - 1, r, 0] * R[0, c] + Rw[i - 1, r, 1] * R[1, c] + Rw[i - 1, r, 2] * R[2, c]
-                pw[i, r] = pw[i - 1, r] + Rw[i - 1, r, 0] * p[0] + Rw[i - 1, r, 1] * p[1] + Rw[i - 1, r, 2] * p[2]
+        A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2 = compose(
+            A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2, packed, i, q[i])
+        Rw[i, 0, 0] = A00
+        Rw[i, 0, 1] = A01
+        Rw[i, 0, 2] = A02
+        Rw[i, 1, 0] = A10
+        Rw[i, 1, 1] = A11
+        Rw[i, 1, 2] = A12
+        Rw[i, 2, 0] = A20
+        Rw[i, 2, 1] = A21
+        Rw[i, 2, 2] = A22
+        pw[i, 0] = t0
+        pw[i, 1] = t1
+        pw[i, 2] = t2
 
 
 @njit(cache=True, inline="always")
@@ -129,16 +78,6 @@ def finite_batch(x, n):  # pragma: no cover - compiled
     return True
 
 
-@njit(cache=True, inline="always")
-def end_offset_of(packed, E):  # pragma: no cover - compiled
-    """Write into E (4, 4) the end offset J_{n-1} <- end frame from the extended packed row."""
-    n = packed.shape[0] - 1
-    for r in range(3):
-        for c in range(3):
-            E[r, c] = packed[n, 3 + 3 * r + c]
-        E[r, 3] = packed[n, 12 + r]
-        E[3, r] = 0.0
-    E[3, 3] = 1.0
 
 
 @njit(cache=True, inline="always")
@@ -194,3 +133,61 @@ def joint_rp(packed, i, q, W):  # pragma: no cover - compiled
             W[i, 3 * r + 1] = a1
             W[i, 3 * r + 2] = a2
             W[i, 9 + r] = packed[i, 9 + r] + (a0 * ax + a1 * ay + a2 * az) * q
+
+
+@njit(cache=True, inline="always")
+def joint_local(packed, i, q):  # pragma: no cover - compiled
+    """Joint i's transform J_{i-1} <- J_i at q as a 12-tuple: R row-major (9), then p (3)."""
+    ax = packed[i, 12]
+    ay = packed[i, 13]
+    az = packed[i, 14]
+    b00, b01, b02 = packed[i, 0], packed[i, 1], packed[i, 2]
+    b10, b11, b12 = packed[i, 3], packed[i, 4], packed[i, 5]
+    b20, b21, b22 = packed[i, 6], packed[i, 7], packed[i, 8]
+    p0, p1, p2 = packed[i, 9], packed[i, 10], packed[i, 11]
+    if packed[i, 15] == 0.0:
+        c = math.cos(q)
+        s = math.sin(q)
+        if ax == 0.0 and ay == 0.0:
+            # rotation about ±z: columns c·x + s·y, −s·x + c·y, z
+            s = s * az
+            return (c * b00 + s * b01, c * b01 - s * b00, b02,
+                    c * b10 + s * b11, c * b11 - s * b10, b12,
+                    c * b20 + s * b21, c * b21 - s * b20, b22, p0, p1, p2)
+        v = 1.0 - c
+        m00 = c + ax * ax * v
+        m01 = ax * ay * v - az * s
+        m02 = ax * az * v + ay * s
+        m10 = ay * ax * v + az * s
+        m11 = c + ay * ay * v
+        m12 = ay * az * v - ax * s
+        m20 = az * ax * v - ay * s
+        m21 = az * ay * v + ax * s
+        m22 = c + az * az * v
+        return (b00 * m00 + b01 * m10 + b02 * m20, b00 * m01 + b01 * m11 + b02 * m21,
+                b00 * m02 + b01 * m12 + b02 * m22,
+                b10 * m00 + b11 * m10 + b12 * m20, b10 * m01 + b11 * m11 + b12 * m21,
+                b10 * m02 + b11 * m12 + b12 * m22,
+                b20 * m00 + b21 * m10 + b22 * m20, b20 * m01 + b21 * m11 + b22 * m21,
+                b20 * m02 + b21 * m12 + b22 * m22, p0, p1, p2)
+    return (b00, b01, b02, b10, b11, b12, b20, b21, b22,
+            p0 + (b00 * ax + b01 * ay + b02 * az) * q,
+            p1 + (b10 * ax + b11 * ay + b12 * az) * q,
+            p2 + (b20 * ax + b21 * ay + b22 * az) * q)
+
+
+@njit(cache=True, inline="always")
+def compose(A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2,
+            packed, i, q):  # pragma: no cover - compiled
+    """The base-frame pose (A, t) of J_{i-1} times joint i's transform at q: the pose of J_i,
+    as a 12-tuple (R row-major, then p)."""
+    R00, R01, R02, R10, R11, R12, R20, R21, R22, p0, p1, p2 = joint_local(packed, i, q)
+    return (A00 * R00 + A01 * R10 + A02 * R20, A00 * R01 + A01 * R11 + A02 * R21,
+            A00 * R02 + A01 * R12 + A02 * R22,
+            A10 * R00 + A11 * R10 + A12 * R20, A10 * R01 + A11 * R11 + A12 * R21,
+            A10 * R02 + A11 * R12 + A12 * R22,
+            A20 * R00 + A21 * R10 + A22 * R20, A20 * R01 + A21 * R11 + A22 * R21,
+            A20 * R02 + A21 * R12 + A22 * R22,
+            t0 + A00 * p0 + A01 * p1 + A02 * p2,
+            t1 + A10 * p0 + A11 * p1 + A12 * p2,
+            t2 + A20 * p0 + A21 * p1 + A22 * p2)

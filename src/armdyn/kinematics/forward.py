@@ -7,7 +7,33 @@ from numba import njit, prange
 
 from armdyn._jit import kernel
 
-from armdyn.kinematics._spatial import chain_poses, end_offset_of, finite_batch, finite_vector
+from armdyn.kinematics._spatial import chain_poses, compose, finite_batch, finite_vector
+
+
+@njit(cache=True, inline="always")
+def end_pose_scalars(packed, q):  # pragma: no cover - compiled
+    """The end-frame pose in the base frame as a 12-tuple (R row-major, then p), computed
+    with the running pose in scalars (no arrays)."""
+    n = packed.shape[0] - 1
+    A00 = A11 = A22 = 1.0
+    A01 = A02 = A10 = A12 = A20 = A21 = 0.0
+    t0 = t1 = t2 = 0.0
+    for i in range(n):
+        A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2 = compose(
+            A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2, packed, i, q[i])
+    # the end offset, stored in the extended row like a fixed joint's R_pre, p_pre
+    E = packed[n]
+    e00, e01, e02, e10, e11, e12, e20, e21, e22 = E[3], E[4], E[5], E[6], E[7], E[8], E[9], E[10], E[11]
+    e0, e1, e2 = E[12], E[13], E[14]
+    return (A00 * e00 + A01 * e10 + A02 * e20, A00 * e01 + A01 * e11 + A02 * e21,
+            A00 * e02 + A01 * e12 + A02 * e22,
+            A10 * e00 + A11 * e10 + A12 * e20, A10 * e01 + A11 * e11 + A12 * e21,
+            A10 * e02 + A11 * e12 + A12 * e22,
+            A20 * e00 + A21 * e10 + A22 * e20, A20 * e01 + A21 * e11 + A22 * e21,
+            A20 * e02 + A21 * e12 + A22 * e22,
+            t0 + A00 * e0 + A01 * e1 + A02 * e2,
+            t1 + A10 * e0 + A11 * e1 + A12 * e2,
+            t2 + A20 * e0 + A21 * e1 + A22 * e2)
 
 
 @njit(cache=True)
@@ -17,19 +43,11 @@ def end_pose_core(packed, q, T):  # pragma: no cover - compiled
     Args:
         packed: (n + 1, 32) extended packed model; q: (n,).
     """
-    n = packed.shape[0] - 1
-    end = np.empty((4, 4))
-    end_offset_of(packed, end)
-    Rw = np.empty((n, 3, 3))
-    pw = np.empty((n, 3))
-    chain_poses(packed, q, Rw, pw)
-    R = Rw[n - 1]
-    p = pw[n - 1]
-    for r in range(3):
-        for c in range(3):
-            T[r, c] = R[r, 0] * end[0, c] + R[r, 1] * end[1, c] + R[r, 2] * end[2, c]
-        T[r, 3] = p[r] + R[r, 0] * end[0, 3] + R[r, 1] * end[1, 3] + R[r, 2] * end[2, 3]
-        T[3, r] = 0.0
+    (T[0, 0], T[0, 1], T[0, 2], T[1, 0], T[1, 1], T[1, 2], T[2, 0], T[2, 1], T[2, 2],
+     T[0, 3], T[1, 3], T[2, 3]) = end_pose_scalars(packed, q)
+    T[3, 0] = 0.0
+    T[3, 1] = 0.0
+    T[3, 2] = 0.0
     T[3, 3] = 1.0
 
 

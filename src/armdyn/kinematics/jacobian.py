@@ -13,27 +13,25 @@ from numba import njit, prange
 
 from armdyn._jit import kernel
 
-from armdyn.kinematics._spatial import chain_poses, end_offset_of, finite_batch, finite_vector
+from armdyn.kinematics._spatial import compose, finite_batch, finite_vector
 
 
 @njit(cache=True, inline="always")
-def _columns(packed, Rw, pw, pe, J):  # pragma: no cover - compiled
-    n = Rw.shape[0]
+def finish_columns(packed, pe0, pe1, pe2, J):  # pragma: no cover - compiled
+    """Turn J (6, n) holding p_i (rows 0:3) and z_i (rows 3:6) of every joint (base frame)
+    into the Jacobian columns, given the end-frame origin pe."""
+    n = J.shape[1]
     for i in range(n):
-        a = packed[i, 12:15]
-        z0 = Rw[i, 0, 0] * a[0] + Rw[i, 0, 1] * a[1] + Rw[i, 0, 2] * a[2]
-        z1 = Rw[i, 1, 0] * a[0] + Rw[i, 1, 1] * a[1] + Rw[i, 1, 2] * a[2]
-        z2 = Rw[i, 2, 0] * a[0] + Rw[i, 2, 1] * a[1] + Rw[i, 2, 2] * a[2]
+        z0 = J[3, i]
+        z1 = J[4, i]
+        z2 = J[5, i]
         if packed[i, 15] == 0.0:
-            d0 = pe[0] - pw[i, 0]
-            d1 = pe[1] - pw[i, 1]
-            d2 = pe[2] - pw[i, 2]
+            d0 = pe0 - J[0, i]
+            d1 = pe1 - J[1, i]
+            d2 = pe2 - J[2, i]
             J[0, i] = z1 * d2 - z2 * d1
             J[1, i] = z2 * d0 - z0 * d2
             J[2, i] = z0 * d1 - z1 * d0
-            J[3, i] = z0
-            J[4, i] = z1
-            J[5, i] = z2
         else:
             J[0, i] = z0
             J[1, i] = z1
@@ -45,17 +43,29 @@ def _columns(packed, Rw, pw, pe, J):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def jacobian_core(packed, q, J):  # pragma: no cover - compiled
-    """Write into J (6, n) the geometric Jacobian of the end frame (base frame)."""
+    """Write into J (6, n) the geometric Jacobian of the end frame (base frame).
+
+    One pass with the running pose in scalars stores p_i and z_i in J's columns, then
+    :func:`finish_columns` forms the columns once the end point is known (no temporaries).
+    """
     n = packed.shape[0] - 1
-    end = np.empty((4, 4))
-    end_offset_of(packed, end)
-    Rw = np.empty((n, 3, 3))
-    pw = np.empty((n, 3))
-    chain_poses(packed, q, Rw, pw)
-    pe = np.empty(3)
-    for r in range(3):
-        pe[r] = pw[n - 1, r] + Rw[n - 1, r, 0] * end[0, 3] + Rw[n - 1, r, 1] * end[1, 3] + Rw[n - 1, r, 2] * end[2, 3]
-    _columns(packed, Rw, pw, pe, J)
+    A00 = A11 = A22 = 1.0
+    A01 = A02 = A10 = A12 = A20 = A21 = 0.0
+    t0 = t1 = t2 = 0.0
+    for i in range(n):
+        A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2 = compose(
+            A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2, packed, i, q[i])
+        a0, a1, a2 = packed[i, 12], packed[i, 13], packed[i, 14]
+        J[0, i] = t0
+        J[1, i] = t1
+        J[2, i] = t2
+        J[3, i] = A00 * a0 + A01 * a1 + A02 * a2
+        J[4, i] = A10 * a0 + A11 * a1 + A12 * a2
+        J[5, i] = A20 * a0 + A21 * a1 + A22 * a2
+    e0, e1, e2 = packed[n, 12], packed[n, 13], packed[n, 14]
+    finish_columns(packed, t0 + A00 * e0 + A01 * e1 + A02 * e2,
+                   t1 + A10 * e0 + A11 * e1 + A12 * e2,
+                   t2 + A20 * e0 + A21 * e1 + A22 * e2, J)
 
 
 @kernel("void(float64[:, ::1], float64[::1], float64[:, ::1])")

@@ -1,10 +1,10 @@
 """Time derivative of the geometric Jacobian.
 
-``jdqd_kernel``: J̇(q, q̇) q̇ computed recursively (thesis §4.2.4, Khalil & Dombre 2004): the
-end frame's classical linear and angular acceleration when q̈ = 0 and gravity is off,
-expressed in the base frame.
+``jdqd``: J̇(q, q̇) q̇, the end frame's classical linear and angular acceleration when q̈ = 0
+and gravity is off, expressed in the base frame (thesis §4.2.4, Khalil & Dombre 2004),
+summed in one outward pass from the base-frame joint rates (see :func:`jdqd_core`).
 
-``jacobian_dot_kernel``: the whole matrix J̇(q, q̇) (6, n), column by column:
+``jacobian_dot``: the whole matrix J̇(q, q̇) (6, n), column by column:
 revolute  [ż_i × (p_e − p_i) + z_i × (ṗ_e − ṗ_i); ż_i],  prismatic [ż_i; 0],  ż_i = ω_i × z_i.
 """
 
@@ -15,90 +15,95 @@ from numba import njit, prange
 
 from armdyn._jit import kernel
 
-from armdyn.kinematics._spatial import (chain_poses, cross, end_offset_of, finite_batch,
-                                        finite_vector, joint_transform, mul, mul_t)
+from armdyn.kinematics._spatial import compose, cross3, finite_batch, finite_vector
 
 
 @njit(cache=True)
 def _world_rates(packed, q, qd, Rw, pw, z, w, pdot):  # pragma: no cover - compiled
     """Joint frame poses, axes z (n,3), angular velocities w (n,3) and origin velocities
-    pdot (n,3), all in the base frame."""
+    pdot (n,3), all in the base frame (running pose and rates kept in scalars)."""
     n = Rw.shape[0]
-    chain_poses(packed, q, Rw, pw)
+    A00 = A11 = A22 = 1.0
+    A01 = A02 = A10 = A12 = A20 = A21 = 0.0
+    t0 = t1 = t2 = 0.0
+    w0 = w1 = w2 = 0.0
+    v0 = v1 = v2 = 0.0
     for i in range(n):
-        a = packed[i, 12:15]
-        for r in range(3):
-            z[i, r] = Rw[i, r, 0] * a[0] + Rw[i, r, 1] * a[1] + Rw[i, r, 2] * a[2]
-        if i == 0:
-            wp0 = 0.0
-            wp1 = 0.0
-            wp2 = 0.0
-            v0 = 0.0
-            v1 = 0.0
-            v2 = 0.0
-            d0 = pw[0, 0]
-            d1 = pw[0, 1]
-            d2 = pw[0, 2]
-        else:
-            wp0 = w[i - 1, 0]
-            wp1 = w[i - 1, 1]
-            wp2 = w[i - 1, 2]
-            v0 = pdot[i - 1, 0]
-            v1 = pdot[i - 1, 1]
-            v2 = pdot[i - 1, 2]
-            d0 = pw[i, 0] - pw[i - 1, 0]
-            d1 = pw[i, 1] - pw[i - 1, 1]
-            d2 = pw[i, 2] - pw[i - 1, 2]
-        pdot[i, 0] = v0 + wp1 * d2 - wp2 * d1
-        pdot[i, 1] = v1 + wp2 * d0 - wp0 * d2
-        pdot[i, 2] = v2 + wp0 * d1 - wp1 * d0
+        o0, o1, o2 = t0, t1, t2
+        A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2 = compose(
+            A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2, packed, i, q[i])
+        a0, a1, a2 = packed[i, 12], packed[i, 13], packed[i, 14]
+        z0 = A00 * a0 + A01 * a1 + A02 * a2
+        z1 = A10 * a0 + A11 * a1 + A12 * a2
+        z2 = A20 * a0 + A21 * a1 + A22 * a2
+        x0, x1, x2 = cross3(w0, w1, w2, t0 - o0, t1 - o1, t2 - o2)
+        v0 += x0
+        v1 += x1
+        v2 += x2
+        qdi = qd[i]
         if packed[i, 15] == 0.0:
-            w[i, 0] = wp0 + z[i, 0] * qd[i]
-            w[i, 1] = wp1 + z[i, 1] * qd[i]
-            w[i, 2] = wp2 + z[i, 2] * qd[i]
+            w0 += z0 * qdi
+            w1 += z1 * qdi
+            w2 += z2 * qdi
         else:
-            w[i, 0] = wp0
-            w[i, 1] = wp1
-            w[i, 2] = wp2
-            for r in range(3):
-                pdot[i, r] += z[i, r] * qd[i]
+            v0 += z0 * qdi
+            v1 += z1 * qdi
+            v2 += z2 * qdi
+        Rw[i, 0, 0] = A00
+        Rw[i, 0, 1] = A01
+        Rw[i, 0, 2] = A02
+        Rw[i, 1, 0] = A10
+        Rw[i, 1, 1] = A11
+        Rw[i, 1, 2] = A12
+        Rw[i, 2, 0] = A20
+        Rw[i, 2, 1] = A21
+        Rw[i, 2, 2] = A22
+        pw[i, 0] = t0
+        pw[i, 1] = t1
+        pw[i, 2] = t2
+        z[i, 0] = z0
+        z[i, 1] = z1
+        z[i, 2] = z2
+        w[i, 0] = w0
+        w[i, 1] = w1
+        w[i, 2] = w2
+        pdot[i, 0] = v0
+        pdot[i, 1] = v1
+        pdot[i, 2] = v2
 
 
 @njit(cache=True)
 def jacobian_dot_core(packed, q, qd, Jd):  # pragma: no cover - compiled
     """Write into Jd (6, n) the time derivative of the geometric Jacobian (base frame)."""
     n = packed.shape[0] - 1
-    end = np.empty((4, 4))
-    end_offset_of(packed, end)
     Rw = np.empty((n, 3, 3))
-    pw = np.empty((n, 3))
-    z = np.empty((n, 3))
-    w = np.empty((n, 3))
-    pdot = np.empty((n, 3))
+    V = np.empty((4, n, 3))
+    pw = V[0]
+    z = V[1]
+    w = V[2]
+    pdot = V[3]
     _world_rates(packed, q, qd, Rw, pw, z, w, pdot)
     L = n - 1
-    r_e = np.empty(3)
-    for r in range(3):
-        r_e[r] = Rw[L, r, 0] * end[0, 3] + Rw[L, r, 1] * end[1, 3] + Rw[L, r, 2] * end[2, 3]
-    pe = pw[L] + r_e
-    pe_dot = np.empty(3)
-    pe_dot[0] = pdot[L, 0] + w[L, 1] * r_e[2] - w[L, 2] * r_e[1]
-    pe_dot[1] = pdot[L, 1] + w[L, 2] * r_e[0] - w[L, 0] * r_e[2]
-    pe_dot[2] = pdot[L, 2] + w[L, 0] * r_e[1] - w[L, 1] * r_e[0]
+    e0, e1, e2 = packed[n, 12], packed[n, 13], packed[n, 14]
+    r0 = Rw[L, 0, 0] * e0 + Rw[L, 0, 1] * e1 + Rw[L, 0, 2] * e2
+    r1 = Rw[L, 1, 0] * e0 + Rw[L, 1, 1] * e1 + Rw[L, 1, 2] * e2
+    r2 = Rw[L, 2, 0] * e0 + Rw[L, 2, 1] * e1 + Rw[L, 2, 2] * e2
+    pe0 = pw[L, 0] + r0
+    pe1 = pw[L, 1] + r1
+    pe2 = pw[L, 2] + r2
+    x0, x1, x2 = cross3(w[L, 0], w[L, 1], w[L, 2], r0, r1, r2)
+    ve0 = pdot[L, 0] + x0
+    ve1 = pdot[L, 1] + x1
+    ve2 = pdot[L, 2] + x2
     for i in range(n):
-        zd0 = w[i, 1] * z[i, 2] - w[i, 2] * z[i, 1]
-        zd1 = w[i, 2] * z[i, 0] - w[i, 0] * z[i, 2]
-        zd2 = w[i, 0] * z[i, 1] - w[i, 1] * z[i, 0]
+        zd0, zd1, zd2 = cross3(w[i, 0], w[i, 1], w[i, 2], z[i, 0], z[i, 1], z[i, 2])
         if packed[i, 15] == 0.0:
-            d0 = pe[0] - pw[i, 0]
-            d1 = pe[1] - pw[i, 1]
-            d2 = pe[2] - pw[i, 2]
-            e0 = pe_dot[0] - pdot[i, 0]
-            e1 = pe_dot[1] - pdot[i, 1]
-            e2 = pe_dot[2] - pdot[i, 2]
-            Jd[0, i] = zd1 * d2 - zd2 * d1 + z[i, 1] * e2 - z[i, 2] * e1
-            Jd[1, i] = zd2 * d0 - zd0 * d2 + z[i, 2] * e0 - z[i, 0] * e2
-            Jd[2, i] = zd0 * d1 - zd1 * d0 + z[i, 0] * e1 - z[i, 1] * e0
+            x0, x1, x2 = cross3(zd0, zd1, zd2, pe0 - pw[i, 0], pe1 - pw[i, 1], pe2 - pw[i, 2])
+            y0, y1, y2 = cross3(z[i, 0], z[i, 1], z[i, 2],
+                                ve0 - pdot[i, 0], ve1 - pdot[i, 1], ve2 - pdot[i, 2])
+            Jd[0, i] = x0 + y0
+            Jd[1, i] = x1 + y1
+            Jd[2, i] = x2 + y2
             Jd[3, i] = zd0
             Jd[4, i] = zd1
             Jd[5, i] = zd2
@@ -113,84 +118,76 @@ def jacobian_dot_core(packed, q, qd, Jd):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def jdqd_core(packed, q, qd, out):  # pragma: no cover - compiled
-    """Write into out (6,) J̇ q̇ of the end frame in the base frame, by the Newton–Euler
-    forward recursion with q̈ = 0 (body-frame spatial accelerations, converted at the end to
-    the classical acceleration a = a_spatial + ω × v)."""
+    """Write into out (6,) J̇ q̇ of the end frame in the base frame (no input checks).
+
+    One outward pass in the base frame with everything in scalars. With ż_i = ω_i × z_i,
+    J̇q̇ = Σ_rev [ż_i × (p_e − p_i) + z_i × (ṗ_e − ṗ_i)] q̇_i + Σ_pri ż_i q̇_i (linear) and
+    Σ_rev ż_i q̇_i (angular); the p_e and ṗ_e terms are factored out of the sums
+    (S1 × p_e − S2 + ω_e × ṗ_e − S4), so no per-joint storage is needed. Equals the classical
+    acceleration of the end-frame origin for q̈ = 0 without gravity.
+    """
     n = packed.shape[0] - 1
-    Rw = np.empty((3, 3))
-    R = np.empty((3, 3))
-    Rn = np.empty((3, 3))
-    p = np.empty(3)
-    w = np.zeros(3)
-    v = np.zeros(3)
-    al = np.zeros(3)
-    ac = np.zeros(3)
-    nw = np.empty(3)
-    nv = np.empty(3)
-    nal = np.empty(3)
-    nac = np.empty(3)
-    t1 = np.empty(3)
-    t2 = np.empty(3)
+    A00 = A11 = A22 = 1.0
+    A01 = A02 = A10 = A12 = A20 = A21 = 0.0
+    t0 = t1 = t2 = 0.0
+    w0 = w1 = w2 = 0.0          # ω_i (also Σ_rev z_i q̇_i)
+    v0 = v1 = v2 = 0.0          # ṗ_i
+    s10 = s11 = s12 = 0.0       # Σ_rev ż_i q̇_i
+    s20 = s21 = s22 = 0.0       # Σ_rev ż_i q̇_i × p_i
+    s40 = s41 = s42 = 0.0       # Σ_rev z_i q̇_i × ṗ_i
+    l0 = l1 = l2 = 0.0          # Σ_pri ż_i q̇_i
     for i in range(n):
-        row = packed[i]
-        a = row[12:15]
-        joint_transform(row, q[i], R, p)
-        cross(w, p, t1)
-        for k in range(3):
-            t1[k] += v[k]
-        mul_t(R, t1, nv)
-        mul_t(R, w, nw)
-        cross(al, p, t1)
-        for k in range(3):
-            t1[k] += ac[k]
-        mul_t(R, t1, nac)
-        mul_t(R, al, nal)
-        if row[15] == 0.0:
-            for k in range(3):
-                nw[k] += a[k] * qd[i]
-            cross(nw, a, t1)
-            cross(nv, a, t2)
-            for k in range(3):
-                nal[k] += t1[k] * qd[i]
-                nac[k] += t2[k] * qd[i]
+        o0, o1, o2 = t0, t1, t2
+        A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2 = compose(
+            A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2, packed, i, q[i])
+        a0, a1, a2 = packed[i, 12], packed[i, 13], packed[i, 14]
+        qdi = qd[i]
+        z0 = (A00 * a0 + A01 * a1 + A02 * a2) * qdi
+        z1 = (A10 * a0 + A11 * a1 + A12 * a2) * qdi
+        z2 = (A20 * a0 + A21 * a1 + A22 * a2) * qdi
+        x0, x1, x2 = cross3(w0, w1, w2, t0 - o0, t1 - o1, t2 - o2)
+        v0 += x0
+        v1 += x1
+        v2 += x2
+        d0, d1, d2 = cross3(w0, w1, w2, z0, z1, z2)      # ż_i q̇_i (ω_{i−1} × z_i = ω_i × z_i)
+        if packed[i, 15] == 0.0:
+            w0 += z0
+            w1 += z1
+            w2 += z2
+            s10 += d0
+            s11 += d1
+            s12 += d2
+            x0, x1, x2 = cross3(d0, d1, d2, t0, t1, t2)
+            s20 += x0
+            s21 += x1
+            s22 += x2
+            x0, x1, x2 = cross3(z0, z1, z2, v0, v1, v2)
+            s40 += x0
+            s41 += x1
+            s42 += x2
         else:
-            for k in range(3):
-                nv[k] += a[k] * qd[i]
-            cross(nw, a, t1)
-            for k in range(3):
-                nac[k] += t1[k] * qd[i]
-        if i == 0:
-            for r in range(3):
-                for c in range(3):
-                    Rn[r, c] = R[r, c]
-        else:
-            for r in range(3):
-                for c in range(3):
-                    Rn[r, c] = Rw[r, 0] * R[0, c] + Rw[r, 1] * R[1, c] + Rw[r, 2] * R[2, c]
-        for r in range(3):
-            for c in range(3):
-                Rw[r, c] = Rn[r, c]
-        for k in range(3):
-            w[k] = nw[k]
-            v[k] = nv[k]
-            al[k] = nal[k]
-            ac[k] = nac[k]
-    # move to the end frame origin (same body): r = end offset in J_{n-1}
-    r_e = packed[n, 12:15]
-    cross(w, r_e, t1)
-    for k in range(3):
-        v[k] += t1[k]
-    cross(al, r_e, t1)
-    for k in range(3):
-        ac[k] += t1[k]
-    cross(w, v, t1)
-    for k in range(3):
-        ac[k] += t1[k]          # classical linear acceleration, J_{n-1} axes
-    mul(Rw, ac, t1)
-    mul(Rw, al, t2)
-    for k in range(3):
-        out[k] = t1[k]
-        out[3 + k] = t2[k]
+            v0 += z0
+            v1 += z1
+            v2 += z2
+            l0 += d0
+            l1 += d1
+            l2 += d2
+    e0, e1, e2 = packed[n, 12], packed[n, 13], packed[n, 14]
+    r0 = A00 * e0 + A01 * e1 + A02 * e2
+    r1 = A10 * e0 + A11 * e1 + A12 * e2
+    r2 = A20 * e0 + A21 * e1 + A22 * e2
+    x0, x1, x2 = cross3(w0, w1, w2, r0, r1, r2)
+    ve0 = v0 + x0
+    ve1 = v1 + x1
+    ve2 = v2 + x2
+    x0, x1, x2 = cross3(s10, s11, s12, t0 + r0, t1 + r1, t2 + r2)
+    y0, y1, y2 = cross3(w0, w1, w2, ve0, ve1, ve2)
+    out[0] = x0 - s20 + y0 - s40 + l0
+    out[1] = x1 - s21 + y1 - s41 + l1
+    out[2] = x2 - s22 + y2 - s42 + l2
+    out[3] = s10
+    out[4] = s11
+    out[5] = s12
 
 
 _SIG1 = "void(float64[:, ::1], float64[::1], float64[::1], float64[::1])"

@@ -3,7 +3,7 @@ the end-frame pose, the geometric Jacobian and J̇(q, q̇) q̇, all in the base 
 
 J̇q̇ here is summed from the world-frame joint rates (ż_i = ω_i × z_i):
     revolute  i: [ż_i × (p_e − p_i) + z_i × (ṗ_e − ṗ_i); ż_i] q̇_i,   prismatic i: [ż_i; 0] q̇_i,
-which equals the recursive Newton–Euler result of :mod:`armdyn.kinematics.jacobian_dot`.
+the same sums as :func:`armdyn.kinematics.jacobian_dot.jdqd_core`.
 """
 
 from __future__ import annotations
@@ -13,63 +13,104 @@ from numba import njit
 
 from armdyn._jit import kernel
 
-from armdyn.kinematics._spatial import end_offset_of, finite_vector
-from armdyn.kinematics.jacobian import _columns
-from armdyn.kinematics.jacobian_dot import _world_rates
+from armdyn.kinematics._spatial import compose, cross3, finite_vector
+from armdyn.kinematics.jacobian import finish_columns
 
 
 @njit(cache=True)
 def task_terms_core(packed, q, qd, T, J, jdqd):  # pragma: no cover - compiled
-    """Write the end pose T (4,4), Jacobian J (6,n) and J̇q̇ (6,) (no input checks)."""
+    """Write the end pose T (4,4), Jacobian J (6,n) and J̇q̇ (6,) (no input checks).
+
+    One outward pass with the running pose and rates in scalars; p_i and z_i wait in J's
+    columns until the end point is known, and J̇q̇ is summed as in
+    :func:`armdyn.kinematics.jacobian_dot.jdqd_core` (no temporaries).
+    """
     n = packed.shape[0] - 1
-    Rw = np.empty((n, 3, 3))
-    W = np.empty((4, n, 3))
-    pw = W[0]
-    z = W[1]
-    w = W[2]
-    pdot = W[3]
-    _world_rates(packed, q, qd, Rw, pw, z, w, pdot)
-    end = np.empty((4, 4))
-    end_offset_of(packed, end)
-    L = n - 1
+    A00 = A11 = A22 = 1.0
+    A01 = A02 = A10 = A12 = A20 = A21 = 0.0
+    t0 = t1 = t2 = 0.0
+    w0 = w1 = w2 = 0.0          # ω_i
+    v0 = v1 = v2 = 0.0          # ṗ_i
+    s10 = s11 = s12 = 0.0       # Σ_rev ż_i q̇_i
+    s20 = s21 = s22 = 0.0       # Σ_rev ż_i q̇_i × p_i
+    s40 = s41 = s42 = 0.0       # Σ_rev z_i q̇_i × ṗ_i
+    l0 = l1 = l2 = 0.0          # Σ_pri ż_i q̇_i
+    for i in range(n):
+        o0, o1, o2 = t0, t1, t2
+        A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2 = compose(
+            A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2, packed, i, q[i])
+        a0, a1, a2 = packed[i, 12], packed[i, 13], packed[i, 14]
+        z0 = A00 * a0 + A01 * a1 + A02 * a2
+        z1 = A10 * a0 + A11 * a1 + A12 * a2
+        z2 = A20 * a0 + A21 * a1 + A22 * a2
+        J[0, i] = t0
+        J[1, i] = t1
+        J[2, i] = t2
+        J[3, i] = z0
+        J[4, i] = z1
+        J[5, i] = z2
+        qdi = qd[i]
+        z0 *= qdi
+        z1 *= qdi
+        z2 *= qdi
+        x0, x1, x2 = cross3(w0, w1, w2, t0 - o0, t1 - o1, t2 - o2)
+        v0 += x0
+        v1 += x1
+        v2 += x2
+        d0, d1, d2 = cross3(w0, w1, w2, z0, z1, z2)
+        if packed[i, 15] == 0.0:
+            w0 += z0
+            w1 += z1
+            w2 += z2
+            s10 += d0
+            s11 += d1
+            s12 += d2
+            x0, x1, x2 = cross3(d0, d1, d2, t0, t1, t2)
+            s20 += x0
+            s21 += x1
+            s22 += x2
+            x0, x1, x2 = cross3(z0, z1, z2, v0, v1, v2)
+            s40 += x0
+            s41 += x1
+            s42 += x2
+        else:
+            v0 += z0
+            v1 += z1
+            v2 += z2
+            l0 += d0
+            l1 += d1
+            l2 += d2
+    E = packed[n]
     for r in range(3):
+        b0 = A00 if r == 0 else (A10 if r == 1 else A20)
+        b1 = A01 if r == 0 else (A11 if r == 1 else A21)
+        b2 = A02 if r == 0 else (A12 if r == 1 else A22)
         for c in range(3):
-            T[r, c] = Rw[L, r, 0] * end[0, c] + Rw[L, r, 1] * end[1, c] + Rw[L, r, 2] * end[2, c]
-        T[r, 3] = pw[L, r] + Rw[L, r, 0] * end[0, 3] + Rw[L, r, 1] * end[1, 3] + Rw[L, r, 2] * end[2, 3]
+            T[r, c] = b0 * E[3 + c] + b1 * E[6 + c] + b2 * E[9 + c]
         T[3, r] = 0.0
     T[3, 3] = 1.0
-    pe = T[:3, 3]
-    _columns(packed, Rw, pw, pe, J)
-    # end point velocity
-    re0 = pe[0] - pw[L, 0]
-    re1 = pe[1] - pw[L, 1]
-    re2 = pe[2] - pw[L, 2]
-    ve0 = pdot[L, 0] + w[L, 1] * re2 - w[L, 2] * re1
-    ve1 = pdot[L, 1] + w[L, 2] * re0 - w[L, 0] * re2
-    ve2 = pdot[L, 2] + w[L, 0] * re1 - w[L, 1] * re0
-    for k in range(6):
-        jdqd[k] = 0.0
-    for i in range(n):
-        zd0 = (w[i, 1] * z[i, 2] - w[i, 2] * z[i, 1]) * qd[i]
-        zd1 = (w[i, 2] * z[i, 0] - w[i, 0] * z[i, 2]) * qd[i]
-        zd2 = (w[i, 0] * z[i, 1] - w[i, 1] * z[i, 0]) * qd[i]
-        if packed[i, 15] == 0.0:
-            d0 = pe[0] - pw[i, 0]
-            d1 = pe[1] - pw[i, 1]
-            d2 = pe[2] - pw[i, 2]
-            e0 = (ve0 - pdot[i, 0]) * qd[i]
-            e1 = (ve1 - pdot[i, 1]) * qd[i]
-            e2 = (ve2 - pdot[i, 2]) * qd[i]
-            jdqd[0] += zd1 * d2 - zd2 * d1 + z[i, 1] * e2 - z[i, 2] * e1
-            jdqd[1] += zd2 * d0 - zd0 * d2 + z[i, 2] * e0 - z[i, 0] * e2
-            jdqd[2] += zd0 * d1 - zd1 * d0 + z[i, 0] * e1 - z[i, 1] * e0
-            jdqd[3] += zd0
-            jdqd[4] += zd1
-            jdqd[5] += zd2
-        else:
-            jdqd[0] += zd0
-            jdqd[1] += zd1
-            jdqd[2] += zd2
+    r0 = A00 * E[12] + A01 * E[13] + A02 * E[14]
+    r1 = A10 * E[12] + A11 * E[13] + A12 * E[14]
+    r2 = A20 * E[12] + A21 * E[13] + A22 * E[14]
+    pe0 = t0 + r0
+    pe1 = t1 + r1
+    pe2 = t2 + r2
+    T[0, 3] = pe0
+    T[1, 3] = pe1
+    T[2, 3] = pe2
+    finish_columns(packed, pe0, pe1, pe2, J)
+    x0, x1, x2 = cross3(w0, w1, w2, r0, r1, r2)
+    ve0 = v0 + x0
+    ve1 = v1 + x1
+    ve2 = v2 + x2
+    x0, x1, x2 = cross3(s10, s11, s12, pe0, pe1, pe2)
+    y0, y1, y2 = cross3(w0, w1, w2, ve0, ve1, ve2)
+    jdqd[0] = x0 - s20 + y0 - s40 + l0
+    jdqd[1] = x1 - s21 + y1 - s41 + l1
+    jdqd[2] = x2 - s22 + y2 - s42 + l2
+    jdqd[3] = s10
+    jdqd[4] = s11
+    jdqd[5] = s12
 
 
 @kernel("void(float64[:, ::1], float64[::1], float64[::1], float64[:, ::1], float64[:, ::1], "

@@ -5,8 +5,9 @@ Two forms of the same schemes:
 - :func:`rk4_step` and :func:`semi_implicit_step` take any Python callable
   ``f(q, qd, tau) -> qdd`` (clear, for tests and for plants of your own);
 - :func:`advance_kernel` is the compiled loop the simulator runs between two controller ticks:
-  m physics steps of the rigid-body plant (forward dynamics by CRBA + Cholesky, see
-  :mod:`armdyn.dynamics.forward`) with joint friction, position limits and the divergence
+  m physics steps of the rigid-body plant (forward dynamics by ABA, :mod:`armdyn.dynamics.aba`;
+  CRBA + Cholesky where joints are locked by stiction) with joint friction, position limits and
+  the divergence
   checks, writing the state at the start of every step into the log arrays.
 
 Schemes (dt the physics step, τ constant over the step — the zero-order hold):
@@ -35,8 +36,9 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from armdyn.dynamics.aba import aba_core
 from armdyn.dynamics.crba import crba_core
-from armdyn.dynamics.forward import cholesky_solve_inplace, forward_dynamics_core
+from armdyn.dynamics.forward import cholesky_solve_inplace
 from armdyn.dynamics.rnea import rnea_core
 
 FloatArray = NDArray[np.float64]
@@ -134,7 +136,7 @@ def _accel(packed, q, qd, tau, fv, fc, vs, mode, sdir, locked, nlocked,
     for i in range(q.shape[0]):
         tw[i] = tau[i] - tw[i]
     if nlocked == 0:
-        return forward_dynamics_core(packed, q, qd, tw, qdd)
+        return aba_core(packed, q, qd, tw, qdd)
     return _locked_solve(packed, q, qd, tw, locked, qdd, B, bias)
 
 
