@@ -189,3 +189,15 @@ def test_payload_option_keeps_the_pick_place_schedule():
     code, out, _ = cli("run", "pick-place", "--payload", "0.2", "--json", "--no-save")
     data = json.loads(out)
     assert code == 0 and data["payload_kg"] == 0.2 and data["stable"] is True
+
+
+def test_python_dash_m_armdyn_is_the_same_command():
+    """`python -m armdyn` works where the `armdyn` script is not on PATH."""
+    done = subprocess.run([sys.executable, "-m", "armdyn", "robots"], capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "itech" in done.stdout
+    bad = subprocess.run([sys.executable, "-m", "armdyn", "run", "circle", "--rate", "-5"],
+                         capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2
+    assert len(bad.stderr.strip().splitlines()) == 1
