@@ -15,7 +15,8 @@ Array layouts (all float64 unless noted):
     effort (n,): effort limits [N·m]
     out (3n + 19,): τ applied | τ commanded | y | e_p (3) | e_o (3) | ė_p (3) | ė_o (3) | σ_min |
                     a (6): the resolved acceleration [a_p; a_o] before J̇q̇ is taken off
-Returns the number of joints saturated.
+Returns the number of joints saturated, or −1 if τ commanded is not finite (``out`` is filled
+either way; the caller then has no usable result, e.g. at an exactly singular J or T(φ)).
 """
 
 from __future__ import annotations
@@ -35,33 +36,6 @@ ORIENTATION_MODES = {"axis_angle": 0, "quaternion": 1, "euler": 2}
 EULER_CODES = {"ZYZ": 0, "XYZ": 1, "ZYX": 2}
 INVERSE_CODES = {"inverse": 0, "pinv": 1, "dls": 2}
 _AXES = np.array([[2, 1, 2], [0, 1, 2], [2, 1, 0]], dtype=np.int64)
-
-
-@njit(cache=True, inline="always")
-def _elementary(axis, angle, R):  # pragma: no cover - compiled
-    c = math.cos(angle)
-    s = math.sin(angle)
-    for r in range(3):
-        for k in range(3):
-            R[r, k] = 0.0
-    if axis == 0:
-        R[0, 0] = 1.0
-        R[1, 1] = c
-        R[1, 2] = -s
-        R[2, 1] = s
-        R[2, 2] = c
-    elif axis == 1:
-        R[1, 1] = 1.0
-        R[0, 0] = c
-        R[0, 2] = s
-        R[2, 0] = -s
-        R[2, 2] = c
-    else:
-        R[2, 2] = 1.0
-        R[0, 0] = c
-        R[0, 1] = -s
-        R[1, 0] = s
-        R[1, 1] = c
 
 
 @njit(cache=True)
@@ -100,41 +74,67 @@ def euler_from_rotation(R, seq, phi):  # pragma: no cover - compiled
             phi[0] = math.atan2(-R[0, 1], R[1, 1])
 
 
+@njit(cache=True, inline="always")
+def _elementary_entry(axis, c, s, r, k):  # pragma: no cover - compiled
+    """Entry (r, k) of the elementary rotation about ``axis`` (0 x, 1 y, 2 z) with cosine c
+    and sine s (no array)."""
+    if axis == 0:
+        if r == 0:
+            return 1.0 if k == 0 else 0.0
+        if k == 0:
+            return 0.0
+        if r == 1:
+            return c if k == 1 else -s
+        return s if k == 1 else c
+    if axis == 1:
+        if r == 1:
+            return 1.0 if k == 1 else 0.0
+        if k == 1:
+            return 0.0
+        if r == 0:
+            return c if k == 0 else s
+        return -s if k == 0 else c
+    if r == 2:
+        return 1.0 if k == 2 else 0.0
+    if k == 2:
+        return 0.0
+    if r == 0:
+        return c if k == 0 else -s
+    return s if k == 0 else c
+
+
 @njit(cache=True)
 def euler_rate_terms(phi, phid, seq, T, Td):  # pragma: no cover - compiled
     """T(φ) (ω = T φ̇, base frame) and Ṫ(φ, φ̇) for sequence code seq (intrinsic a-b-c):
     columns e_a, R_a e_b, R_a R_b e_c; their rates are ω_a × (·) with ω_a = e_a φ̇ and
-    ω_ab = e_a φ̇ + R_a e_b θ̇."""
+    ω_ab = e_a φ̇ + R_a e_b θ̇. Allocates nothing (it runs four times per tick)."""
     a = _AXES[seq, 0]
     b = _AXES[seq, 1]
     c = _AXES[seq, 2]
-    Ra = np.empty((3, 3))
-    Rb = np.empty((3, 3))
-    _elementary(a, phi[0], Ra)
-    _elementary(b, phi[1], Rb)
-    col1 = np.zeros(3)
-    col1[a] = 1.0
-    col2 = np.empty(3)
-    col3 = np.empty(3)
+    ca = math.cos(phi[0])
+    sa = math.sin(phi[0])
+    cb = math.cos(phi[1])
+    sb = math.sin(phi[1])
     for r in range(3):
-        col2[r] = Ra[r, b]
+        T[r, 0] = 1.0 if r == a else 0.0
+        T[r, 1] = _elementary_entry(a, ca, sa, r, b)
         s = 0.0
         for k in range(3):
-            s += Ra[r, k] * Rb[k, c]
-        col3[r] = s
-    wa = col1 * phid[0]
-    wab = wa + col2 * phid[1]
-    for r in range(3):
-        T[r, 0] = col1[r]
-        T[r, 1] = col2[r]
-        T[r, 2] = col3[r]
+            s += _elementary_entry(a, ca, sa, r, k) * _elementary_entry(b, cb, sb, k, c)
+        T[r, 2] = s
         Td[r, 0] = 0.0
-    Td[0, 1] = wa[1] * col2[2] - wa[2] * col2[1]
-    Td[1, 1] = wa[2] * col2[0] - wa[0] * col2[2]
-    Td[2, 1] = wa[0] * col2[1] - wa[1] * col2[0]
-    Td[0, 2] = wab[1] * col3[2] - wab[2] * col3[1]
-    Td[1, 2] = wab[2] * col3[0] - wab[0] * col3[2]
-    Td[2, 2] = wab[0] * col3[1] - wab[1] * col3[0]
+    wa0 = T[0, 0] * phid[0]
+    wa1 = T[1, 0] * phid[0]
+    wa2 = T[2, 0] * phid[0]
+    wab0 = wa0 + T[0, 1] * phid[1]
+    wab1 = wa1 + T[1, 1] * phid[1]
+    wab2 = wa2 + T[2, 1] * phid[1]
+    Td[0, 1] = wa1 * T[2, 1] - wa2 * T[1, 1]
+    Td[1, 1] = wa2 * T[0, 1] - wa0 * T[2, 1]
+    Td[2, 1] = wa0 * T[1, 1] - wa1 * T[0, 1]
+    Td[0, 2] = wab1 * T[2, 2] - wab2 * T[1, 2]
+    Td[1, 2] = wab2 * T[0, 2] - wab0 * T[2, 2]
+    Td[2, 2] = wab0 * T[1, 2] - wab1 * T[0, 2]
 
 
 @njit(cache=True, inline="always")
@@ -265,7 +265,6 @@ def tsid_tick(packed, q, qd, ref, gains, opts, params, effort, out):  # pragma: 
     J = np.empty((6, n))
     jdqd = np.empty(6)
     task_terms_core(packed, q, qd, T, J, jdqd)
-    Re = np.ascontiguousarray(T[:3, :3])
     Rd = np.empty((3, 3))
     for r in range(3):
         for c in range(3):
@@ -283,23 +282,25 @@ def tsid_tick(packed, q, qd, ref, gains, opts, params, effort, out):  # pragma: 
     mode = opts[0]
     if mode == 2:
         seq = opts[1]
-        phe = np.empty(3)
-        phd = np.empty(3)
-        euler_from_rotation(Re, seq, phe)
+        vecs = np.zeros((4, 3))             # φ, φ_d, a zero rate, u (one allocation)
+        phe = vecs[0]
+        phd = vecs[1]
+        zero = vecs[2]
+        u = vecs[3]
+        euler_from_rotation(T, seq, phe)    # reads the rotation block T[:3, :3]
         euler_from_rotation(Rd, seq, phd)
-        Te = np.empty((3, 3))
-        Tde = np.empty((3, 3))
-        Td = np.empty((3, 3))
-        Tdd = np.empty((3, 3))
-        zero = np.zeros(3)
+        mats = np.empty((4, 3, 3))          # T(φ), Ṫ(φ, φ̇), T(φ_d), Ṫ(φ_d, φ̇_d)
+        Te = mats[0]
+        Tde = mats[1]
+        Td = mats[2]
+        Tdd = mats[3]
         euler_rate_terms(phe, zero, seq, Te, Tde)
         euler_rate_terms(phd, zero, seq, Td, Tdd)
-        phed = lu_solve(Te, np.ascontiguousarray(v[3:6]))
-        phdd = lu_solve(Td, np.ascontiguousarray(ref[15:18]))
+        phed = lu_solve(Te, v[3:6])         # lu_solve copies its inputs
+        phdd = lu_solve(Td, ref[15:18])
         euler_rate_terms(phe, phed, seq, Te, Tde)
         euler_rate_terms(phd, phdd, seq, Td, Tdd)
-        phddd = lu_solve(Td, np.ascontiguousarray(ref[21:24]) - Tdd @ phdd)
-        u = np.empty(3)
+        phddd = lu_solve(Td, ref[21:24] - Tdd @ phdd)
         for k in range(3):
             eo[k] = _wrap(phd[k] - phe[k])
             deo[k] = phdd[k] - phed[k]
@@ -308,7 +309,7 @@ def tsid_tick(packed, q, qd, ref, gains, opts, params, effort, out):  # pragma: 
         for k in range(3):
             a[3 + k] = ao[k]
     else:
-        _error_rotation_vector(Rd, Re, eo, mode == 1)
+        _error_rotation_vector(Rd, np.ascontiguousarray(T[:3, :3]), eo, mode == 1)
         for k in range(3):
             deo[k] = ref[15 + k] - v[3 + k]
             a[3 + k] = ref[21 + k] + gains[9 + k] * deo[k] + gains[6 + k] * eo[k]
@@ -320,8 +321,10 @@ def tsid_tick(packed, q, qd, ref, gains, opts, params, effort, out):  # pragma: 
     tau_cmd = out[n:2 * n]
     rnea_core(packed, q, qd, y, tau_cmd)
     saturated = 0
+    total = 0.0
     for i in range(n):
         t = tau_cmd[i]
+        total += t
         if params[2] != 0.0 and t > effort[i]:
             t = effort[i]
             saturated += 1
@@ -329,4 +332,6 @@ def tsid_tick(packed, q, qd, ref, gains, opts, params, effort, out):  # pragma: 
             t = -effort[i]
             saturated += 1
         out[i] = t
+    if not math.isfinite(total):
+        return -1
     return saturated

@@ -44,7 +44,6 @@ input is not a finite float64 vector (so the error names the argument).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
@@ -164,6 +163,8 @@ class TaskSpaceInverseDynamics(ControllerBase):
             raise ControlError(f"config: expected a TaskSpaceIDConfig, got {type(cfg).__name__}")
         super().__init__(robot, model, cfg.saturate, cfg.effort_limit)
         self.config = cfg
+        # (t, out, n saturated) of a fused tick whose TickInfo is not built yet (see ``last``)
+        self._fused_last: tuple[float, FloatArray, int] | None = None
         n = self._n
         self._kpp = gain_diagonal(cfg.kp_position, 3, "kp_position")
         self._kdp = gain_diagonal(cfg.kd_position, 3, "kd_position")
@@ -210,6 +211,21 @@ class TaskSpaceInverseDynamics(ControllerBase):
         self._ref24 = np.empty(24)
 
     @property
+    def last(self) -> TickInfo | None:
+        """What the controller computed at its last tick (None before the first one). A fused
+        tick's TickInfo is built here, on first access, from the kernel's output."""
+        pending = self._fused_last
+        if pending is not None:
+            self._fused_last = None
+            self._last = self._fused_info(*pending)
+        return self._last
+
+    def reset(self) -> None:
+        """Forget the last tick (the controller has no other internal state)."""
+        super().reset()
+        self._fused_last = None
+
+    @property
     def fused(self) -> bool:
         """True when ticks run as the compiled kernel (see ``TaskSpaceIDConfig.fused``)."""
         return self._fused
@@ -229,6 +245,8 @@ class TaskSpaceInverseDynamics(ControllerBase):
             tau = self._torques_fused(t, q, qd, reference)
             if tau is not None:
                 return tau
+        if self._fused_last is not None:
+            self.last  # noqa: B018 - build the previous tick's TickInfo (kept if this one fails)
         return self._torques_composed(t, q, qd, reference)
 
     # ------------------------------------------------------------------ fused path
@@ -238,39 +256,60 @@ class TaskSpaceInverseDynamics(ControllerBase):
         that is not a finite float64 vector — it then raises the named error — or a
         non-finite result such as an exactly singular J or T(φ))."""
         n = self._n
-        ref = self._ref24
+        out = np.empty(3 * n + 19)
+        # the sample's own packed (24,) copy when its producer made one (TaskSamples.at)
+        ref = getattr(reference, "packed", None)
         try:
-            ref[0:3] = reference.position
-            ref[3:12] = np.ravel(reference.rotation)
-            ref[12:15] = reference.linear_velocity
-            ref[15:18] = reference.angular_velocity
-            ref[18:21] = reference.linear_acceleration
-            ref[21:24] = reference.angular_acceleration
-            out = np.empty(3 * n + 19)
-            _fused.tsid_tick(self._pk, q, qd, ref, self._gains24, self._opts, self._params,
-                             self._effort, out)
+            if ref is None:
+                ref = self._pack(reference)
+            try:
+                nsat = _fused.tsid_tick(self._pk, q, qd, ref, self._gains24, self._opts,
+                                        self._params, self._effort, out)
+            except (TypeError, ValueError):
+                if ref is self._ref24:
+                    raise
+                # a packed copy the kernel does not take: pack the fields themselves
+                nsat = _fused.tsid_tick(self._pk, q, qd, self._pack(reference), self._gains24,
+                                        self._opts, self._params, self._effort, out)
         except (TypeError, ValueError):
             return None
-        tau_cmd = out[n:2 * n]
-        if not math.isfinite(float(tau_cmd.sum())):
+        if nsat < 0:            # τ commanded not finite
             return None
+        self._fused_last = (t, out, nsat)
+        return out[:n]
+
+    def _pack(self, reference: TaskSample) -> FloatArray:
+        """The reference in the kernel's (24,) layout (a buffer reused at every tick)."""
+        ref = self._ref24
+        ref[0:3] = reference.position
+        ref[3:12] = np.ravel(reference.rotation)
+        ref[12:15] = reference.linear_velocity
+        ref[15:18] = reference.angular_velocity
+        ref[18:21] = reference.linear_acceleration
+        ref[21:24] = reference.angular_acceleration
+        return ref
+
+    def _fused_info(self, t: float, out: FloatArray, nsat: int) -> TickInfo:
+        """The TickInfo of a fused tick from the kernel's ``out`` and its saturation count."""
+        n = self._n
+        tau_cmd = out[n:2 * n]
         sigma = float(out[3 * n + 12])
         damping = 0.0
         if self.config.inverse == "dls":
             damping = dls_damping(sigma, self.config.dls_epsilon, self.config.dls_lambda_max)
-        e_p = out[3 * n:3 * n + 3]
-        e_o = out[3 * n + 3:3 * n + 6]
-        ed = out[3 * n + 6:3 * n + 12]
-        y = out[2 * n:3 * n]
-        a = out[3 * n + 13:3 * n + 19]
-        tau = out[:n]
-        sat = (np.abs(tau_cmd) > self._limit) if self._saturate else self._no_sat
-        self._last = TickInfo(
-            t=t, tau_command=tau_cmd, tau=tau, saturated=sat, position_error=e_p,
-            orientation_error=e_o, commanded_acceleration=y, task_acceleration=a,
-            task_velocity_error=ed,
+        # the kernel saturates exactly where |τ_cmd| > limit; no joint saturated: all False
+        if self._saturate and nsat > 0:
+            sat = np.abs(tau_cmd) > self._limit
+        elif self._saturate:
+            sat = np.zeros(n, dtype=bool)
+        else:
+            sat = self._no_sat
+        return TickInfo(
+            t=t, tau_command=tau_cmd, tau=out[:n], saturated=sat,
+            position_error=out[3 * n:3 * n + 3], orientation_error=out[3 * n + 3:3 * n + 6],
+            commanded_acceleration=out[2 * n:3 * n], task_acceleration=out[3 * n + 13:3 * n + 19],
+            task_velocity_error=out[3 * n + 6:3 * n + 12],
             extra={"sigma_min": sigma, "damping": damping, "singular": False, "fused": True})
-        return tau
 
     # --------------------------------------------------------------- composed path
     def _torques_composed(self, t: float, q: FloatArray, qd: FloatArray,

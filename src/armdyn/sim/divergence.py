@@ -15,17 +15,26 @@ The loop stops there; the log keeps the samples up to the last finite one.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
+from armdyn._jit import kernel
+from armdyn.kinematics.forward import end_pose_scalars
 from armdyn.model.model import Model
 from armdyn.sim.settings import SimSettings
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["Bounds", "bounds_for", "torque_violation", "first_position_violation"]
+__all__ = ["Bounds", "bounds_for", "torque_violation", "first_position_violation", "tick_check",
+           "TICK_OK", "TICK_TORQUE", "TICK_POSITION"]
+
+# results of tick_check
+TICK_OK = 0
+TICK_TORQUE = 1
+TICK_POSITION = 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -78,3 +87,52 @@ def first_position_violation(error: FloatArray, bound: float) -> int:
     if not bad.any():
         return -1
     return int(np.argmax(bad))
+
+
+@kernel("int64(float64[:, ::1], float64[::1], float64[::1], float64[::1], float64[::1], "
+        "float64, float64[::1], boolean, float64[::1], float64[::1], float64[::1])")
+def tick_check(packed, q, tau, torque_bound, p_ref, error_bound, effort, saturate,
+               tau_out, tau_sat_out, error_out):  # pragma: no cover - compiled
+    """The loop's checks of one controller tick, in one compiled call.
+
+    Copies the command ``tau`` (n,) into ``tau_out`` and its saturation at ±``effort`` (or the
+    command itself, without ``saturate``) into ``tau_sat_out``; then checks the command
+    against ``torque_bound`` (n,) (not finite or |τ_i| > bound: TICK_TORQUE) and, if it
+    passes, the end-frame position error ‖p_ref − p(q)‖ against ``error_bound`` [m] (not
+    finite or above: TICK_POSITION), with p(q) the forward kinematics of ``packed`` (the
+    extended packed model of the loop's robot) at the true ``q`` (n,). ``error_out[0]`` gets
+    the error (NaN when the torque check failed first).
+
+    Returns:
+        TICK_OK, TICK_TORQUE or TICK_POSITION. The same decisions and the same error (bit for
+        bit) as ``np.abs(tau) <= torque_bound`` and ``norm(p_ref - fk(q)[:3, 3])``.
+    """
+    n = packed.shape[0] - 1
+    if not (q.shape[0] == n and tau.shape[0] == n and torque_bound.shape[0] == n
+            and effort.shape[0] == n and tau_out.shape[0] == n and tau_sat_out.shape[0] == n
+            and p_ref.shape[0] == 3 and error_out.shape[0] >= 1):
+        raise ValueError("tick_check: bad input")
+    error_out[0] = math.nan
+    ok = True
+    for i in range(n):
+        x = tau[i]
+        tau_out[i] = x
+        if not (abs(x) <= torque_bound[i]):
+            ok = False
+        if saturate:
+            if x < -effort[i]:
+                x = -effort[i]
+            if x > effort[i]:
+                x = effort[i]
+        tau_sat_out[i] = x
+    if not ok:
+        return TICK_TORQUE
+    T = end_pose_scalars(packed, q)
+    d0 = p_ref[0] - T[9]
+    d1 = p_ref[1] - T[10]
+    d2 = p_ref[2] - T[11]
+    err = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    error_out[0] = err
+    if not (err <= error_bound):
+        return TICK_POSITION
+    return TICK_OK

@@ -4,7 +4,9 @@ Two forms of the same schemes:
 
 - :func:`rk4_step` and :func:`semi_implicit_step` take any Python callable
   ``f(q, qd, tau) -> qdd`` (clear, for tests and for plants of your own);
-- :func:`advance_kernel` is the compiled loop the simulator runs between two controller ticks:
+- :func:`advance_kernel` is the compiled loop the simulator runs between two controller ticks
+  (:func:`advance_packed` is the same with its constant arguments packed into three arrays,
+  which makes the call from Python cheaper):
   m physics steps of the rigid-body plant (forward dynamics by ABA, :mod:`armdyn.dynamics.aba`;
   CRBA + Cholesky where joints are locked by stiction) with joint friction, position limits and
   the divergence
@@ -44,7 +46,8 @@ from armdyn.dynamics.rnea import rnea_core
 FloatArray = NDArray[np.float64]
 Dynamics = Callable[[FloatArray, FloatArray, FloatArray], FloatArray]
 
-__all__ = ["rk4_step", "semi_implicit_step", "advance_kernel", "RK4", "SEMI_IMPLICIT",
+__all__ = ["rk4_step", "semi_implicit_step", "advance_kernel", "advance_packed", "RK4",
+           "SEMI_IMPLICIT",
            "FRICTION_NONE", "FRICTION_SMOOTH", "FRICTION_KARNOPP",
            "OK", "NOT_FINITE", "VELOCITY", "SINGULAR"]
 
@@ -129,9 +132,12 @@ def _locked_solve(packed, q, qd, rhs_tau, locked, qdd, B, bias):  # pragma: no c
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _accel(packed, q, qd, tau, fv, fc, vs, mode, sdir, locked, nlocked,
            tw, B, bias, qdd):  # pragma: no cover - compiled
+    if mode == FRICTION_NONE and nlocked == 0:
+        # no friction: τ − 0 is τ itself, bit for bit; skip the copy
+        return aba_core(packed, q, qd, tau, qdd)
     _friction(qd, fv, fc, vs, mode, sdir, tw)
     for i in range(q.shape[0]):
         tw[i] = tau[i] - tw[i]
@@ -224,22 +230,25 @@ def advance_kernel(packs, plant_index, q, qd, taus, dt, method, mode, fv, fc, fs
     """
     m = taus.shape[0]
     n = q.shape[0]
-    k1v = np.empty(n)
-    k1a = np.empty(n)
-    k2v = np.empty(n)
-    k2a = np.empty(n)
-    k3v = np.empty(n)
-    k3a = np.empty(n)
-    k4v = np.empty(n)
-    k4a = np.empty(n)
-    qs = np.empty(n)
-    q1 = np.empty(n)
-    qd1 = np.empty(n)
-    tw = np.empty(n)
-    bias = np.empty(n)
+    work = np.empty((14, n))     # one allocation for the (n,) work vectors
+    k1v = work[0]
+    k1a = work[1]
+    k2v = work[2]
+    k2a = work[3]
+    k3v = work[4]
+    k3a = work[5]
+    k4v = work[6]
+    k4a = work[7]
+    qs = work[8]
+    q1 = work[9]
+    qd1 = work[10]
+    tw = work[11]
+    bias = work[12]
+    sdir = work[13]
+    for i in range(n):
+        sdir[i] = 0.0
     B = np.empty((n, n))
     locked = np.zeros(n, dtype=np.bool_)
-    sdir = np.zeros(n)
     h = 0.5 * dt
     for j in range(m):
         for i in range(n):
@@ -326,3 +335,24 @@ def advance_kernel(packs, plant_index, q, qd, taus, dt, method, mode, fv, fc, fs
             q[i] = q1[i]
             qd[i] = qd1[i]
     return m, OK, -1
+
+
+@njit(cache=True)
+def advance_packed(packs, plant_index, q, qd, taus, options, scalars, per_joint,
+                   out_q, out_qd, out_qdd, bad):  # pragma: no cover - compiled
+    """:func:`advance_kernel` with its constant arguments packed (fewer arguments to pass
+    from Python at every controller tick; the same steps, bit for bit).
+
+    Args:
+        options: (3,) int64: method | friction mode | position limits on (1) / off (0).
+        scalars: (2,) float64: dt [s] | Karnopp band [rad/s].
+        per_joint: (7, n) float64 rows fv | fc | fs | vs | lower | upper | vbound.
+        The others as in :func:`advance_kernel`.
+
+    Returns:
+        (k, status, joint) as :func:`advance_kernel`.
+    """
+    return advance_kernel(packs, plant_index, q, qd, taus, scalars[0], options[0], options[1],
+                          per_joint[0], per_joint[1], per_joint[2], per_joint[3], scalars[1],
+                          options[2] != 0, per_joint[4], per_joint[5], per_joint[6],
+                          out_q, out_qd, out_qdd, bad)

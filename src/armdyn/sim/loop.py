@@ -21,7 +21,6 @@ reference are filled in for every physics step after the run, in batch.
 from __future__ import annotations
 
 import bisect
-import math
 from typing import Callable, Literal
 
 import numpy as np
@@ -136,18 +135,26 @@ def simulate(robot: Robot, controller: Controller,
     QDD = np.zeros((N + 1, n))
     TAU = np.empty((N + 1, n))
     TAUC = np.empty((N + 1, n))
-    tick_t = np.empty(K)
-    tick_qm = np.empty((K, n))
-    tick_qdm = np.empty((K, n))
+    # per tick: time, measurements and latency in lists (cheaper to append than to store a
+    # row; the measurements are new arrays each tick), the commands in arrays
+    tick_t: list[float] = []
+    tick_qm: list[FloatArray] = []
+    tick_qdm: list[FloatArray] = []
+    tick_lat: list[float] = []
     tick_cmd = np.empty((K, n))
-    tick_lat = np.empty(K)
-    effort = np.asarray(robot.model.effort_limit, dtype=np.float64)
-    neg_effort = -effort
-    saturate = settings.saturate
-    tbound = bounds.torque
-    ebound = bounds.position_error
+    tick_sat = np.empty((K, n))         # the saturated command of each tick
+    # writable C-contiguous copies: what the compiled tick check takes
+    effort = np.array(robot.model.effort_limit, dtype=np.float64)
+    saturate = bool(settings.saturate)
+    tbound = np.array(bounds.torque, dtype=np.float64)
+    ebound = float(bounds.position_error)
     fk = robot.forward_kinematics
+    pk_robot = robot._pk_full
+    check = dv.tick_check
+    err_out = np.empty(1)
     step_payload = P.step_payload
+    # without jitter every tick has the same latency (Sensors.latency() draws nothing then)
+    fixed_lat = None if settings.jitter_s > 0 else int(round(settings.delay_s / dt))
 
     cur_s = np.zeros(n)
     cur_c = np.zeros(n)
@@ -161,6 +168,15 @@ def simulate(robot: Robot, controller: Controller,
     # the reference does not depend on the state: sample every tick time in one call if it can
     many = getattr(reference, "sample_many", None)
     tick_batch = many(np.arange(K) * (m * dt)) if callable(many) else None
+    # the tick samples 1, 2, ... one at a time when the batch can hand them out so
+    tick_rows = getattr(tick_batch, "iter_samples", None)
+    tick_iter = tick_rows(1) if callable(tick_rows) else None
+    # the reference positions of the divergence check, up front when the batch has them
+    tick_pos = None
+    if is_task and tick_batch is not None:
+        tick_pos = np.ascontiguousarray(tick_batch.position, dtype=np.float64)
+        if tick_pos.shape != (K, 3):
+            tick_pos = None
 
     for k in range(K):
         i0 = k * m
@@ -169,13 +185,15 @@ def simulate(robot: Robot, controller: Controller,
         qm, qdm = sensors.measure(be.q, be.qd)
         if k == 0:
             ref = first
+        elif tick_iter is not None:
+            ref = next(tick_iter)
         elif tick_batch is not None:
             ref = tick_batch.at(k)
         else:
             ref = reference.sample(t)
         tick_refs.append(ref)
         try:
-            tc = np.array(controller.torques(t, qm, qdm, ref), dtype=np.float64)
+            tc = np.asarray(controller.torques(t, qm, qdm, ref), dtype=np.float64)
         except (_LATER_FAILURES if k > 0 else _CONTROLLER_FAILURES) as exc:
             reason = f"controller failed at t={t:.3f} s: {type(exc).__name__}: {exc}"
             tc = None
@@ -183,14 +201,33 @@ def simulate(robot: Robot, controller: Controller,
             if tc.shape != (n,):
                 raise ValueError(f"controller: torques() returned shape {tc.shape}, "
                                  f"expected ({n},)")
-            if not (np.abs(tc) <= tbound).all():
-                reason = dv.torque_violation(tc, bounds, t)
+            if k > 0 and tick_pos is not None:
+                pr = tick_pos[k]
+            elif is_task:
+                pr = ref.position  # type: ignore[union-attr]
             else:
-                T0 = fk(be.q)
-                pr = ref.position if is_task else fk(ref.q)[:3, 3]  # type: ignore[union-attr]
-                err = math.sqrt(float(((pr - T0[:3, 3]) ** 2).sum()))
-                if not err <= ebound:
-                    reason = dv.position_reason(err, ebound, t)
+                try:
+                    pr = fk(ref.q)[:3, 3]  # type: ignore[union-attr]
+                except ValueError:
+                    # a bad reference q matters only if the torque check passes (it is first)
+                    if (np.abs(tc) <= tbound).all():
+                        raise
+                    pr = np.full(3, np.nan)
+            # copies the command into tick_cmd[k] (a controller may reuse its buffer) and its
+            # saturation into tick_sat[k]; checks the torque bound, then the position error
+            tc_k = tick_cmd[k]
+            ts_k = tick_sat[k]
+            try:
+                code = check(pk_robot, be.q, tc, tbound, pr, ebound, effort, saturate,
+                             tc_k, ts_k, err_out)
+            except TypeError:
+                code = check(pk_robot, np.array(be.q, dtype=np.float64), np.array(tc), tbound,
+                             np.array(pr, dtype=np.float64), ebound, effort, saturate,
+                             tc_k, ts_k, err_out)
+            if code == dv.TICK_TORQUE:
+                reason = dv.torque_violation(tc, bounds, t)
+            elif code == dv.TICK_POSITION:
+                reason = dv.position_reason(float(err_out[0]), ebound, t)
         if reason:
             end, ticks = i0, k
             Q[i0] = be.q
@@ -198,13 +235,13 @@ def simulate(robot: Robot, controller: Controller,
             TAU[i0] = cur_s
             TAUC[i0] = cur_c
             break
-        ts = np.minimum(np.maximum(tc, neg_effort), effort) if saturate else tc
-        lat_steps = int(round(sensors.latency() / dt))
-        tick_t[k] = t
-        tick_qm[k] = qm
-        tick_qdm[k] = qdm
-        tick_cmd[k] = tc
-        tick_lat[k] = lat_steps * dt
+        tc = tc_k
+        ts = ts_k
+        lat_steps = int(round(sensors.latency() / dt)) if fixed_lat is None else fixed_lat
+        tick_t.append(t)
+        tick_qm.append(qm)
+        tick_qdm.append(qdm)
+        tick_lat.append(lat_steps * dt)
         if k == 0 and settings.initial_torque == "first_command":
             cur_s, cur_c = ts, tc
         item = (i0 + lat_steps, k, ts, tc)
@@ -249,8 +286,10 @@ def simulate(robot: Robot, controller: Controller,
 
     qdd = QDD if be.fills_qdd else None
     log = _finish(robot, P, reference, is_task, settings, plant, backend, Q, QD, qdd, TAU, TAUC,
-                  end + 1, tick_t, tick_qm, tick_qdm, tick_cmd, tick_lat, ticks, reason, bounds,
-                  tick_refs)
+                  end + 1, np.array(tick_t, dtype=np.float64),
+                  np.array(tick_qm, dtype=np.float64).reshape(-1, n),
+                  np.array(tick_qdm, dtype=np.float64).reshape(-1, n), tick_cmd,
+                  np.array(tick_lat, dtype=np.float64), ticks, reason, bounds, tick_refs)
     if progress is not None:
         progress(1.0)
     return log
@@ -372,10 +411,15 @@ def _finish(robot: Robot, P: Plant, reference: TaskTrajectory | JointTrajectory,
         reason = dv.position_reason(float(err[cut]), bounds.position_error, float(t[cut]))
         rows = cut + 1
     # never a non-finite sample in a log
-    per_row = [np.isfinite(a.reshape(a.shape[0], -1)).all(axis=1)
-               for k, a in arrays.items() if a.shape[0] == t.size and a.dtype != bool]
-    finite = np.logical_and.reduce(per_row)
-    if not finite[:rows].all():
+    logged = [a for a in arrays.values() if a.shape[0] == t.size and a.dtype != bool]
+    # the usual case, every value finite, at the cost of one flat pass per array; else row
+    # by row to find the first non-finite sample
+    if all(np.isfinite(a).all() for a in logged):
+        finite = None
+    else:
+        finite = np.logical_and.reduce(
+            [np.isfinite(a.reshape(a.shape[0], -1)).all(axis=1) for a in logged])
+    if finite is not None and not finite[:rows].all():
         bad = int(np.argmin(finite))
         rows = max(bad, 1)
         reason = reason or f"non-finite value at t={t[bad]:.3f} s"

@@ -7,7 +7,7 @@ second derivatives. Times outside [0, duration] are clamped (the reference rests
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -28,6 +28,12 @@ class TaskSample:
         angular_velocity: (3,) ω [rad/s].
         linear_acceleration: (3,) classical acceleration of the origin [m/s²].
         angular_acceleration: (3,) ω̇ [rad/s²].
+        packed: optional (24,) C-contiguous float64 copy of the fields above, laid out
+            position (3) | rotation (9, row-major) | linear_velocity (3) | angular_velocity
+            (3) | linear_acceleration (3) | angular_acceleration (3), for compiled consumers
+            (the fused task-space controller reads it instead of packing the fields itself).
+            None (the default) when the producer did not provide it; a producer that sets it
+            must keep it equal to the fields. Not part of equality or repr.
     """
 
     t: float
@@ -37,6 +43,7 @@ class TaskSample:
     angular_velocity: FloatArray
     linear_acceleration: FloatArray
     angular_acceleration: FloatArray
+    packed: FloatArray | None = field(default=None, compare=False, repr=False)
 
     @property
     def pose(self) -> FloatArray:

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
+from itertools import repeat
+from typing import Iterator
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -37,10 +40,41 @@ class TaskSamples:
     angular_acceleration: FloatArray
 
     def at(self, k: int) -> TaskSample:
-        """Row ``k`` as one :class:`TaskSample` (views into these arrays, no copies)."""
+        """Row ``k`` as one :class:`TaskSample` (views into these arrays, no copies), with
+        ``packed`` = row ``k`` of :attr:`packed`."""
         return TaskSample(float(self.t[k]), self.position[k], self.rotation[k],
                           self.linear_velocity[k], self.angular_velocity[k],
-                          self.linear_acceleration[k], self.angular_acceleration[k])
+                          self.linear_acceleration[k], self.angular_acceleration[k],
+                          None if self.packed is None else self.packed[k])
+
+    def iter_samples(self, start: int = 0) -> Iterator[TaskSample]:
+        """Rows ``start``, ``start + 1``, ... as :class:`TaskSample`, each equal to
+        ``at(k)`` (same views, same ``packed`` row), made one at a time as the iterator is
+        consumed and at a lower cost per row than ``at(k)`` (for a loop over every row)."""
+        P = self.packed
+        return map(TaskSample, self.t[start:].tolist(), self.position[start:],
+                   self.rotation[start:], self.linear_velocity[start:],
+                   self.angular_velocity[start:], self.linear_acceleration[start:],
+                   self.angular_acceleration[start:], repeat(None) if P is None else P[start:])
+
+    @cached_property
+    def packed(self) -> FloatArray | None:
+        """(N, 24) C-contiguous float64: each row position (3) | rotation (9, row-major) |
+        linear_velocity (3) | angular_velocity (3) | linear_acceleration (3) |
+        angular_acceleration (3) (the layout of :attr:`TaskSample.packed`); None if the
+        arrays do not have the shapes documented above. A copy made on first use and kept:
+        change the sample arrays in place after that and it is stale."""
+        N = np.shape(self.t)[0] if np.ndim(self.t) == 1 else -1
+        parts = (self.position, self.rotation, self.linear_velocity, self.angular_velocity,
+                 self.linear_acceleration, self.angular_acceleration)
+        shapes = ((N, 3), (N, 3, 3), (N, 3), (N, 3), (N, 3), (N, 3))
+        try:
+            arrays = [np.asarray(a, dtype=np.float64) for a in parts]
+        except (TypeError, ValueError):
+            return None
+        if N < 0 or any(a.shape != sh for a, sh in zip(arrays, shapes)):
+            return None
+        return np.ascontiguousarray(np.concatenate([a.reshape(N, -1) for a in arrays], axis=1))
 
     @property
     def speed(self) -> FloatArray:

@@ -1,5 +1,6 @@
 """The builtin backend: armdyn's own plant, m physics steps per call in one compiled kernel
-(:func:`armdyn.sim.integrators.advance_kernel`)."""
+(:func:`armdyn.sim.integrators.advance_kernel`, called through its packed-argument form
+:func:`armdyn.sim.integrators.advance_packed`)."""
 
 from __future__ import annotations
 
@@ -37,6 +38,12 @@ class BuiltinBackend:
         self._lower = np.ascontiguousarray(plant.model.lower, dtype=np.float64)
         self._upper = np.ascontiguousarray(plant.model.upper, dtype=np.float64)
         self._vbound = np.ascontiguousarray(bounds.velocity, dtype=np.float64)
+        # the constant arguments of ig.advance_packed
+        self._options = np.array([self._method, self._mode, 1 if self._limits else 0],
+                                 dtype=np.int64)
+        self._scalars = np.array([self._dt, self._band])
+        self._per_joint = np.ascontiguousarray(np.stack(
+            (self._fv, self._fc, self._fs, self._vs, self._lower, self._upper, self._vbound)))
         self.q = np.zeros(n)
         self.qd = np.zeros(n)
         self.bad = np.zeros((2, n))
@@ -48,8 +55,6 @@ class BuiltinBackend:
 
     def advance(self, taus: FloatArray, plant_index: NDArray[np.int64], out_q: FloatArray,
                 out_qd: FloatArray, out_qdd: FloatArray) -> tuple[int, int, int]:
-        k, status, joint = ig.advance_kernel(
-            self._packs, plant_index, self.q, self.qd, taus, self._dt, self._method, self._mode,
-            self._fv, self._fc, self._fs, self._vs, self._band, self._limits, self._lower,
-            self._upper, self._vbound, out_q, out_qd, out_qdd, self.bad)
-        return int(k), int(status), int(joint)
+        return ig.advance_packed(self._packs, plant_index, self.q, self.qd, taus,
+                                 self._options, self._scalars, self._per_joint, out_q, out_qd,
+                                 out_qdd, self.bad)
