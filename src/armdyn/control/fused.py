@@ -195,7 +195,7 @@ def _error_rotation_vector(Rd, Re, out, quaternion):  # pragma: no cover - compi
     out[2] = k * z
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lu_solve(A, b):  # pragma: no cover - compiled
     """x with A x = b by Gaussian elimination with partial pivoting (A, b unchanged; small
     square systems). A singular A gives non-finite entries, which the caller sees."""
@@ -228,7 +228,7 @@ def lu_solve(A, b):  # pragma: no cover - compiled
     return x
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _solve_task(J, b, mode, eps, lam_max, y):  # pragma: no cover - compiled
     """y from J y ≈ b: exact (LU, square J), pinv, or DLS y = Jᵀ(JJᵀ + λ²I)⁻¹b with
     λ² = λ_max²(1 − (σ_min/ε)²) when σ_min < ε, else 0. Returns σ_min (NaN if not computed)."""

@@ -25,7 +25,7 @@ _U = 24      # U_i = I^A_i S_i (6)
 _D = 30      # d_i
 _UU = 31     # u_i = τ_i − S_iᵀ p^A_i
 _IA = 36     # I^A_i, 6x6 row-major (36)
-_WIDTH = 72
+ABA_WIDTH = 72
 
 
 @njit(cache=True, inline="always")
@@ -67,8 +67,14 @@ def aba_core(packed, q, qd, tau, qdd):  # pragma: no cover - compiled
         False if some pivot d_i = S_iᵀ I^A_i S_i + armature_i is not positive (a joint that
         moves no mass or inertia: B(q) singular); qdd is then not meaningful.
     """
+    return aba_core_work(packed, q, qd, tau, qdd, np.empty((packed.shape[0], ABA_WIDTH)))
+
+
+@njit(cache=True)
+def aba_core_work(packed, q, qd, tau, qdd, W):  # pragma: no cover - compiled
+    """:func:`aba_core` with its work array W (n + 1, ABA_WIDTH) given, for callers that
+    run many steps (the simulator's integrator) and allocate it once."""
     n = packed.shape[0] - 1
-    W = np.empty((n + 1, _WIDTH))
     # ---- pass 1, outward: velocities, c_i, bias forces, I^A_i = I_i
     w0 = w1 = w2 = 0.0
     v0 = v1 = v2 = 0.0

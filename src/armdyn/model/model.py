@@ -35,6 +35,8 @@ REVOLUTE = 0
 PRISMATIC = 1
 JointType = Literal["revolute", "prismatic"]
 _TYPE_CODES: dict[str, int] = {"revolute": REVOLUTE, "prismatic": PRISMATIC}
+_EYE3 = np.eye(3)
+_LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 
 
 @dataclass(frozen=True, eq=False)
@@ -153,13 +155,18 @@ def _array(value: object, shape: tuple[int, ...], what: str) -> FloatArray:
     return np.ascontiguousarray(arr)
 
 
+def _close(a: FloatArray, b: FloatArray, atol: float) -> bool:
+    """np.allclose(a, b, rtol=1e-5, atol=atol) for finite arrays, without its overhead."""
+    return bool((np.abs(a - b) <= atol + 1e-5 * np.abs(b)).all())
+
+
 def _check_transform(T: FloatArray, what: str) -> None:
     if not np.isfinite(T).all():
         raise ModelError(f"{what}: contains NaN or infinite values")
     R = T[:3, :3]
-    if not np.allclose(R.T @ R, np.eye(3), atol=1e-9) or abs(np.linalg.det(R) - 1.0) > 1e-9:
+    if not _close(R.T @ R, _EYE3, 1e-9) or abs(np.linalg.det(R) - 1.0) > 1e-9:
         raise ModelError(f"{what}: rotation part is not a proper rotation matrix")
-    if not np.allclose(T[3], [0.0, 0.0, 0.0, 1.0]):
+    if not _close(T[3], _LAST_ROW, 1e-8):
         raise ModelError(f"{what}: last row must be [0, 0, 0, 1]")
 
 
@@ -169,7 +176,7 @@ def check_inertia(I: FloatArray, what: str) -> None:
     if not np.isfinite(I).all():
         raise ModelError(f"{what}: contains NaN or infinite values")
     scale = max(float(np.abs(I).max()), 1e-300)
-    if not np.allclose(I, I.T, atol=1e-12 * scale + 1e-15):
+    if not _close(I, I.T, 1e-12 * scale + 1e-15):
         raise ModelError(f"{what}: inertia matrix is not symmetric")
     ev = np.linalg.eigvalsh(0.5 * (I + I.T))
     tol = 1e-9 * scale

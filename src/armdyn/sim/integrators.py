@@ -38,7 +38,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from armdyn.dynamics.aba import aba_core
+from armdyn.dynamics.aba import ABA_WIDTH, aba_core_work
 from armdyn.dynamics.crba import crba_core
 from armdyn.dynamics.forward import cholesky_solve_inplace
 from armdyn.dynamics.rnea import rnea_core
@@ -134,15 +134,17 @@ def _locked_solve(packed, q, qd, rhs_tau, locked, qdd, B, bias):  # pragma: no c
 
 @njit(cache=True, inline="always")
 def _accel(packed, q, qd, tau, fv, fc, vs, mode, sdir, locked, nlocked,
-           tw, B, bias, qdd):  # pragma: no cover - compiled
+           tw, B, bias, qdd, aw):  # pragma: no cover - compiled
+    """q̈ of the plant under τ and friction (ABA with work array aw; CRBA + Cholesky with
+    locked joints)."""
     if mode == FRICTION_NONE and nlocked == 0:
         # no friction: τ − 0 is τ itself, bit for bit; skip the copy
-        return aba_core(packed, q, qd, tau, qdd)
+        return aba_core_work(packed, q, qd, tau, qdd, aw)
     _friction(qd, fv, fc, vs, mode, sdir, tw)
     for i in range(q.shape[0]):
         tw[i] = tau[i] - tw[i]
     if nlocked == 0:
-        return aba_core(packed, q, qd, tw, qdd)
+        return aba_core_work(packed, q, qd, tw, qdd, aw)
     return _locked_solve(packed, q, qd, tw, locked, qdd, B, bias)
 
 
@@ -248,6 +250,7 @@ def advance_kernel(packs, plant_index, q, qd, taus, dt, method, mode, fv, fc, fs
     for i in range(n):
         sdir[i] = 0.0
     B = np.empty((n, n))
+    aw = np.empty((n + 1, ABA_WIDTH))
     locked = np.zeros(n, dtype=np.bool_)
     h = 0.5 * dt
     for j in range(m):
@@ -265,7 +268,7 @@ def advance_kernel(packs, plant_index, q, qd, taus, dt, method, mode, fv, fc, fs
             for i in range(n):
                 out_qd[j, i] = qd[i]
         if not _accel(packed, q, qd, tau, fv, fc, vs, mode, sdir, locked, nlocked,
-                      tw, B, bias, k1a):
+                      tw, B, bias, k1a, aw):
             return j, SINGULAR, -1
         for i in range(n):
             out_qdd[j, i] = k1a[i]
@@ -275,19 +278,19 @@ def advance_kernel(packs, plant_index, q, qd, taus, dt, method, mode, fv, fc, fs
                 qs[i] = q[i] + h * k1v[i]
                 k2v[i] = qd[i] + h * k1a[i]
             if not _accel(packed, qs, k2v, tau, fv, fc, vs, mode, sdir, locked, nlocked,
-                          tw, B, bias, k2a):
+                          tw, B, bias, k2a, aw):
                 return j, SINGULAR, -1
             for i in range(n):
                 qs[i] = q[i] + h * k2v[i]
                 k3v[i] = qd[i] + h * k2a[i]
             if not _accel(packed, qs, k3v, tau, fv, fc, vs, mode, sdir, locked, nlocked,
-                          tw, B, bias, k3a):
+                          tw, B, bias, k3a, aw):
                 return j, SINGULAR, -1
             for i in range(n):
                 qs[i] = q[i] + dt * k3v[i]
                 k4v[i] = qd[i] + dt * k3a[i]
             if not _accel(packed, qs, k4v, tau, fv, fc, vs, mode, sdir, locked, nlocked,
-                          tw, B, bias, k4a):
+                          tw, B, bias, k4a, aw):
                 return j, SINGULAR, -1
             for i in range(n):
                 q1[i] = q[i] + dt / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i])
