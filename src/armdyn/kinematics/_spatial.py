@@ -88,51 +88,11 @@ def cross3(a0, a1, a2, b0, b1, b2):  # pragma: no cover - compiled
 
 @njit(cache=True, inline="always")
 def joint_rp(packed, i, q, W):  # pragma: no cover - compiled
-    """Write R (row-major, W[i, 0:9]) and p (W[i, 9:12]) of joint i at q: J_{i-1} <- J_i."""
-    ax = packed[i, 12]
-    ay = packed[i, 13]
-    az = packed[i, 14]
-    if packed[i, 15] == 0.0:
-        c = math.cos(q)
-        s = math.sin(q)
-        if ax == 0.0 and ay == 0.0:
-            # rotation about ±z (every DH joint): columns c·x + s·y, −s·x + c·y, z
-            s = s * az
-            for r in range(3):
-                x = packed[i, 3 * r]
-                y = packed[i, 3 * r + 1]
-                W[i, 3 * r] = c * x + s * y
-                W[i, 3 * r + 1] = c * y - s * x
-                W[i, 3 * r + 2] = packed[i, 3 * r + 2]
-                W[i, 9 + r] = packed[i, 9 + r]
-        else:
-            v = 1.0 - c
-            m00 = c + ax * ax * v
-            m01 = ax * ay * v - az * s
-            m02 = ax * az * v + ay * s
-            m10 = ay * ax * v + az * s
-            m11 = c + ay * ay * v
-            m12 = ay * az * v - ax * s
-            m20 = az * ax * v - ay * s
-            m21 = az * ay * v + ax * s
-            m22 = c + az * az * v
-            for r in range(3):
-                a0 = packed[i, 3 * r]
-                a1 = packed[i, 3 * r + 1]
-                a2 = packed[i, 3 * r + 2]
-                W[i, 3 * r] = a0 * m00 + a1 * m10 + a2 * m20
-                W[i, 3 * r + 1] = a0 * m01 + a1 * m11 + a2 * m21
-                W[i, 3 * r + 2] = a0 * m02 + a1 * m12 + a2 * m22
-                W[i, 9 + r] = packed[i, 9 + r]
-    else:
-        for r in range(3):
-            a0 = packed[i, 3 * r]
-            a1 = packed[i, 3 * r + 1]
-            a2 = packed[i, 3 * r + 2]
-            W[i, 3 * r] = a0
-            W[i, 3 * r + 1] = a1
-            W[i, 3 * r + 2] = a2
-            W[i, 9 + r] = packed[i, 9 + r] + (a0 * ax + a1 * ay + a2 * az) * q
+    """Write R (row-major, W[i, 0:9]) and p (W[i, 9:12]) of joint i at q: J_{i-1} <- J_i
+    (:func:`joint_local` stored in a work array, for the kernels that need it again on their
+    way back)."""
+    (W[i, 0], W[i, 1], W[i, 2], W[i, 3], W[i, 4], W[i, 5], W[i, 6], W[i, 7], W[i, 8],
+     W[i, 9], W[i, 10], W[i, 11]) = joint_local(packed, i, q)
 
 
 @njit(cache=True, inline="always")
