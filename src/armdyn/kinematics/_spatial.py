@@ -25,6 +25,24 @@ from numba import njit
 
 
 
+@njit(cache=True, inline="always")
+def store_pose(Rw, pw, i, A00, A01, A02, A10, A11, A12, A20, A21, A22,
+               t0, t1, t2):  # pragma: no cover - compiled
+    """Write the pose (A row-major, t) into Rw[i] (3, 3) and pw[i] (3,)."""
+    Rw[i, 0, 0] = A00
+    Rw[i, 0, 1] = A01
+    Rw[i, 0, 2] = A02
+    Rw[i, 1, 0] = A10
+    Rw[i, 1, 1] = A11
+    Rw[i, 1, 2] = A12
+    Rw[i, 2, 0] = A20
+    Rw[i, 2, 1] = A21
+    Rw[i, 2, 2] = A22
+    pw[i, 0] = t0
+    pw[i, 1] = t1
+    pw[i, 2] = t2
+
+
 @njit(cache=True)
 def chain_poses(packed, q, Rw, pw):  # pragma: no cover - compiled
     """Poses of every joint frame in the base frame: Rw (n,3,3), pw (n,3).
@@ -39,18 +57,7 @@ def chain_poses(packed, q, Rw, pw):  # pragma: no cover - compiled
     for i in range(n):
         A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2 = compose(
             A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2, packed, i, q[i])
-        Rw[i, 0, 0] = A00
-        Rw[i, 0, 1] = A01
-        Rw[i, 0, 2] = A02
-        Rw[i, 1, 0] = A10
-        Rw[i, 1, 1] = A11
-        Rw[i, 1, 2] = A12
-        Rw[i, 2, 0] = A20
-        Rw[i, 2, 1] = A21
-        Rw[i, 2, 2] = A22
-        pw[i, 0] = t0
-        pw[i, 1] = t1
-        pw[i, 2] = t2
+        store_pose(Rw, pw, i, A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2)
 
 
 @njit(cache=True, inline="always")

@@ -15,7 +15,8 @@ from numba import njit, prange
 
 from armdyn._jit import kernel
 
-from armdyn.kinematics._spatial import compose, cross3, finite_batch, finite_vector
+from armdyn.kinematics._spatial import (compose, cross3, finite_batch, finite_vector,
+                                        store_pose)
 
 
 @njit(cache=True)
@@ -49,18 +50,7 @@ def _world_rates(packed, q, qd, Rw, pw, z, w, pdot):  # pragma: no cover - compi
             v0 += z0 * qdi
             v1 += z1 * qdi
             v2 += z2 * qdi
-        Rw[i, 0, 0] = A00
-        Rw[i, 0, 1] = A01
-        Rw[i, 0, 2] = A02
-        Rw[i, 1, 0] = A10
-        Rw[i, 1, 1] = A11
-        Rw[i, 1, 2] = A12
-        Rw[i, 2, 0] = A20
-        Rw[i, 2, 1] = A21
-        Rw[i, 2, 2] = A22
-        pw[i, 0] = t0
-        pw[i, 1] = t1
-        pw[i, 2] = t2
+        store_pose(Rw, pw, i, A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2)
         z[i, 0] = z0
         z[i, 1] = z1
         z[i, 2] = z2
