@@ -54,6 +54,10 @@ def test_batched_calls_equal_loops(cid: str) -> None:
                              [robot.forward_dynamics(q, v, t) for q, v, t in zip(Q, QD, TAU)]),
         "friction_torques": (robot.friction_torques(QD), [robot.friction_torques(v) for v in QD]),
     }
+    batch_terms = robot.task_terms(Q, QD)
+    single_terms = [robot.task_terms(q, v) for q, v in zip(Q, QD)]
+    for k, what in enumerate(("pose", "jacobian", "jdqd")):
+        loops[f"task_terms {what}"] = (batch_terms[k], [t[k] for t in single_terms])
     for what, (batched, singles) in loops.items():
         _same(batched, singles, f"{cid} {what}")
 

@@ -157,16 +157,23 @@ class Robot:
     def task_terms(self, q: ArrayLike, qd: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """End pose (4, 4), Jacobian (6, n) and J̇q̇ (6,) — base frame — in one compiled pass:
         what a task-space controller needs each tick (with :meth:`inverse_dynamics` for
-        B(q) y + N(q, q̇) = RNEA(q, q̇, y))."""
+        B(q) y + N(q, q̇) = RNEA(q, q̇, y)); (N, 4, 4), (N, 6, n), (N, 6) for a batch."""
         T = np.empty((4, 4))
         J = np.empty((6, self._n))
         a = np.empty(6)
         try:
             _tt.task_terms(self._pk_full, q, qd, T, J, a)
+            return T, J, a
         except (TypeError, ValueError):
-            qa = _checks.vector(q, self._n, "q")
-            qda = _checks.vector(qd, self._n, "qd")
+            pass
+        qa = self._q(q)
+        qda = self._same(qa, qd, "qd")
+        if qa.ndim == 1:
             _tt.task_terms(self._pk_full, qa, qda, T, J, a)
+            return T, J, a
+        N = qa.shape[0]
+        T, J, a = np.empty((N, 4, 4)), np.empty((N, 6, self._n)), np.empty((N, 6))
+        _tt.task_terms_batch(self._pk_full, qa, qda, T, J, a)
         return T, J, a
 
     # ----------------------------------------------------------------- dynamics

@@ -9,11 +9,11 @@ the same sums as :func:`armdyn.kinematics.jacobian_dot.jdqd_core`.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from armdyn._jit import kernel
 
-from armdyn.kinematics._spatial import compose, cross3, finite_vector
+from armdyn.kinematics._spatial import compose, cross3, finite_batch, finite_vector
 from armdyn.kinematics.jacobian import finish_columns
 
 
@@ -121,3 +121,17 @@ def task_terms(packed, q, qd, T, J, jdqd):  # pragma: no cover - compiled
     if not (finite_vector(q, n) and finite_vector(qd, n)):
         raise ValueError("task_terms: bad input")
     task_terms_core(packed, q, qd, T, J, jdqd)
+
+
+@kernel("void(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, :, ::1], "
+        "float64[:, :, ::1], float64[:, ::1])", parallel=True)
+def task_terms_batch(packed, q, qd, T, J, jdqd):  # pragma: no cover - compiled
+    """:func:`task_terms_core` over a batch: q, qd (N, n) -> T (N, 4, 4), J (N, 6, n),
+    jdqd (N, 6); raises ValueError on a wrong shape or a NaN."""
+    n = packed.shape[0] - 1
+    N = q.shape[0]
+    if not (finite_batch(q, n) and qd.shape[0] == N and finite_batch(qd, n)
+            and T.shape[0] == N and J.shape[0] == N and jdqd.shape[0] == N):
+        raise ValueError("task_terms: bad input")
+    for b in prange(N):
+        task_terms_core(packed, q[b], qd[b], T[b], J[b], jdqd[b])

@@ -38,6 +38,7 @@ from armdyn.sim.plant import Plant, build_plant
 from armdyn.sim.sensors import Sensors
 from armdyn.sim.settings import BACKENDS, PlantSpec, SimSettings
 from armdyn.trajectory.base import JointSample, JointTrajectory, TaskSample, TaskTrajectory
+from armdyn.trajectory.sampling import JointSamples, TaskSamples
 
 FloatArray = NDArray[np.float64]
 
@@ -165,9 +166,11 @@ def simulate(robot: Robot, controller: Controller,
     ticks = K
     progress_every = max(1, K // 50)
     tick_refs: list[TaskSample | JointSample] = []
-    # the reference does not depend on the state: sample every tick time in one call if it can
+    # the reference does not depend on the state: sample it at every physics step in one call
+    # if it can (for the log), and hand the controller the rows of its tick times
     many = getattr(reference, "sample_many", None)
-    tick_batch = many(np.arange(K) * (m * dt)) if callable(many) else None
+    full = many(np.arange(N + 1) * dt) if callable(many) else None
+    tick_batch = None if full is None else full.rows(slice(0, K * m, m))
     # the tick samples 1, 2, ... one at a time when the batch can hand them out so
     tick_rows = getattr(tick_batch, "iter_samples", None)
     tick_iter = tick_rows(1) if callable(tick_rows) else None
@@ -289,21 +292,26 @@ def simulate(robot: Robot, controller: Controller,
                   end + 1, np.array(tick_t, dtype=np.float64),
                   np.array(tick_qm, dtype=np.float64).reshape(-1, n),
                   np.array(tick_qdm, dtype=np.float64).reshape(-1, n), tick_cmd,
-                  np.array(tick_lat, dtype=np.float64), ticks, reason, bounds, tick_refs)
+                  np.array(tick_lat, dtype=np.float64), ticks, reason, bounds, tick_refs, full)
     if progress is not None:
         progress(1.0)
     return log
 
 
 def _reference_arrays(robot: Robot, reference: TaskTrajectory | JointTrajectory, is_task: bool,
-                      t: FloatArray, tick_refs: list, m: int) -> dict[str, FloatArray]:
-    """The reference at every physics step. A trajectory with a vectorised
-    ``sample_many(times) -> TaskSamples | JointSamples`` (:mod:`armdyn.trajectory.sampling`) is
-    sampled in one call; otherwise sample by sample, reusing the controller's tick samples."""
+                      t: FloatArray, tick_refs: list, m: int,
+                      full: TaskSamples | JointSamples | None = None) -> dict[str, FloatArray]:
+    """The reference at every physics step: the first rows of ``full`` (the run's samples at
+    every physics step, when the simulator took them up front), else one call of a vectorised
+    ``sample_many(times) -> TaskSamples | JointSamples`` (:mod:`armdyn.trajectory.sampling`),
+    else sample by sample, reusing the controller's tick samples."""
     N, n = t.size, robot.dof
     nk = len(tick_refs)
     many = getattr(reference, "sample_many", None)
-    batch = many(t) if callable(many) else None
+    if full is not None:
+        batch = full.rows(slice(0, N))
+    else:
+        batch = many(t) if callable(many) else None
     if batch is not None and is_task:
         return {"position_ref": np.asarray(batch.position, dtype=np.float64),
                 "rotation_ref": np.asarray(batch.rotation, dtype=np.float64),
@@ -378,14 +386,12 @@ def _finish(robot: Robot, P: Plant, reference: TaskTrajectory | JointTrajectory,
             tick_t: FloatArray,
             tick_qm: FloatArray, tick_qdm: FloatArray, tick_cmd: FloatArray,
             tick_lat: FloatArray, ticks: int, reason: str, bounds: dv.Bounds,
-            tick_refs: list) -> SimLog:
+            tick_refs: list, full: TaskSamples | JointSamples | None = None) -> SimLog:
     dt = settings.dt
     t = np.arange(rows) * dt
     Q, QD, TAU, TAUC = Q[:rows], QD[:rows], TAU[:rows], TAUC[:rows]
     which = P.step_payload[:rows]
-    T = robot.forward_kinematics(Q)
-    J = robot.jacobian(Q)
-    jd = robot.jacobian_dot_qdot(Q, QD)
+    T, J, jd = robot.task_terms(Q, QD)
     if QDD is None or rows < 2:
         qdd = _accelerations(P, Q, QD, TAU, which)
     else:
@@ -402,7 +408,7 @@ def _finish(robot: Robot, P: Plant, reference: TaskTrajectory | JointTrajectory,
         "payload_attached": which.astype(bool),
     }
     arrays.update(_reference_arrays(robot, reference, is_task, t, tick_refs,
-                                    settings.steps_per_tick))
+                                    settings.steps_per_tick, full))
 
     # the position-error bound, checked at every physics step (the loop checks it at ticks)
     err = np.linalg.norm(arrays["position_ref"] - arrays["position"], axis=1)

@@ -8,7 +8,7 @@ from itertools import repeat
 from typing import Iterator
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from armdyn.trajectory import _validate
 from armdyn.trajectory.base import (FloatArray, JointSample, JointTrajectory, TaskSample,
@@ -46,6 +46,12 @@ class TaskSamples:
                           self.linear_velocity[k], self.angular_velocity[k],
                           self.linear_acceleration[k], self.angular_acceleration[k],
                           None if self.packed is None else self.packed[k])
+
+    def rows(self, index: slice | NDArray[np.integer]) -> "TaskSamples":
+        """The samples at ``index`` (a slice or an index array) as a new TaskSamples."""
+        return TaskSamples(self.t[index], self.position[index], self.rotation[index],
+                           self.linear_velocity[index], self.angular_velocity[index],
+                           self.linear_acceleration[index], self.angular_acceleration[index])
 
     def iter_samples(self, start: int = 0) -> Iterator[TaskSample]:
         """Rows ``start``, ``start + 1``, ... as :class:`TaskSample`, each equal to
@@ -99,6 +105,10 @@ class JointSamples:
     def at(self, k: int) -> JointSample:
         """Row ``k`` as one :class:`JointSample` (views into these arrays, no copies)."""
         return JointSample(float(self.t[k]), self.q[k], self.qd[k], self.qdd[k])
+
+    def rows(self, index: slice | NDArray[np.integer]) -> "JointSamples":
+        """The samples at ``index`` (a slice or an index array) as a new JointSamples."""
+        return JointSamples(self.t[index], self.q[index], self.qd[index], self.qdd[index])
 
 
 def time_grid(duration: float, dt: float, *, start: float = 0.0) -> FloatArray:
