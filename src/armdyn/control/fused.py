@@ -228,6 +228,19 @@ def lu_solve(A, b):  # pragma: no cover - compiled
     return x
 
 
+@njit(cache=True, inline="always")
+def _matvec(A, x):  # pragma: no cover - compiled
+    """A x for a small matrix (a plain loop: cheaper than a BLAS call at these sizes)."""
+    m, n = A.shape
+    y = np.empty(m)
+    for r in range(m):
+        acc = 0.0
+        for c in range(n):
+            acc += A[r, c] * x[c]
+        y[r] = acc
+    return y
+
+
 @njit(cache=True, error_model="numpy")
 def _solve_task(J, b, mode, eps, lam_max, y):  # pragma: no cover - compiled
     """y from J y ≈ b: exact (LU, square J), pinv, or DLS y = Jᵀ(JJᵀ + λ²I)⁻¹b with
@@ -269,7 +282,7 @@ def tsid_tick(packed, q, qd, ref, gains, opts, params, effort, out):  # pragma: 
     for r in range(3):
         for c in range(3):
             Rd[r, c] = ref[3 + 3 * r + c]
-    v = J @ qd
+    v = _matvec(J, qd)
     a = np.empty(6)
     ep = out[3 * n:3 * n + 3]
     eo = out[3 * n + 3:3 * n + 6]
@@ -300,12 +313,12 @@ def tsid_tick(packed, q, qd, ref, gains, opts, params, effort, out):  # pragma: 
         phdd = lu_solve(Td, ref[15:18])
         euler_rate_terms(phe, phed, seq, Te, Tde)
         euler_rate_terms(phd, phdd, seq, Td, Tdd)
-        phddd = lu_solve(Td, ref[21:24] - Tdd @ phdd)
+        phddd = lu_solve(Td, ref[21:24] - _matvec(Tdd, phdd))
         for k in range(3):
             eo[k] = _wrap(phd[k] - phe[k])
             deo[k] = phdd[k] - phed[k]
             u[k] = phddd[k] + gains[9 + k] * deo[k] + gains[6 + k] * eo[k]
-        ao = Te @ u + Tde @ phed
+        ao = _matvec(Te, u) + _matvec(Tde, phed)
         for k in range(3):
             a[3 + k] = ao[k]
     else:

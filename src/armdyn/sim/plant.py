@@ -115,11 +115,13 @@ def build_plant(robot: Robot, spec: PlantSpec, settings: SimSettings,
     fs = _per_joint(spec.static_friction, fc, n, "static_friction")
     if spec.friction == "none":
         fs = np.zeros(n)
-    base = base.with_changes(viscous=fv, coulomb=fc)
+    if not (np.array_equal(fv, base.viscous) and np.array_equal(fc, base.coulomb)):
+        base = base.with_changes(viscous=fv, coulomb=fc)
     models = [base]
     if spec.payload_kg > 0:
         models.append(base.with_payload(spec.payload_kg, np.asarray(spec.payload_com_m)))
-    robots = tuple(Robot(m) for m in models)
+    # the robot itself when its model is the plant's (no copy to build and pack again)
+    robots = tuple(robot if m is robot.model else Robot(m) for m in models)
     packs = np.ascontiguousarray(np.stack(
         [pack_extended(m, gravity=True, armature=spec.armature) for m in models]))
 
