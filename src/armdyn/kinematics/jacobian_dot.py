@@ -106,6 +106,60 @@ def jacobian_dot_core(packed, q, qd, Jd):  # pragma: no cover - compiled
             Jd[5, i] = 0.0
 
 
+@njit(cache=True, inline="always")
+def rate_step(revolute, z0, z1, z2, o0, o1, o2, t0, t1, t2, w0, w1, w2, v0, v1, v2,
+              s10, s11, s12, s20, s21, s22, s40, s41, s42,
+              l0, l1, l2):  # pragma: no cover - compiled
+    """One joint of the J̇q̇ sums: from joint i's axis times q̇_i (z, base frame), its origin
+    t and the previous origin o, update ω (w), ṗ (v) and the sums S1 = Σ_rev ż q̇,
+    S2 = Σ_rev ż q̇ × p, S4 = Σ_rev z q̇ × ṗ, L = Σ_pri ż q̇ (see :func:`jdqd_core`).
+    Returns the 18 updated scalars w, v, S1, S2, S4, L."""
+    x0, x1, x2 = cross3(w0, w1, w2, t0 - o0, t1 - o1, t2 - o2)
+    v0 += x0
+    v1 += x1
+    v2 += x2
+    d0, d1, d2 = cross3(w0, w1, w2, z0, z1, z2)      # ż_i q̇_i (ω_{i−1} × z_i = ω_i × z_i)
+    if revolute:
+        w0 += z0
+        w1 += z1
+        w2 += z2
+        s10 += d0
+        s11 += d1
+        s12 += d2
+        x0, x1, x2 = cross3(d0, d1, d2, t0, t1, t2)
+        s20 += x0
+        s21 += x1
+        s22 += x2
+        x0, x1, x2 = cross3(z0, z1, z2, v0, v1, v2)
+        s40 += x0
+        s41 += x1
+        s42 += x2
+    else:
+        v0 += z0
+        v1 += z1
+        v2 += z2
+        l0 += d0
+        l1 += d1
+        l2 += d2
+    return (w0, w1, w2, v0, v1, v2, s10, s11, s12, s20, s21, s22, s40, s41, s42, l0, l1, l2)
+
+
+@njit(cache=True, inline="always")
+def jdqd_sum(r0, r1, r2, pe0, pe1, pe2, w0, w1, w2, v0, v1, v2, s10, s11, s12,
+             s20, s21, s22, s40, s41, s42, l0, l1, l2):  # pragma: no cover - compiled
+    """J̇q̇ (6-tuple) from the sums of :func:`rate_step`, the last joint frame's rates w, v,
+    the end offset r (base frame) and the end point pe: S1 × p_e − S2 + ω_e × ṗ_e − S4 + L
+    (linear) and S1 (angular)."""
+    x0, x1, x2 = cross3(w0, w1, w2, r0, r1, r2)
+    ve0 = v0 + x0
+    ve1 = v1 + x1
+    ve2 = v2 + x2
+    x0, x1, x2 = cross3(s10, s11, s12, pe0, pe1, pe2)
+    y0, y1, y2 = cross3(w0, w1, w2, ve0, ve1, ve2)
+    return (x0 - s20 + y0 - s40 + l0, x1 - s21 + y1 - s41 + l1, x2 - s22 + y2 - s42 + l2,
+            s10, s11, s12)
+
+
 @njit(cache=True)
 def jdqd_core(packed, q, qd, out):  # pragma: no cover - compiled
     """Write into out (6,) J̇ q̇ of the end frame in the base frame (no input checks).
@@ -135,49 +189,17 @@ def jdqd_core(packed, q, qd, out):  # pragma: no cover - compiled
         z0 = (A00 * a0 + A01 * a1 + A02 * a2) * qdi
         z1 = (A10 * a0 + A11 * a1 + A12 * a2) * qdi
         z2 = (A20 * a0 + A21 * a1 + A22 * a2) * qdi
-        x0, x1, x2 = cross3(w0, w1, w2, t0 - o0, t1 - o1, t2 - o2)
-        v0 += x0
-        v1 += x1
-        v2 += x2
-        d0, d1, d2 = cross3(w0, w1, w2, z0, z1, z2)      # ż_i q̇_i (ω_{i−1} × z_i = ω_i × z_i)
-        if packed[i, 15] == 0.0:
-            w0 += z0
-            w1 += z1
-            w2 += z2
-            s10 += d0
-            s11 += d1
-            s12 += d2
-            x0, x1, x2 = cross3(d0, d1, d2, t0, t1, t2)
-            s20 += x0
-            s21 += x1
-            s22 += x2
-            x0, x1, x2 = cross3(z0, z1, z2, v0, v1, v2)
-            s40 += x0
-            s41 += x1
-            s42 += x2
-        else:
-            v0 += z0
-            v1 += z1
-            v2 += z2
-            l0 += d0
-            l1 += d1
-            l2 += d2
+        (w0, w1, w2, v0, v1, v2, s10, s11, s12, s20, s21, s22, s40, s41, s42,
+         l0, l1, l2) = rate_step(packed[i, 15] == 0.0, z0, z1, z2, o0, o1, o2, t0, t1, t2,
+                                 w0, w1, w2, v0, v1, v2, s10, s11, s12, s20, s21, s22,
+                                 s40, s41, s42, l0, l1, l2)
     e0, e1, e2 = packed[n, 12], packed[n, 13], packed[n, 14]
     r0 = A00 * e0 + A01 * e1 + A02 * e2
     r1 = A10 * e0 + A11 * e1 + A12 * e2
     r2 = A20 * e0 + A21 * e1 + A22 * e2
-    x0, x1, x2 = cross3(w0, w1, w2, r0, r1, r2)
-    ve0 = v0 + x0
-    ve1 = v1 + x1
-    ve2 = v2 + x2
-    x0, x1, x2 = cross3(s10, s11, s12, t0 + r0, t1 + r1, t2 + r2)
-    y0, y1, y2 = cross3(w0, w1, w2, ve0, ve1, ve2)
-    out[0] = x0 - s20 + y0 - s40 + l0
-    out[1] = x1 - s21 + y1 - s41 + l1
-    out[2] = x2 - s22 + y2 - s42 + l2
-    out[3] = s10
-    out[4] = s11
-    out[5] = s12
+    out[0], out[1], out[2], out[3], out[4], out[5] = jdqd_sum(
+        r0, r1, r2, t0 + r0, t1 + r1, t2 + r2, w0, w1, w2, v0, v1, v2, s10, s11, s12,
+        s20, s21, s22, s40, s41, s42, l0, l1, l2)
 
 
 _SIG1 = "void(float64[:, ::1], float64[::1], float64[::1], float64[::1])"

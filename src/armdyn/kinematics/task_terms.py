@@ -13,8 +13,9 @@ from numba import njit, prange
 
 from armdyn._jit import kernel
 
-from armdyn.kinematics._spatial import compose, cross3, finite_batch, finite_vector
+from armdyn.kinematics._spatial import compose, finite_batch, finite_vector
 from armdyn.kinematics.jacobian import finish_columns
+from armdyn.kinematics.jacobian_dot import jdqd_sum, rate_step
 
 
 @njit(cache=True)
@@ -53,33 +54,10 @@ def task_terms_core(packed, q, qd, T, J, jdqd):  # pragma: no cover - compiled
         z0 *= qdi
         z1 *= qdi
         z2 *= qdi
-        x0, x1, x2 = cross3(w0, w1, w2, t0 - o0, t1 - o1, t2 - o2)
-        v0 += x0
-        v1 += x1
-        v2 += x2
-        d0, d1, d2 = cross3(w0, w1, w2, z0, z1, z2)
-        if packed[i, 15] == 0.0:
-            w0 += z0
-            w1 += z1
-            w2 += z2
-            s10 += d0
-            s11 += d1
-            s12 += d2
-            x0, x1, x2 = cross3(d0, d1, d2, t0, t1, t2)
-            s20 += x0
-            s21 += x1
-            s22 += x2
-            x0, x1, x2 = cross3(z0, z1, z2, v0, v1, v2)
-            s40 += x0
-            s41 += x1
-            s42 += x2
-        else:
-            v0 += z0
-            v1 += z1
-            v2 += z2
-            l0 += d0
-            l1 += d1
-            l2 += d2
+        (w0, w1, w2, v0, v1, v2, s10, s11, s12, s20, s21, s22, s40, s41, s42,
+         l0, l1, l2) = rate_step(packed[i, 15] == 0.0, z0, z1, z2, o0, o1, o2, t0, t1, t2,
+                                 w0, w1, w2, v0, v1, v2, s10, s11, s12, s20, s21, s22,
+                                 s40, s41, s42, l0, l1, l2)
     E = packed[n]
     for r in range(3):
         b0 = A00 if r == 0 else (A10 if r == 1 else A20)
@@ -99,18 +77,9 @@ def task_terms_core(packed, q, qd, T, J, jdqd):  # pragma: no cover - compiled
     T[1, 3] = pe1
     T[2, 3] = pe2
     finish_columns(packed, pe0, pe1, pe2, J)
-    x0, x1, x2 = cross3(w0, w1, w2, r0, r1, r2)
-    ve0 = v0 + x0
-    ve1 = v1 + x1
-    ve2 = v2 + x2
-    x0, x1, x2 = cross3(s10, s11, s12, pe0, pe1, pe2)
-    y0, y1, y2 = cross3(w0, w1, w2, ve0, ve1, ve2)
-    jdqd[0] = x0 - s20 + y0 - s40 + l0
-    jdqd[1] = x1 - s21 + y1 - s41 + l1
-    jdqd[2] = x2 - s22 + y2 - s42 + l2
-    jdqd[3] = s10
-    jdqd[4] = s11
-    jdqd[5] = s12
+    jdqd[0], jdqd[1], jdqd[2], jdqd[3], jdqd[4], jdqd[5] = jdqd_sum(
+        r0, r1, r2, pe0, pe1, pe2, w0, w1, w2, v0, v1, v2, s10, s11, s12,
+        s20, s21, s22, s40, s41, s42, l0, l1, l2)
 
 
 @kernel("void(float64[:, ::1], float64[::1], float64[::1], float64[:, ::1], float64[:, ::1], "
