@@ -12,7 +12,8 @@ from numba import njit, prange
 
 from armdyn._jit import kernel
 
-from armdyn.kinematics._spatial import cross3, finite_batch, finite_vector, joint_rp
+from armdyn.kinematics._spatial import (cross3, finite_batch, finite_vector, joint_rp,
+                                        motion_to_child)
 
 
 @njit(cache=True)
@@ -38,30 +39,9 @@ def rnea_core(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
     c2 = -packed[n, 2]
     for i in range(n):
         joint_rp(packed, i, q[i], W)
-        R00, R01, R02, R10, R11, R12, R20, R21, R22 = (W[i, 0], W[i, 1], W[i, 2], W[i, 3],
-                                                      W[i, 4], W[i, 5], W[i, 6], W[i, 7], W[i, 8])
-        p0, p1, p2 = W[i, 9], W[i, 10], W[i, 11]
-        # parent quantities moved to this frame
-        x0, x1, x2 = cross3(w0, w1, w2, p0, p1, p2)
-        x0 += v0
-        x1 += v1
-        x2 += v2
-        nv0 = R00 * x0 + R10 * x1 + R20 * x2
-        nv1 = R01 * x0 + R11 * x1 + R21 * x2
-        nv2 = R02 * x0 + R12 * x1 + R22 * x2
-        nw0 = R00 * w0 + R10 * w1 + R20 * w2
-        nw1 = R01 * w0 + R11 * w1 + R21 * w2
-        nw2 = R02 * w0 + R12 * w1 + R22 * w2
-        x0, x1, x2 = cross3(l0, l1, l2, p0, p1, p2)
-        x0 += c0
-        x1 += c1
-        x2 += c2
-        nc0 = R00 * x0 + R10 * x1 + R20 * x2
-        nc1 = R01 * x0 + R11 * x1 + R21 * x2
-        nc2 = R02 * x0 + R12 * x1 + R22 * x2
-        nl0 = R00 * l0 + R10 * l1 + R20 * l2
-        nl1 = R01 * l0 + R11 * l1 + R21 * l2
-        nl2 = R02 * l0 + R12 * l1 + R22 * l2
+        # parent velocity and spatial acceleration moved to this frame
+        nw0, nw1, nw2, nv0, nv1, nv2 = motion_to_child(W, i, w0, w1, w2, v0, v1, v2)
+        nl0, nl1, nl2, nc0, nc1, nc2 = motion_to_child(W, i, l0, l1, l2, c0, c1, c2)
         a0, a1, a2 = packed[i, 12], packed[i, 13], packed[i, 14]
         qdi = qd[i]
         qddi = qdd[i]

@@ -158,3 +158,22 @@ def compose(A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2,
             t0 + A00 * p0 + A01 * p1 + A02 * p2,
             t1 + A10 * p0 + A11 * p1 + A12 * p2,
             t2 + A20 * p0 + A21 * p1 + A22 * p2)
+
+
+@njit(cache=True, inline="always")
+def motion_to_child(W, i, ang0, ang1, ang2, lin0, lin1, lin2):  # pragma: no cover - compiled
+    """A motion vector (angular; linear at the parent frame's origin), parent axes, moved to
+    joint frame i's origin and axes, W[i] holding joint i's R (0:9) and p (9:12):
+    ang' = Rᵀ ang, lin' = Rᵀ (lin + ang × p). Returns (ang', lin') as a 6-tuple."""
+    R00, R01, R02, R10, R11, R12, R20, R21, R22 = (W[i, 0], W[i, 1], W[i, 2], W[i, 3],
+                                                  W[i, 4], W[i, 5], W[i, 6], W[i, 7], W[i, 8])
+    x0, x1, x2 = cross3(ang0, ang1, ang2, W[i, 9], W[i, 10], W[i, 11])
+    x0 += lin0
+    x1 += lin1
+    x2 += lin2
+    return (R00 * ang0 + R10 * ang1 + R20 * ang2,
+            R01 * ang0 + R11 * ang1 + R21 * ang2,
+            R02 * ang0 + R12 * ang1 + R22 * ang2,
+            R00 * x0 + R10 * x1 + R20 * x2,
+            R01 * x0 + R11 * x1 + R21 * x2,
+            R02 * x0 + R12 * x1 + R22 * x2)
