@@ -16,7 +16,7 @@ from numba import njit, prange
 
 from armdyn._jit import kernel
 
-from armdyn.kinematics._spatial import (cross3, finite_batch, finite_vector, joint_rp,
+from armdyn.kinematics._spatial import (cross3, finite_states3, finite_vector, joint_rp,
                                         motion_to_child)
 
 # Column layout of the work array W (one row per joint, row n is scratch):
@@ -280,8 +280,7 @@ def aba_batch(packed, q, qd, tau):  # pragma: no cover - compiled
     """((N, n) q̈, ok) for a batch by the ABA; ok is False if any B(q) is singular."""
     n = packed.shape[0] - 1
     N = q.shape[0]
-    if not (finite_batch(q, n) and qd.shape[0] == N and tau.shape[0] == N
-            and finite_batch(qd, n) and finite_batch(tau, n)):
+    if not finite_states3(n, q, qd, tau):
         raise ValueError("forward_dynamics: bad input")
     qdd = np.empty((N, n))
     good = np.empty(N, dtype=np.bool_)

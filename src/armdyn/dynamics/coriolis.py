@@ -20,7 +20,7 @@ from numba import njit, prange
 
 from armdyn._jit import kernel
 
-from armdyn.kinematics._spatial import chain_poses, finite_batch, finite_vector
+from armdyn.kinematics._spatial import chain_poses, finite_states2, finite_vector
 
 
 @njit(cache=True, inline="always")
@@ -196,7 +196,7 @@ def coriolis(packed, q, qd, C):  # pragma: no cover - compiled
 def coriolis_batch(packed, q, qd):  # pragma: no cover - compiled
     """(N, n, n) Coriolis matrices for a batch (N, n)."""
     n = packed.shape[0] - 1
-    if not (finite_batch(q, n) and qd.shape[0] == q.shape[0] and finite_batch(qd, n)):
+    if not finite_states2(n, q, qd):
         raise ValueError("coriolis_matrix: bad input")
     C = np.empty((q.shape[0], n, n))
     for b in prange(q.shape[0]):

@@ -16,7 +16,7 @@ from armdyn._jit import kernel
 
 from armdyn.dynamics.crba import crba_core
 from armdyn.dynamics.rnea import rnea_core
-from armdyn.kinematics._spatial import finite_batch, finite_vector
+from armdyn.kinematics._spatial import finite_states3, finite_vector
 
 
 @njit(cache=True)
@@ -74,7 +74,8 @@ def forward_dynamics(packed, q, qd, tau, qdd):  # pragma: no cover - compiled
     """Write into qdd (n,) the accelerations for one state; returns False if B(q) is
     singular. Raises ValueError on a wrong length or a non-finite input."""
     n = packed.shape[0] - 1
-    if not (finite_vector(q, n) and finite_vector(qd, n) and finite_vector(tau, n)):
+    if not (finite_vector(q, n) and finite_vector(qd, n) and finite_vector(tau, n)
+            and qdd.shape[0] == n):
         raise ValueError("forward_dynamics: bad input")
     return forward_dynamics_core(packed, q, qd, tau, qdd)
 
@@ -84,8 +85,7 @@ def forward_dynamics_batch(packed, q, qd, tau):  # pragma: no cover - compiled
     """((N, n) q̈, ok) for a batch; ok is False if any B(q) is singular."""
     n = packed.shape[0] - 1
     N = q.shape[0]
-    if not (finite_batch(q, n) and qd.shape[0] == N and tau.shape[0] == N
-            and finite_batch(qd, n) and finite_batch(tau, n)):
+    if not finite_states3(n, q, qd, tau):
         raise ValueError("forward_dynamics: bad input")
     qdd = np.empty((N, n))
     good = np.empty(N, dtype=np.bool_)

@@ -12,7 +12,7 @@ from numba import njit, prange
 
 from armdyn._jit import kernel
 
-from armdyn.kinematics._spatial import (cross3, finite_batch, finite_vector, joint_rp,
+from armdyn.kinematics._spatial import (cross3, finite_states3, finite_vector, joint_rp,
                                         motion_to_child)
 
 
@@ -139,8 +139,7 @@ def rnea_batch(packed, q, qd, qdd):  # pragma: no cover - compiled
     """(N, n) torques for a batch of states (N, n)."""
     n = packed.shape[0] - 1
     N = q.shape[0]
-    if not (finite_batch(q, n) and qd.shape[0] == N and qdd.shape[0] == N
-            and finite_batch(qd, n) and finite_batch(qdd, n)):
+    if not finite_states3(n, q, qd, qdd):
         raise ValueError("rnea: bad input")
     tau = np.empty((N, n))
     for b in prange(N):

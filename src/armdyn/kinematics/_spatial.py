@@ -88,6 +88,18 @@ def finite_batch(x, n):  # pragma: no cover - compiled
 
 
 @njit(cache=True, inline="always")
+def finite_states2(n, a, b):  # pragma: no cover - compiled
+    """True if a and b have shape (N, n) with the same N and every entry is finite."""
+    return b.shape[0] == a.shape[0] and finite_batch(a, n) and finite_batch(b, n)
+
+
+@njit(cache=True, inline="always")
+def finite_states3(n, a, b, c):  # pragma: no cover - compiled
+    """True if a, b and c have shape (N, n) with the same N and every entry is finite."""
+    return c.shape[0] == a.shape[0] and finite_states2(n, a, b) and finite_batch(c, n)
+
+
+@njit(cache=True, inline="always")
 def cross3(a0, a1, a2, b0, b1, b2):  # pragma: no cover - compiled
     """a × b as a tuple."""
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0

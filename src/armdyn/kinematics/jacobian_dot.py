@@ -15,7 +15,7 @@ from numba import njit, prange
 
 from armdyn._jit import kernel
 
-from armdyn.kinematics._spatial import (compose, cross3, finite_batch, finite_vector,
+from armdyn.kinematics._spatial import (compose, cross3, finite_states2, finite_vector,
                                         store_pose)
 
 
@@ -218,7 +218,7 @@ def jdqd(packed, q, qd, out):  # pragma: no cover - compiled
 def jdqd_batch(packed, q, qd):  # pragma: no cover - compiled
     """(N, 6) J̇q̇ for a batch (N, n)."""
     n = packed.shape[0] - 1
-    if not (finite_batch(q, n) and qd.shape[0] == q.shape[0] and finite_batch(qd, n)):
+    if not finite_states2(n, q, qd):
         raise ValueError("jacobian_dot_qdot: bad input")
     out = np.empty((q.shape[0], 6))
     for b in prange(q.shape[0]):

@@ -13,7 +13,7 @@ from numba import njit, prange
 
 from armdyn._jit import kernel
 
-from armdyn.kinematics._spatial import compose, finite_batch, finite_vector
+from armdyn.kinematics._spatial import compose, finite_states2, finite_vector
 from armdyn.kinematics.jacobian import finish_columns
 from armdyn.kinematics.jacobian_dot import jdqd_sum, rate_step
 
@@ -99,7 +99,7 @@ def task_terms_batch(packed, q, qd, T, J, jdqd):  # pragma: no cover - compiled
     jdqd (N, 6); raises ValueError on a wrong shape or a NaN."""
     n = packed.shape[0] - 1
     N = q.shape[0]
-    if not (finite_batch(q, n) and qd.shape[0] == N and finite_batch(qd, n)
+    if not (finite_states2(n, q, qd)
             and T.shape[0] == N and J.shape[0] == N and jdqd.shape[0] == N):
         raise ValueError("task_terms: bad input")
     for b in prange(N):
