@@ -157,27 +157,16 @@ class _Progress:
 # ---------------------------------------------------------------------------------------------
 
 
+#: `armdyn run` option -> the scenario field it overrides
+_OVERRIDES = (("rate", "rates.control_hz"), ("kp", "controller.kp"), ("kd", "controller.kd"),
+              ("payload", "payload.mass_kg"), ("backend", "backend"),
+              ("delay", "latency.delay_s"), ("jitter", "latency.jitter_s"),
+              ("duration", "duration.total_s"), ("seed", "seed"))
+
+
 def _overrides(args: argparse.Namespace) -> dict[str, object]:
-    ov: dict[str, object] = {}
-    if args.rate is not None:
-        ov["rates.control_hz"] = args.rate
-    if args.kp is not None:
-        ov["controller.kp"] = args.kp
-    if args.kd is not None:
-        ov["controller.kd"] = args.kd
-    if args.payload is not None:
-        ov["payload.mass_kg"] = args.payload
-    if args.backend is not None:
-        ov["backend"] = args.backend
-    if args.delay is not None:
-        ov["latency.delay_s"] = args.delay
-    if args.jitter is not None:
-        ov["latency.jitter_s"] = args.jitter
-    if args.duration is not None:
-        ov["duration.total_s"] = args.duration
-    if args.seed is not None:
-        ov["seed"] = args.seed
-    return ov
+    return {field: getattr(args, option) for option, field in _OVERRIDES
+            if getattr(args, option) is not None}
 
 
 def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
