@@ -22,8 +22,9 @@ from armdyn.experiments.build import Built, build
 from armdyn.experiments.metrics import ErrorSeries, Metrics, compute_metrics, error_series
 from armdyn.experiments.scenario import Scenario
 from armdyn.sim import SimLog, simulate
+from armdyn.sim.backends import missing_dependency_hint
 
-__all__ = ["RunResult", "run_scenario", "write_csv"]
+__all__ = ["RunResult", "missing_dependency_hint", "run_scenario", "write_csv"]
 
 #: the keys DESIGN.md fixes for `armdyn run --json`, in order
 JSON_KEYS = ("scenario", "backend", "rate_hz", "kp", "kd", "payload_kg", "delay_s", "stable",
@@ -169,8 +170,7 @@ def run_scenario(scenario: Scenario, *, progress: Callable[[float], None] | None
                        backend=scenario.backend,  # type: ignore[arg-type]
                        q0=b.q0, progress=progress)
     except ImportError as exc:
-        raise ScenarioError(f"backend {scenario.backend}: not available ({exc}); "
-                            f"install it with: pip install 'armdyn[mujoco]'") from exc
+        raise ScenarioError(missing_dependency_hint(scenario.backend, exc)) from exc
     wall = time.perf_counter() - t0
     errors = metrics = None
     if log.t.size >= 2:

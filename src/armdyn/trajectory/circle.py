@@ -12,9 +12,13 @@ from armdyn.errors import TrajectoryError
 from armdyn.trajectory import _validate
 from armdyn.trajectory.base import FloatArray, TaskSample
 from armdyn.trajectory.sampling import TaskSamples
-from armdyn.trajectory.timing import LawLike, TimingLaw, resolve_law, timing_law
+from armdyn.trajectory.timing import (MAX_DURATION, MIN_DURATION, LawLike, TimingLaw,
+                                     resolve_law, timing_law)
 
-__all__ = ["Circle", "plane_basis"]
+__all__ = ["Circle", "MIN_LENGTH", "plane_basis"]
+
+#: shortest path a circle or arc accepts [m] (radius · arc)
+MIN_LENGTH = 1.0e-9
 
 
 def plane_basis(normal: ArrayLike) -> tuple[FloatArray, FloatArray]:
@@ -114,6 +118,10 @@ class Circle:
             raise TrajectoryError(f"direction: must be 1, -1, 'ccw' or 'cw', got {direction!r}")
         self._arc = _validate.scalar(arc, "arc", positive=True)
         self._length = self._rho * self._arc
+        if not self._length >= MIN_LENGTH:
+            raise TrajectoryError(f"radius, arc: the path is radius * arc = {self._rho:.3g} m * "
+                                  f"{self._arc:.3g} rad = {self._length:.3g} m long; at least "
+                                  f"{MIN_LENGTH:g} m")
         self._R = np.eye(3) if rotation is None else _validate.rotation(rotation, "rotation")
 
         if duration is not None and peak_speed is not None:
@@ -121,7 +129,12 @@ class Circle:
         if peak_speed is not None:
             v = _validate.scalar(peak_speed, "peak_speed", positive=True)
             template = timing_law(law, 1.0)
-            self._law: TimingLaw = template.with_duration(self._length * template.velocity_factor / v)
+            tf = self._length * template.velocity_factor / v
+            if not MIN_DURATION <= tf <= MAX_DURATION:
+                raise TrajectoryError(f"peak_speed: {v:.3g} m/s on a {self._length:.3g} m path "
+                                      f"takes {tf:.3g} s; the duration must be within "
+                                      f"[{MIN_DURATION:g}, {MAX_DURATION:g}] s")
+            self._law: TimingLaw = template.with_duration(tf)
         else:
             self._law = resolve_law(law, duration)
 

@@ -37,6 +37,9 @@ from armdyn.trajectory._validate import FloatArray
 LawName = Literal["linear", "cubic", "quintic", "trapezoidal"]
 
 __all__ = [
+    "MAX_DURATION",
+    "MIN_DURATION",
+    "check_duration",
     "TimingLaw",
     "Linear",
     "Cubic",
@@ -51,6 +54,23 @@ __all__ = [
 ]
 
 
+#: shortest and longest duration a timing law accepts [s]: outside these, 1/t_f² under- or
+#: overflows, or a run would need more samples than any log holds
+MIN_DURATION = 1.0e-9
+MAX_DURATION = 1.0e9
+
+
+def check_duration(duration: object, name: str = "duration") -> float:
+    """A duration t_f [s] in [MIN_DURATION, MAX_DURATION], else TrajectoryError naming ``name``."""
+    tf = _validate.scalar(duration, name, positive=True)
+    if tf < MIN_DURATION:
+        raise TrajectoryError(f"{name}: {tf:.3g} s is shorter than {MIN_DURATION:g} s")
+    if tf > MAX_DURATION:
+        raise TrajectoryError(f"{name}: {tf:.3g} s is longer than {MAX_DURATION:g} s "
+                              f"(a speed or acceleration limit too small?)")
+    return tf
+
+
 class TimingLaw(ABC):
     """Normalised progress r(t) on [0, ``duration``] with analytic ṙ and r̈.
 
@@ -60,7 +80,7 @@ class TimingLaw(ABC):
     name: ClassVar[str]
 
     def __init__(self, duration: float) -> None:
-        self._duration = _validate.scalar(duration, "duration", positive=True)
+        self._duration = check_duration(duration)
 
     @property
     def duration(self) -> float:
