@@ -75,7 +75,11 @@ def test_a_file_can_set_position_and_orientation_gains_apart(tmp_path):
     (lambda r: r["trajectory"]["segments"][2].__setitem__("wobble", 1), "trajectory.segments[2].wobble"),
     (lambda r: r["trajectory"]["segments"][0].__setitem__("type", "spline"), "trajectory.segments[0].type"),
     (lambda r: r["initial"].__setitem__("q", [0.0, "x"]), "initial.q[1]"),
-    (lambda r: r.__delitem__("initial"), "initial"),
+    (lambda r: r["initial"].__setitem__("q", "somewhere"), "initial.q"),
+    (lambda r: r.__delitem__("trajectory"), "trajectory"),
+    (lambda r: r["controller"].__setitem__("type", "pid"), "controller.type"),
+    (lambda r: r.__setitem__("name", "../../escaped"), "name"),
+    (lambda r: r.__setitem__("name", "/tmp/abs"), "name"),
     (lambda r: r.__setitem__("backend", "gazebo"), "backend"),
     (lambda r: r["latency"].__setitem__("delay_s", float("nan")), "latency.delay_s"),
 ])

@@ -15,16 +15,21 @@ Every controller follows :class:`~armdyn.control.base.Controller`::
 - :class:`TaskSpaceInverseDynamics` — task-space inverse dynamics (thesis §4.2.2–4.2.4).
 
 :func:`make_controller` builds any of them by name from a mapping of options (as a scenario
-file gives them), with clear errors for unknown names and options.
+file gives them), with clear errors for unknown names and options. Controllers are found in one
+registry: a new controller is one new module whose class carries
+``@register_controller("name", config=ItsConfig)`` (see :mod:`armdyn.control.base`); scenario
+files (``controller: {type: name, ...}``), ``armdyn run`` and sweeps then reach it.
 """
 
 from __future__ import annotations
 
-from typing import Any, Final, Mapping
+from collections.abc import Mapping
+from typing import Any, Final
 
-from armdyn.control._common import check_controller
+from armdyn.control._common import check_controller, config_from_mapping
 from armdyn.control._task import ORIENTATION_ERRORS, TASK_DIRECTIONS
-from armdyn.control.base import Controller, TickInfo
+from armdyn.control.base import (ALIASES, REGISTRY, Controller, ControllerEntry, TickInfo,
+                                controller_entry, register_controller, unregister_controller)
 from armdyn.control.computed_torque import ComputedTorque, ComputedTorqueConfig
 from armdyn.control.gains import GainLike, gain_diagonal, gain_matrix
 from armdyn.control.inverse import INVERSE_METHODS, JacobianInverse, dls_damping
@@ -36,22 +41,38 @@ from armdyn.errors import ControlError
 from armdyn.model.model import Model
 from armdyn.robot import Robot
 
-#: controller name -> class (each has ``from_options(robot, options, model=...)``)
-CONTROLLERS: Final[dict[str, type]] = {
-    "task_space_id": TaskSpaceInverseDynamics,
-    "computed_torque": ComputedTorque,
-    "joint_pd_gravity": JointPDGravity,
-    "task_pd_gravity": TaskPDGravity,
-}
+register_controller("task_space_id", config=TaskSpaceIDConfig,
+                    aliases=("task_space_inverse_dynamics",))(TaskSpaceInverseDynamics)
+register_controller("computed_torque", config=ComputedTorqueConfig)(ComputedTorque)
+register_controller("joint_pd_gravity", config=JointPDGravityConfig)(JointPDGravity)
+register_controller("task_pd_gravity", config=TaskPDGravityConfig)(TaskPDGravity)
+
+
+class _Classes(Mapping[str, type]):
+    """Read-only view name -> class of the registry (what :data:`CONTROLLERS` was)."""
+
+    def __getitem__(self, key: str) -> type:
+        return REGISTRY[key].cls
+
+    def __iter__(self):  # type: ignore[no-untyped-def]
+        return iter(REGISTRY)
+
+    def __len__(self) -> int:
+        return len(REGISTRY)
+
+
+#: controller name -> class, a live view of the registry (:func:`register_controller` adds to it)
+CONTROLLERS: Final[Mapping[str, type]] = _Classes()
 
 
 def make_controller(kind: str, robot: Robot, options: Mapping[str, Any] | None = None, *,
                     model: Model | None = None) -> Controller:
-    """A controller by name (a key of :data:`CONTROLLERS`) from a mapping of its options.
+    """A controller by name (a registered name or alias) from a mapping of its options.
 
     Args:
-        kind: ``"task_space_id"``, ``"computed_torque"``, ``"joint_pd_gravity"`` or
-            ``"task_pd_gravity"``.
+        kind: a name of :data:`CONTROLLERS` (``"task_space_id"``, ``"computed_torque"``,
+            ``"joint_pd_gravity"``, ``"task_pd_gravity"``, or one a plug-in registered with
+            :func:`register_controller`), or an alias (``"task_space_inverse_dynamics"``).
         robot: the robot whose model the controller believes (unless ``model`` is given).
         options: option names to values, the fields of that controller's config dataclass.
         model: a model the controller believes instead of ``robot.model``.
@@ -59,16 +80,21 @@ def make_controller(kind: str, robot: Robot, options: Mapping[str, Any] | None =
     Raises:
         ControlError: unknown controller or option (the valid ones are listed), bad values.
     """
-    cls = CONTROLLERS.get(kind) if isinstance(kind, str) else None
-    if cls is None:
-        valid = ", ".join(repr(k) for k in CONTROLLERS)
-        raise ControlError(f"controller: unknown controller {kind!r}; valid controllers are "
-                           f"{valid}")
-    return cls.from_options(robot, options, model=model)  # type: ignore[attr-defined,no-any-return]
+    entry = controller_entry(kind)
+    cls = entry.cls
+    if hasattr(cls, "from_options"):
+        return cls.from_options(robot, options, model=model)  # type: ignore[attr-defined,no-any-return]
+    if entry.config_type is not None:
+        cfg = config_from_mapping(entry.config_type, options)
+        return cls(robot, cfg, model=model)  # type: ignore[no-any-return]
+    return cls(robot, **dict(options or {}))  # type: ignore[no-any-return]
 
 
 __all__ = [
+    "ALIASES",
     "CONTROLLERS",
+    "ControllerEntry",
+    "REGISTRY",
     "ComputedTorque",
     "ComputedTorqueConfig",
     "Controller",
@@ -85,9 +111,13 @@ __all__ = [
     "TaskSpaceInverseDynamics",
     "TickInfo",
     "check_controller",
+    "config_from_mapping",
+    "controller_entry",
     "dls_damping",
     "gain_diagonal",
     "gain_matrix",
     "make_controller",
+    "register_controller",
     "saturate",
+    "unregister_controller",
 ]

@@ -69,3 +69,125 @@ class Controller(Protocol):
     def torques(self, t: float, q: FloatArray, qd: FloatArray,
                 reference: TaskSample | JointSample) -> FloatArray:
         """(n,) joint torques [N·m] for this tick."""
+
+
+# ---------------------------------------------------------------------------------------------
+# The registry: one name per controller, looked up by scenarios, the CLI and sweeps
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ControllerEntry:
+    """A registered controller.
+
+    Attributes:
+        name: the controller's name (``controller: {type: NAME}`` in a scenario file).
+        cls: the class; ``cls.from_options(robot, options, model=None)`` builds it (or, without
+            ``from_options``, ``cls(robot, config_type(**options), model=model)``).
+        config_type: the dataclass of its options (None: options go to ``from_options`` as is).
+        gains: what a scenario's (and the CLI's) generic ``kp`` / ``kd`` set: option names, e.g.
+            ``{"kp": ("kp_position", "kp_orientation"), ...}`` for a task-space controller,
+            ``{"kp": ("kp",), "kd": ("kd",)}`` for a joint-space one.
+        reference: ``"task"`` or ``"joint"``: which kind of reference it follows.
+        aliases: other names accepted for it (old scenario files).
+    """
+
+    name: str
+    cls: type
+    config_type: type | None
+    gains: dict[str, tuple[str, ...]]
+    reference: str
+    aliases: tuple[str, ...] = ()
+
+    def options(self) -> tuple[str, ...]:
+        """Names of the options its config takes (empty when it has no config dataclass)."""
+        import dataclasses
+
+        if self.config_type is None or not dataclasses.is_dataclass(self.config_type):
+            return ()
+        return tuple(f.name for f in dataclasses.fields(self.config_type))
+
+
+#: controller name -> its registry entry (aliases are in :data:`ALIASES`)
+REGISTRY: dict[str, ControllerEntry] = {}
+#: alias -> registered name
+ALIASES: dict[str, str] = {}
+
+
+def _default_gains(config_type: type | None) -> dict[str, tuple[str, ...]]:
+    import dataclasses
+
+    names = ([f.name for f in dataclasses.fields(config_type)]
+             if config_type is not None and dataclasses.is_dataclass(config_type) else ["kp", "kd"])
+    out: dict[str, tuple[str, ...]] = {}
+    for g in ("kp", "kd"):
+        task = tuple(n for n in (f"{g}_position", f"{g}_orientation") if n in names)
+        out[g] = task if task else ((g,) if g in names else ())
+    return {k: v for k, v in out.items() if v}
+
+
+def register_controller(name: str, *, config: type | None = None, aliases: tuple[str, ...] = (),
+                        gains: dict[str, tuple[str, ...]] | None = None,
+                        reference: str | None = None):  # type: ignore[no-untyped-def]
+    """Class decorator: make a controller reachable by ``name`` from scenario files and the CLI.
+
+        @register_controller("my_pd", config=MyPDConfig)
+        class MyPD(ControllerBase): ...
+
+    Args:
+        name: the name scenarios use (``controller: {type: my_pd, kp: ...}``).
+        config: its options dataclass (default: ``cls.config_type`` if it has one).
+        aliases: other accepted names.
+        gains: option names the generic ``kp`` / ``kd`` set (default: ``kp_position`` and
+            ``kp_orientation`` where the config has them, else ``kp``; the same for ``kd``).
+        reference: ``"task"`` or ``"joint"`` (default: from ``cls.reference_type``).
+
+    Raises:
+        ValueError: the name or an alias is taken by another controller.
+    """
+
+    def decorate(cls: type) -> type:
+        cfg = config if config is not None else getattr(cls, "config_type", None)
+        ref = reference
+        if ref is None:
+            rt = getattr(cls, "reference_type", TaskSample)
+            ref = "joint" if rt is JointSample else "task"
+        if ref not in ("task", "joint"):
+            raise ValueError(f"register_controller: reference must be 'task' or 'joint', got {ref!r}")
+        for n in (name, *aliases):
+            taken = REGISTRY.get(n) or REGISTRY.get(ALIASES.get(n, ""))
+            if taken is not None and taken.cls is not cls:
+                raise ValueError(f"register_controller: the name {n!r} is taken by "
+                                 f"{taken.cls.__name__}")
+        REGISTRY[name] = ControllerEntry(name, cls, cfg, dict(gains) if gains is not None
+                                         else _default_gains(cfg), ref, tuple(aliases))
+        for a in aliases:
+            ALIASES[a] = name
+        return cls
+
+    return decorate
+
+
+def unregister_controller(name: str) -> None:
+    """Remove ``name`` (and its aliases) from the registry (for tests and plug-in reloads)."""
+    entry = REGISTRY.pop(name, None)
+    if entry is not None:
+        for a in entry.aliases:
+            ALIASES.pop(a, None)
+
+
+def controller_entry(kind: object) -> ControllerEntry:
+    """The entry of ``kind`` (a registered name or alias).
+
+    Raises:
+        ControlError: unknown controller (the message lists the registered names).
+    """
+    from armdyn.errors import ControlError
+
+    name = ALIASES.get(kind, kind) if isinstance(kind, str) else None
+    entry = REGISTRY.get(name) if isinstance(name, str) else None
+    if entry is None:
+        shown = repr(kind) if len(repr(kind)) <= 80 else repr(kind)[:80] + "..."
+        valid = ", ".join(repr(k) for k in REGISTRY)
+        raise ControlError(f"controller: unknown controller {shown}; valid controllers are {valid}")
+    return entry

@@ -12,6 +12,7 @@ Each also has a vectorised ``sample_many(times)`` returning
 from armdyn.trajectory.base import JointSample, JointTrajectory, TaskSample, TaskTrajectory
 from armdyn.trajectory.circle import Circle, plane_basis
 from armdyn.trajectory.joint import JointSegment, synchronized
+from armdyn.trajectory.joint_sequence import JointSequence
 from armdyn.trajectory.sampling import JointSamples, TaskSamples, sample_joint, sample_task, time_grid
 from armdyn.trajectory.sequence import Phase, Sequence, TaskSequence, pick_and_place
 from armdyn.trajectory.task import Hold, LineSegment, euler_reference
@@ -34,6 +35,7 @@ __all__ = [
     "JointSample",
     "JointSamples",
     "JointSegment",
+    "JointSequence",
     "JointTrajectory",
     "Linear",
     "LineSegment",
