@@ -6,10 +6,18 @@
     armdyn run pick-place
     armdyn run circle --backend mujoco
     armdyn run circle --rate 50 --kp 200 --kd 50 --delay 0.02
-    armdyn run my_scenario.yaml --out results/ --json
+    armdyn run my_scenario.yaml --out results/run1 --json
+    armdyn run circle --robot ur5.urdf --tip-link tool0 # the scenario on another arm
+    armdyn run circle --set trajectory.segments[2].radius=0.05 --set seed=3
     armdyn scenarios                                    # the bundled scenarios
+    armdyn scenarios --show circle                      # print a bundled file to start from
     armdyn robots                                       # the bundled robots
     armdyn info itech                                   # a robot's model and its pose at q = 0
+    armdyn info arm.urdf --tip-link tool0
+
+Subcommands are rows of :data:`COMMANDS` (name, help, arguments, handler): a new one is one
+more row. Each run writes its own folder (``results/<scenario>/<run-id>``, or ``--out DIR``
+exactly), its files appearing together (:mod:`armdyn.experiments.output`).
 
 Exit status: 0 on success (a run that diverges is a result: ``"stable": false``), 2 for bad
 options or files, with one line on stderr.
@@ -18,15 +26,18 @@ options or files, with one line on stderr.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
+import os
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import NoReturn, TextIO
 
-__all__ = ["main"]
+__all__ = ["COMMANDS", "Command", "main"]
 
 _PROG = "armdyn"
 
@@ -69,25 +80,27 @@ def _seed(text: str) -> int:
     return v
 
 
-def _build_parser() -> _Parser:
-    from armdyn import __version__
+def _add_robot_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--base-link", metavar="LINK", help="URDF: the chain's base link (default: the root)")
+    p.add_argument("--tip-link", metavar="LINK",
+                   help="URDF: the chain's end link (needed where the tree has several leaves)")
 
-    p = _Parser(prog=_PROG, description="Model, control and simulate serial robot arms.")
-    p.add_argument("--version", action="version", version=f"armdyn {__version__}")
-    sub = p.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
 
-    r = sub.add_parser("run", help="run a scenario (bundled name or YAML file) and report the "
-                                   "thesis's criteria")
+def _args_run(r: argparse.ArgumentParser) -> None:
+    from armdyn.sim.backends import BACKENDS, MISSING
+
     r.add_argument("scenario", help="bundled scenario name (see `armdyn scenarios`) or a YAML file")
     r.add_argument("--rate", type=_number("positive"), metavar="HZ",
                    help="controller rate [Hz] (the physics rate must be a multiple of it)")
     r.add_argument("--kp", type=_number("nonnegative"), metavar="KP",
-                   help="proportional gain [1/s²], position and orientation alike")
+                   help="proportional gain: [1/s²] position and orientation alike (task-space "
+                        "controllers), the joint gains (joint-space ones)")
     r.add_argument("--kd", type=_number("nonnegative"), metavar="KD",
-                   help="derivative gain [1/s], position and orientation alike")
+                   help="derivative gain [1/s], set like --kp")
     r.add_argument("--payload", type=_number("nonnegative"), metavar="KG",
-                   help="point mass at the end frame [kg], unknown to the controller")
-    r.add_argument("--backend", choices=("builtin", "mujoco"), help="physics backend")
+                   help="payload mass [kg] in the plant, unknown to the controller")
+    names = list(BACKENDS) + [f"{m} (not installed)" for m in MISSING]
+    r.add_argument("--backend", metavar="NAME", help=f"physics backend: {', '.join(names)}")
     r.add_argument("--delay", type=_number("nonnegative"), metavar="S",
                    help="sensor-to-actuator latency [s]")
     r.add_argument("--jitter", type=_number("nonnegative"), metavar="S",
@@ -95,18 +108,58 @@ def _build_parser() -> _Parser:
     r.add_argument("--duration", type=_number("positive"), metavar="S",
                    help="simulated time [s] (default: the trajectory plus the scenario's settle time)")
     r.add_argument("--seed", type=_seed, metavar="N", help="seed of the noise and jitter draws")
+    r.add_argument("--robot", metavar="NAME|FILE",
+                   help="run the scenario on another arm: a bundled robot or a robot file "
+                        "(YAML or URDF); the start configuration is searched for unless "
+                        "--set initial.q=[...] gives one")
+    _add_robot_options(r)
+    r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="set_",
+                   help="override any scenario field (dotted path, YAML value), e.g. "
+                        "--set rates.physics_hz=2000 --set trajectory.segments[2].radius=0.05")
     r.add_argument("--out", metavar="DIR",
-                   help="directory for the figures and the log (default: results/<scenario>)")
+                   help="folder for this run's files, used exactly (default: "
+                        "results/<scenario>/<run-id>, the id derived from the options)")
+    r.add_argument("--overwrite", action="store_true",
+                   help="replace an --out folder that holds an earlier run's files")
     r.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     r.add_argument("--no-plots", action="store_true", help="do not write the figures")
     r.add_argument("--no-save", action="store_true", help="write nothing (no figures, no log)")
     r.add_argument("--progress", action="store_true",
                    help="show progress on stderr even when it is not a terminal")
 
-    sub.add_parser("scenarios", help="list the bundled scenarios")
-    sub.add_parser("robots", help="list the bundled robots")
-    i = sub.add_parser("info", help="print a robot's model and its end-frame pose at q = 0")
-    i.add_argument("robot", nargs="?", default="itech", help="bundled name or robot file")
+
+def _args_scenarios(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--show", metavar="NAME", help="print the bundled scenario file NAME")
+
+
+def _args_info(p: argparse.ArgumentParser) -> None:
+    p.add_argument("robot", nargs="?", default="itech", help="bundled name or robot file")
+    _add_robot_options(p)
+
+
+def _args_none(p: argparse.ArgumentParser) -> None:
+    pass
+
+
+@dataclass(frozen=True)
+class Command:
+    """One subcommand: its name, help line, argument setup and handler
+    ``run(args, out, err) -> exit status``."""
+
+    name: str
+    help: str
+    arguments: Callable[[argparse.ArgumentParser], None]
+    run: Callable[[argparse.Namespace, TextIO, TextIO], int]
+
+
+def _build_parser() -> _Parser:
+    from armdyn import __version__
+
+    p = _Parser(prog=_PROG, description="Model, control and simulate serial robot arms.")
+    p.add_argument("--version", action="version", version=f"armdyn {__version__}")
+    sub = p.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
+    for c in COMMANDS:
+        c.arguments(sub.add_parser(c.name, help=c.help))
     return p
 
 
@@ -164,35 +217,70 @@ _OVERRIDES = (("rate", "rates.control_hz"), ("kp", "controller.kp"), ("kd", "con
               ("duration", "duration.total_s"), ("seed", "seed"))
 
 
+def _robot_value(name: str, base_link: str | None, tip_link: str | None) -> object:
+    """The scenario's ``robot:`` value for ``--robot NAME|FILE`` (a file: an absolute path, so
+    it is read from where the command runs)."""
+    import armdyn
+
+    if not name or not name.strip():
+        raise UsageError("--robot: expected a bundled robot or a file, got ''")
+    if name in armdyn.bundled_robots() and not Path(name).exists():
+        value: dict[str, object] = {"name": name}
+    else:
+        value = {"file": str(Path(name).expanduser().resolve())}
+    if base_link is not None:
+        value["base_link"] = base_link
+    if tip_link is not None:
+        value["tip_link"] = tip_link
+    return value
+
+
 def _overrides(args: argparse.Namespace) -> dict[str, object]:
-    return {field: getattr(args, option) for option, field in _OVERRIDES
-            if getattr(args, option) is not None}
+    from armdyn.experiments.scenario import parse_set
+    from armdyn.sim.backends import check_backend
+
+    if args.backend is not None:
+        check_backend(args.backend, "--backend")
+    out: dict[str, object] = {}
+    for text in args.set_:
+        key, value = parse_set(text)
+        out[key] = value
+    if args.robot is not None:
+        out["robot"] = _robot_value(args.robot, args.base_link, args.tip_link)
+    elif args.base_link is not None or args.tip_link is not None:
+        raise UsageError("--base-link/--tip-link: give the robot too (--robot NAME|FILE)")
+    out.update({field: getattr(args, option) for option, field in _OVERRIDES
+                if getattr(args, option) is not None})
+    return out
 
 
 def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     from armdyn.experiments.build import build
+    from armdyn.experiments.output import RunFolder, default_out
     from armdyn.experiments.report import format_report
     from armdyn.experiments.run import run_scenario
     from armdyn.experiments.scenario import load_scenario
 
     scenario = load_scenario(args.scenario, _overrides(args))
-    built = build(scenario)
+    folder: RunFolder | None = None
+    if not args.no_save:
+        if args.out is not None:
+            folder = RunFolder(args.out, overwrite=args.overwrite, what="--out")
+        else:
+            folder = RunFolder(default_out(scenario), overwrite=True, what="output folder")
     show = bool(args.progress) or bool(getattr(err, "isatty", lambda: False)())
     progress = _Progress(f"armdyn run {scenario.name}", err, show)
-    try:
-        result = run_scenario(scenario, progress=progress, built=built)
-        written: list[Path] = []
-        if not args.no_save:
-            out_dir = Path(args.out) if args.out else Path("results") / scenario.name
-            progress.note("writing the log")
-            written += result.save_log(out_dir)
-            if not args.no_plots:
-                from armdyn.experiments.plots import plot_run
-
-                progress.note("writing the figures")
-                written += plot_run(result, out_dir)
-    finally:
-        progress.close()
+    written: list[Path] = []
+    with contextlib.ExitStack() as stack:
+        if folder is not None:
+            stack.enter_context(folder)          # claims and checks the folder before the run
+        try:
+            built = build(scenario)
+            result = run_scenario(scenario, progress=progress, built=built)
+            if folder is not None:
+                written = result.save(folder, plots=not args.no_plots, note=progress.note)
+        finally:
+            progress.close()
     summary = result.summary()
     if args.json:
         out.write(json.dumps(summary) + "\n")
@@ -205,9 +293,12 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     return 0
 
 
-def _cmd_scenarios(out: TextIO) -> int:
-    from armdyn.experiments.scenario import bundled_scenarios, load_scenario
+def _cmd_scenarios(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    from armdyn.experiments.scenario import bundled_scenario_path, bundled_scenarios, load_scenario
 
+    if args.show is not None:
+        out.write(bundled_scenario_path(args.show).read_text(encoding="utf-8"))
+        return 0
     for name in bundled_scenarios():
         s = load_scenario(name)
         first = " ".join(s.description.split())
@@ -215,7 +306,7 @@ def _cmd_scenarios(out: TextIO) -> int:
     return 0
 
 
-def _cmd_robots(out: TextIO) -> int:
+def _cmd_robots(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     import armdyn
 
     for name in armdyn.bundled_robots():
@@ -223,13 +314,14 @@ def _cmd_robots(out: TextIO) -> int:
     return 0
 
 
-def _cmd_info(args: argparse.Namespace, out: TextIO) -> int:
+def _cmd_info(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     import numpy as np
 
     import armdyn
     from armdyn.kinematics import rotations as rot
 
-    robot = armdyn.load_robot(args.robot)
+    kw = {k: v for k, v in (("base_link", args.base_link), ("tip_link", args.tip_link)) if v is not None}
+    robot = armdyn.load_robot(args.robot, **kw)
     m = robot.model
     out.write(f"robot {robot.name}: {robot.dof} joints, gravity {np.round(m.gravity, 4).tolist()} m/s² "
               f"(base frame), total mass {float(np.sum(m.mass)):.4f} kg\n")
@@ -259,14 +351,26 @@ def _overview(out: TextIO) -> int:
     out.write(f"armdyn {armdyn.__version__}: model, control and simulate serial robot arms.\n\n"
               "commands:\n"
               "  armdyn run SCENARIO [--rate HZ] [--kp KP] [--kd KD] [--payload KG]\n"
-              "             [--backend builtin|mujoco] [--delay S] [--out DIR] [--json]\n"
-              "  armdyn scenarios      bundled scenarios\n"
+              "             [--backend NAME] [--delay S] [--robot NAME|FILE] [--set KEY=VALUE]\n"
+              "             [--out DIR] [--json]\n"
+              "  armdyn scenarios [--show NAME]   bundled scenarios\n"
               "  armdyn robots         bundled robots\n"
               "  armdyn info [ROBOT]   a robot's model and its pose at q = 0\n\n"
               f"bundled scenarios: {', '.join(bundled_scenarios())}\n"
               f"bundled robots: {', '.join(armdyn.bundled_robots())}\n"
               "try: armdyn run circle\n")
     return 0
+
+
+#: the subcommands, in the order ``--help`` lists them
+COMMANDS: list[Command] = [
+    Command("run", "run a scenario (bundled name or YAML file) and report the thesis's criteria",
+            _args_run, _cmd_run),
+    Command("scenarios", "list the bundled scenarios, or print one (--show NAME)",
+            _args_scenarios, _cmd_scenarios),
+    Command("robots", "list the bundled robots", _args_none, _cmd_robots),
+    Command("info", "print a robot's model and its end-frame pose at q = 0", _args_info, _cmd_info),
+]
 
 
 def _one_line(text: str) -> str:
@@ -287,14 +391,9 @@ def main(argv: Sequence[str] | None = None, *, stdout: TextIO | None = None,
             return int(exc.code or 0)
         if args.command is None:
             return _overview(out)
-        if args.command == "run":
-            return _cmd_run(args, out, err)
-        if args.command == "scenarios":
-            return _cmd_scenarios(out)
-        if args.command == "robots":
-            return _cmd_robots(out)
-        if args.command == "info":
-            return _cmd_info(args, out)
+        for c in COMMANDS:
+            if c.name == args.command:
+                return c.run(args, out, err)
         raise UsageError(f"unknown command {args.command!r}")
     except UsageError as exc:
         err.write(f"{_PROG}: error: {_one_line(str(exc))}\n")
@@ -305,9 +404,18 @@ def main(argv: Sequence[str] | None = None, *, stdout: TextIO | None = None,
     except OSError as exc:  # e.g. an --out directory that cannot be written
         err.write(f"{_PROG}: error: {_one_line(str(exc))}\n")
         return 2
+    except (RecursionError, MemoryError) as exc:   # input too deep or too large for a check
+        err.write(f"{_PROG}: error: input too large or too deeply nested ({type(exc).__name__})\n")
+        return 2
     except KeyboardInterrupt:
         err.write(f"{_PROG}: interrupted\n")
         return 130
+    except Exception as exc:  # noqa: BLE001 - a bug: one line, not a traceback (ARMDYN_DEBUG=1 shows it)
+        if os.environ.get("ARMDYN_DEBUG"):
+            raise
+        err.write(f"{_PROG}: internal error: {type(exc).__name__}: {_one_line(str(exc))[:300]} "
+                  f"(ARMDYN_DEBUG=1 shows the traceback)\n")
+        return 1
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ import numpy as np
 from armdyn.errors import ScenarioError
 from armdyn.experiments.build import Built, build
 from armdyn.experiments.metrics import ErrorSeries, Metrics, compute_metrics, error_series
+from armdyn.experiments.output import RunFolder
 from armdyn.experiments.scenario import Scenario
 from armdyn.sim import SimLog, simulate
 from armdyn.sim.backends import missing_dependency_hint
@@ -98,8 +99,29 @@ class RunResult:
             "reason": self.log.reason or None,
             "seed": int(s.seed),
             "wall_time_s": round(self.wall_time_s, 3),
+            "controller": s.controller.type,
+            "robot": s.robot.label,
+            "q0_rad": [float(x) for x in self.built.q0],
+            "q0_searched": bool(self.built.q0_searched),
         })
         return out
+
+    def save(self, folder: RunFolder, *, plots: bool = True,
+             note: Callable[[str], None] | None = None) -> list[Path]:
+        """Write log.npz, log.csv, summary.json and (``plots``) the figures into ``folder``'s
+        staging area, then move them into place together (:class:`RunFolder`); returns the
+        final paths. Nothing appears at the target if this is interrupted."""
+        if note is not None:
+            note("writing the log")
+        self.save_log(folder.staging)
+        folder.write_json("summary.json", self.summary())
+        if plots:
+            from armdyn.experiments.plots import plot_run
+
+            if note is not None:
+                note("writing the figures")
+            plot_run(self, folder.staging)
+        return folder.commit()
 
     def save_log(self, out_dir: str | Path) -> list[Path]:
         """Write ``log.npz`` (:meth:`armdyn.sim.SimLog.save`; ``numpy.load`` reads it) and

@@ -263,6 +263,8 @@ def parse_fields(raw: dict[str, Any], f: Fields, *, default_name: str, folder: P
     from armdyn.trajectory.segments import parse_segments
 
     m = f.mapping(raw, "", TOP_FIELDS, ("trajectory",))
+    if "name" not in m:     # the file's stem, made a plain name
+        default_name = re.sub(r"[^A-Za-z0-9._\-]", "_", default_name).lstrip("._-")[:100] or "scenario"
     name = f.string(m.get("name", default_name), "name", max_length=100)
     if not _NAME.match(name):
         raise f.fail("name", f"{short(name)} is not a plain name (letters, digits, '.', '_', '-'; "
