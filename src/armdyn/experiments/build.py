@@ -199,6 +199,11 @@ def build(scenario: Scenario, robot: Robot | None = None) -> Built:
     controller = build_controller(robot, scenario)
     total = scenario.total_s if scenario.total_s is not None else reference.duration + scenario.settle_s
     check_log_size(scenario, total, robot.dof)
+    for key, where in (("delay_s", "latency.delay_s"), ("jitter_s", "latency.jitter_s")):
+        v = float(scenario.setting(key, 0.0))
+        if v * scenario.physics_hz > 2.0**52:
+            raise _fail(scenario, where, f"{v:.3g} s is {v * scenario.physics_hz:.3g} physics "
+                                         f"steps; at most 2^52 steps can be counted")
     try:
         settings = SimSettings.from_dict({**dict(scenario.settings), "duration_s": total})
         plant = PlantSpec.from_dict({**dict(scenario.plant),

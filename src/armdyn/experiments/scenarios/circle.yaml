@@ -73,10 +73,10 @@ trajectory:
     - {type: hold, name: stop, duration: 4.0}
 
 controller:
-  type: task_space_inverse_dynamics   # thesis §4.2.2-4.2.4
+  type: task_space_id                 # task-space inverse dynamics, thesis §4.2.2-4.2.4
   kp: 1000.0                          # or {position: 900, orientation: 1200}
   kd: 50.0
-  inverse: inverse                    # J^-1 (thesis eq. 4.15); pinv | dls
+  inverse: inverse                    # J^-1 (thesis eq. 4.15); pinv | dls (default pinv)
   orientation_error: euler            # Euler-angle errors (thesis eq. 4.23)
   euler_sequence: ZYZ
   saturate: true                      # clip at the effort limits (Table 1.1)

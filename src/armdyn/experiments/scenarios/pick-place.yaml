@@ -37,7 +37,7 @@ trajectory:
     - {type: hold, name: rest, duration: 1.0}
 
 controller:
-  type: task_space_inverse_dynamics
+  type: task_space_id                 # task-space inverse dynamics, thesis §4.2.2-4.2.4
   kp: 1000.0
   kd: 50.0
   inverse: inverse

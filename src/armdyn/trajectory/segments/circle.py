@@ -89,6 +89,14 @@ class CircleSpec(SegmentKind):
             if self.law == "trapezoidal":
                 template = make_law(self.law, self.blend)
                 L = self.radius * self.arc
+                from armdyn.trajectory.circle import MIN_LENGTH
+
+                if not L >= MIN_LENGTH:
+                    from armdyn.errors import TrajectoryError
+
+                    raise TrajectoryError(f"radius, arc: the path is radius * arc = "
+                                          f"{self.radius:.3g} m * {self.arc:.3g} rad = {L:.3g} m "
+                                          f"long; at least {MIN_LENGTH:g} m")
                 tf = L * template.velocity_factor / self.peak_speed
                 from armdyn.trajectory.timing import MAX_DURATION, MIN_DURATION
 

@@ -85,8 +85,13 @@ class LineSpec(SegmentKind):
             assert j is not None
             saved = ctx.index
             ctx.index = j
-            target = ctx.specs[j].start_position(ctx)
-            ctx.index = saved
+            try:
+                target = ctx.specs[j].start_position(ctx)
+            except ValueError as exc:
+                raise TrajectoryError(f"trajectory.segments[{j}] ({ctx.specs[j].name}): "
+                                      f"{' '.join(str(exc).split())}") from None
+            finally:
+                ctx.index = saved
             if target is None:  # pragma: no cover - check() refuses it
                 raise TrajectoryError("to: next: the next segment has no fixed start pose")
             p1, R1 = np.asarray(target[0]), np.asarray(target[1])
