@@ -123,7 +123,7 @@ def parse_controller(value: object, f: Fields) -> ControllerSpec:
         raise f.fail("controller.type", str(exc).split(": ", 1)[-1]) from None
     valid = entry.options()
     generic = tuple(entry.gains)
-    allowed = ("type",) + generic + valid
+    allowed = ("type",) + generic + tuple(v for v in valid if v not in generic)
     for k in m:
         if k not in allowed:
             raise f.fail(f"controller.{short(k, 60).strip(chr(39))}",
