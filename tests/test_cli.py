@@ -201,3 +201,72 @@ def test_python_dash_m_armdyn_is_the_same_command():
                          capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2
     assert len(bad.stderr.strip().splitlines()) == 1
+
+
+def _ur5_urdf() -> Path:
+    """example-robot-data's UR5 URDF (several leaves: the tip link must be named)."""
+    rel = Path("cmeel.prefix/share/example-robot-data/robots/ur_description/urdf/ur5_robot.urdf")
+    for entry in sys.path:
+        p = Path(entry) / rel
+        if p.is_file():
+            return p
+    pytest.skip("example-robot-data (test extra) is not installed")
+
+
+def test_run_circle_on_a_ur5_urdf_from_the_cli(tmp_path):
+    """`armdyn run circle --robot <UR5 URDF> --tip-link tool0` finds a start, runs and tracks."""
+    urdf = _ur5_urdf()
+    code, out, err = cli("run", "circle", "--robot", str(urdf), "--tip-link", "tool0", "--json",
+                         "--out", str(tmp_path / "ur5"), "--no-plots")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["stable"] is True and data["q0_searched"] is True
+    assert data["robot"] == "ur5_robot.urdf:tool0"
+    assert data["max_position_error_mm"] < 1.0
+    assert data["reference_peak_speed_m_s"] == pytest.approx(0.86, rel=1e-3)
+    assert json.loads((tmp_path / "ur5" / "summary.json").read_text())["robot"] == data["robot"]
+    # the start configuration can be given instead of searched
+    q0 = ",".join(f"{x:.9f}" for x in data["q0_rad"])
+    code, out, err = cli("run", "circle", "--robot", str(urdf), "--tip-link", "tool0",
+                         "--set", f"initial.q=[{q0}]", "--json", "--no-save")
+    assert code == 0, err
+    again = json.loads(out)
+    assert again["q0_searched"] is False
+    assert again["max_position_error_mm"] == pytest.approx(data["max_position_error_mm"], rel=1e-6)
+
+
+def test_info_takes_the_urdf_chain_ends():
+    urdf = _ur5_urdf()
+    code, out, err = cli("info", str(urdf))
+    assert code == 2 and err.count("\n") == 1          # several leaves: the error lists them
+    assert "tool0" in err
+    code, out, err = cli("info", str(urdf), "--tip-link", "tool0")
+    assert code == 0, err
+    assert "6 joints" in out
+
+
+@pytest.mark.parametrize("argv, field", [
+    (["run", "circle", "--rate", "1e-320"], "rate"),
+    (["run", "circle", "--set", "rates.control_hz=1e-310"], "rates.control_hz"),
+    (["run", "circle", "--set", "trajectory.segments[2].radius=1e-300"], "radius"),
+    (["run", "circle", "--set", "trajectory.segments[2].arc=1e-300"], "arc"),
+    (["run", "circle", "--set", "trajectory.segments[2].peak_speed=1e-300"], "peak_speed"),
+    (["run", "circle", "--duration", "1e5"], "duration.total_s"),
+    (["run", "circle", "--duration", "1e300"], "duration.total_s"),
+    (["run", "circle", "--delay", "1e306"], "latency.delay_s"),
+    (["run", "circle", "--jitter", "1e306"], "latency.jitter_s"),
+    (["run", "circle", "--robot", ""], "--robot"),
+    (["run", "circle", "--tip-link", "tool0"], "--robot"),
+    (["run", "circle", "--robot", "no-such-arm"], "robot"),
+    (["run", "circle", "--out", ""], "--out"),
+    (["run", "circle", "--set", "name=../../escaped"], "name"),
+    (["run", "x" * 5000], "scenario"),
+    (["run", "circle", "--out", "x" * 5000], "--out"),
+])
+def test_extreme_options_exit_2_with_one_line_naming_the_field(tmp_path, argv, field, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = cli(*argv)
+    assert code == 2, err
+    assert out == "" and err.count("\n") == 1 and err.startswith("armdyn: error: "), err
+    assert field in err and len(err) < 700, err
+    assert not (tmp_path / "results").exists()

@@ -262,6 +262,7 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     from armdyn.experiments.scenario import load_scenario
 
     scenario = load_scenario(args.scenario, _overrides(args))
+    built = build(scenario)                      # every scenario error before any file is made
     folder: RunFolder | None = None
     if not args.no_save:
         if args.out is not None:
@@ -275,7 +276,6 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         if folder is not None:
             stack.enter_context(folder)          # claims and checks the folder before the run
         try:
-            built = build(scenario)
             result = run_scenario(scenario, progress=progress, built=built)
             if folder is not None:
                 written = result.save(folder, plots=not args.no_plots, note=progress.note)
@@ -373,8 +373,10 @@ COMMANDS: list[Command] = [
 ]
 
 
-def _one_line(text: str) -> str:
-    return " ".join(str(text).split()) or "error"
+def _one_line(text: str, limit: int = 600) -> str:
+    """``text`` on one line, at most ``limit`` characters (an error never echoes a huge input)."""
+    line = " ".join(str(text).split()) or "error"
+    return line if len(line) <= limit else line[:limit] + f"... ({len(line)} characters)"
 
 
 def main(argv: Sequence[str] | None = None, *, stdout: TextIO | None = None,

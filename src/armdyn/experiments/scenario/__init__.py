@@ -40,7 +40,7 @@ and then its documented default applies)::
 
 Sections go to their owners (:mod:`armdyn.experiments.scenario.sections`). When the robot is
 overridden (``--robot``) and ``initial.q`` is not, the start configuration is searched for, and
-the file's base-frame motions are moved to the new arm's start pose.
+the file's base-frame motions are moved to the new arm's start pose (also when q0 is given).
 """
 
 from __future__ import annotations
@@ -110,11 +110,14 @@ def parse_scenario(raw: object, *, source: str = "<scenario>",
         if data.get("robot", "itech") != raw.get("robot", "itech"):
             mine = parse_robot(raw.get("robot", "itech"), f, where)
             theirs = parse_robot(data.get("robot", "itech"), f, where)
-            if mine != theirs and data.get("initial") == raw.get("initial"):
+            if mine != theirs:
+                # the file's base-frame motions were written for its own arm at its own q0:
+                # the builder moves them to the new arm's start pose
                 q_home = (raw.get("initial") or {}).get("q") if isinstance(raw.get("initial"), dict) else None
                 if isinstance(q_home, list) and q_home:
                     home = (mine, f.vector(q_home, "initial.q", size=None))
-                init = dict(data.get("initial") or {})
-                init["q"] = "search"
-                data["initial"] = init
+                if data.get("initial") == raw.get("initial"):   # q0 for the new arm: searched
+                    init = dict(data.get("initial") or {})
+                    init["q"] = "search"
+                    data["initial"] = init
     return parse_fields(data, f, default_name=default_name, folder=where, home=home)

@@ -40,8 +40,13 @@ def resolve_source(source: str | Path) -> Path:
     if not text.strip():
         raise ScenarioError("scenario: expected a bundled name or a file, got ''")
     path = Path(text)
-    if path.suffix.lower() in (".yaml", ".yml") or "/" in text or path.exists():
-        if not path.exists():
+    try:
+        exists = path.exists()
+    except (OSError, ValueError) as exc:     # a name too long for the file system, a NUL byte
+        raise ScenarioError(f"scenario {short(text, 100)}: not a usable file name "
+                            f"({getattr(exc, 'strerror', None) or exc})") from None
+    if path.suffix.lower() in (".yaml", ".yml") or "/" in text or exists:
+        if not exists:
             raise ScenarioError(f"{short(text, 200)}: no such scenario file")
         return path
     return bundled_scenario_path(text)
