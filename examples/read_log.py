@@ -1,7 +1,10 @@
 """Read what `armdyn run` wrote: the log as numpy arrays, as a CSV table, and as a SimLog.
 
-    armdyn run circle --out results/circle
-    python examples/read_log.py results/circle
+    armdyn run circle --out results/circle-run
+    python examples/read_log.py results/circle-run
+
+Without --out, `armdyn run circle` writes results/circle/<run-id>/; given results/circle, this
+reads the newest run in it.
 """
 
 from __future__ import annotations
@@ -15,6 +18,12 @@ from armdyn.experiments.metrics import compute_metrics
 from armdyn.sim import SimLog
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "results/circle")
+if not (out / "log.npz").exists():      # a scenario's folder of runs: take the newest
+    runs = sorted((d for d in out.iterdir() if (d / "log.npz").exists()),
+                  key=lambda d: d.stat().st_mtime)
+    if not runs:
+        sys.exit(f"{out}: no log.npz here or in its run folders")
+    out = runs[-1]
 
 # 1. plain numpy: every array of the run at the physics rate (SI units)
 with np.load(out / "log.npz") as data:
