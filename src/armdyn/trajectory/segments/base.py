@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
@@ -146,7 +147,7 @@ class SegmentContext:
         return R if self.turn is None else self.turn @ R
 
 
-class SegmentKind:
+class SegmentKind(ABC):
     """One kind of segment: a frozen dataclass of its fields plus ``parse`` and ``build``.
 
     Subclasses set ``kind`` (the ``type:`` name) and ``space`` (``"task"``, ``"joint"`` or
@@ -158,13 +159,13 @@ class SegmentKind:
     name: str
 
     @classmethod
+    @abstractmethod
     def parse(cls, m: dict[str, Any], f: Fields, where: str, name: str) -> SegmentKind:
         """The spec from the segment's mapping ``m`` (``type`` and ``name`` already read)."""
-        raise NotImplementedError  # pragma: no cover - every registered kind defines it
 
+    @abstractmethod
     def build(self, ctx: SegmentContext, space: str) -> Any:
         """The trajectory object, starting where ``ctx`` says the previous segment ended."""
-        raise NotImplementedError  # pragma: no cover - every registered kind defines it
 
     def start_position(self, ctx: SegmentContext) -> tuple[FloatArray, FloatArray] | None:
         """(position, rotation) where this segment starts if that is fixed by its own fields
