@@ -243,6 +243,8 @@ def test_info_takes_the_urdf_chain_ends():
     code, out, err = cli("info", str(urdf), "--tip-link", "tool0")
     assert code == 0, err
     assert "6 joints" in out
+    code, same, err = cli("info", "--robot", str(urdf), "--tip-link", "tool0")
+    assert code == 0 and same == out
 
 
 @pytest.mark.parametrize("argv, field", [

@@ -133,7 +133,9 @@ def _args_scenarios(p: argparse.ArgumentParser) -> None:
 
 
 def _args_info(p: argparse.ArgumentParser) -> None:
-    p.add_argument("robot", nargs="?", default="itech", help="bundled name or robot file")
+    p.add_argument("robot", nargs="?", default=None, help="bundled name or robot file (default itech)")
+    p.add_argument("--robot", dest="robot_option", metavar="NAME|FILE",
+                   help="the same as the positional ROBOT (as on `armdyn run`)")
     _add_robot_options(p)
 
 
@@ -320,8 +322,11 @@ def _cmd_info(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     import armdyn
     from armdyn.kinematics import rotations as rot
 
+    if args.robot is not None and args.robot_option is not None and args.robot != args.robot_option:
+        raise UsageError("info: give the robot once (ROBOT or --robot)")
+    source = args.robot or args.robot_option or "itech"
     kw = {k: v for k, v in (("base_link", args.base_link), ("tip_link", args.tip_link)) if v is not None}
-    robot = armdyn.load_robot(args.robot, **kw)
+    robot = armdyn.load_robot(source, **kw)
     m = robot.model
     out.write(f"robot {robot.name}: {robot.dof} joints, gravity {np.round(m.gravity, 4).tolist()} m/s² "
               f"(base frame), total mass {float(np.sum(m.mass)):.4f} kg\n")
