@@ -125,3 +125,41 @@ def test_segment_kinds_come_from_the_registry():
     assert {"line", "hold", "circle", "joint"} <= set(SEGMENTS)
     with pytest.raises(ScenarioError, match=r"segments\[0\].type: must be one of circle, hold, joint, line"):
         load_scenario("circle", {"trajectory.segments[0].type": "spline"})
+
+
+def test_a_new_segment_kind_runs_from_a_scenario_file(tmp_path):
+    """A kind defined here (a rest that lasts a number of controller periods) is parsed and
+    built through the registry; armdyn.experiments is not touched."""
+    from armdyn.trajectory.segments import SEGMENTS, SegmentKind, register_segment
+    from armdyn.trajectory.task import Hold
+
+    @register_segment
+    @dataclass(frozen=True)
+    class Ticks(SegmentKind):
+        name: str
+        ticks: int
+        kind = "ticks_test"
+        space = "any"
+
+        @classmethod
+        def parse(cls, m, f, where, name):
+            f.mapping(m, where, ("type", "name", "ticks", "frame"), ("ticks",))
+            return cls(name=name, ticks=f.integer(m["ticks"], f"{where}.ticks", minimum=1))
+
+        def build(self, ctx, space):
+            return Hold.at(ctx.p, ctx.R, self.ticks * 0.004)
+
+    try:
+        raw = yaml.safe_load(bundled_scenario_path("circle").read_text())
+        raw["trajectory"]["segments"][1] = {"type": "ticks_test", "name": "settle", "ticks": 50}
+        p = tmp_path / "ticks.yaml"
+        p.write_text(yaml.safe_dump(raw))
+        b = __import__("armdyn.experiments.build", fromlist=["build"]).build(load_scenario(p))
+        start, end = b.segment_times["settle"]
+        assert end - start == pytest.approx(0.2)
+        raw["trajectory"]["segments"][1]["ticks"] = 0
+        p.write_text(yaml.safe_dump(raw))
+        with pytest.raises(ScenarioError, match=r"segments\[1\].ticks: must be >= 1"):
+            load_scenario(p)
+    finally:
+        SEGMENTS.pop("ticks_test", None)

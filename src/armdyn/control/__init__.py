@@ -41,6 +41,17 @@ from armdyn.errors import ControlError
 from armdyn.model.model import Model
 from armdyn.robot import Robot
 
+def _import_controller_modules() -> None:
+    """Import every module of this package, so that a new controller module whose class carries
+    ``@register_controller`` is registered without being named anywhere else."""
+    import importlib
+    import pkgutil
+
+    for m in sorted(m.name for m in pkgutil.iter_modules(__path__)):
+        if not m.startswith("_"):
+            importlib.import_module(f"{__name__}.{m}")
+
+
 register_controller("task_space_id", config=TaskSpaceIDConfig,
                     aliases=("task_space_inverse_dynamics",))(TaskSpaceInverseDynamics)
 register_controller("computed_torque", config=ComputedTorqueConfig)(ComputedTorque)
@@ -59,6 +70,9 @@ class _Classes(Mapping[str, type]):
 
     def __len__(self) -> int:
         return len(REGISTRY)
+
+
+_import_controller_modules()
 
 
 #: controller name -> class, a live view of the registry (:func:`register_controller` adds to it)

@@ -4,7 +4,8 @@ A scenario's ``trajectory.segments`` is a list of mappings with a ``type``; each
 :class:`SegmentKind` subclass registered with :func:`register_segment`: it holds the segment's
 spec (a frozen dataclass), parses it from the mapping (:meth:`SegmentKind.parse`) and builds the
 trajectory object from where the previous segment ended (:meth:`SegmentKind.build`). A new
-segment kind is one new module here (imported below) plus its test.
+segment kind is one new module here (every module of the package is imported, and registers its
+kind) plus its test.
 
 Kinds: ``line``, ``hold``, ``circle`` (task space, thesis §4.1.2) and ``joint`` (a joint-space
 point-to-point move, thesis eq. 4.1–4.2). A trajectory is in one space: task segments make a
@@ -18,13 +19,17 @@ scenario written in the base frame for one arm runs on another: the builder move
 motions by the difference of the two start poses (:class:`SegmentContext`).
 """
 
+import importlib as _importlib
+import pkgutil as _pkgutil
+
 from armdyn.trajectory.segments.base import (SEGMENTS, RotationSpec, SegmentContext, SegmentKind,
                                              build_segments, parse_segments, register_segment,
                                              segment_kind)
-from armdyn.trajectory.segments import circle as _circle  # noqa: F401  (registers "circle")
-from armdyn.trajectory.segments import hold as _hold  # noqa: F401  (registers "hold")
-from armdyn.trajectory.segments import joint as _joint  # noqa: F401  (registers "joint")
-from armdyn.trajectory.segments import line as _line  # noqa: F401  (registers "line")
+
+# every module of this package registers its kind on import: a new kind is one new file
+for _m in sorted(m.name for m in _pkgutil.iter_modules(__path__)):
+    if _m != "base" and not _m.startswith("_"):
+        _importlib.import_module(f"{__name__}.{_m}")
 
 __all__ = ["SEGMENTS", "RotationSpec", "SegmentContext", "SegmentKind", "build_segments",
            "parse_segments", "register_segment", "segment_kind"]
