@@ -140,6 +140,7 @@ def test_a_new_segment_kind_runs_from_a_scenario_file(tmp_path):
         ticks: int
         kind = "ticks_test"
         space = "any"
+        moves = False
 
         @classmethod
         def parse(cls, m, f, where, name):

@@ -150,12 +150,18 @@ class SegmentContext:
 class SegmentKind(ABC):
     """One kind of segment: a frozen dataclass of its fields plus ``parse`` and ``build``.
 
-    Subclasses set ``kind`` (the ``type:`` name) and ``space`` (``"task"``, ``"joint"`` or
-    ``"any"``) and are decorated with :func:`register_segment`. Every instance has a ``name``.
+    Subclasses set ``kind`` (the ``type:`` name), ``space`` (``"task"``, ``"joint"`` or
+    ``"any"``), ``moves`` and ``fixed_start``, and are decorated with :func:`register_segment`.
+    Every instance has a ``name``.
     """
 
     kind: ClassVar[str]
     space: ClassVar[str] = "task"
+    #: False for kinds that rest where the previous segment ended (``hold``)
+    moves: ClassVar[bool] = True
+    #: True for kinds whose start pose is fixed by their own fields (``circle``): a line
+    #: ``to: next`` can lead to them
+    fixed_start: ClassVar[bool] = False
     name: str
 
     @classmethod

@@ -45,6 +45,7 @@ class CircleSpec(SegmentKind):
 
     kind = "circle"
     space = "task"
+    fixed_start = True
 
     @classmethod
     def parse(cls, m: dict[str, Any], f: Fields, where: str, name: str) -> CircleSpec:

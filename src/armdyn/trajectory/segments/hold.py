@@ -23,6 +23,7 @@ class HoldSpec(SegmentKind):
 
     kind = "hold"
     space = "any"
+    moves = False
 
     @classmethod
     def parse(cls, m: dict[str, Any], f: Fields, where: str, name: str) -> HoldSpec:

@@ -110,10 +110,11 @@ class LineSpec(SegmentKind):
 
 
 def _next_fixed(specs: tuple[SegmentKind, ...], i: int) -> int | None:
-    """Index of the circle that follows segment ``i`` with only holds between, else None."""
+    """Index of the segment with a fixed start pose (a circle) that follows segment ``i`` with
+    only rests (holds) between, else None."""
     for j in range(i + 1, len(specs)):
-        if specs[j].kind == "circle":
+        if specs[j].fixed_start:
             return j
-        if specs[j].kind != "hold":
+        if specs[j].moves:
             return None
     return None
