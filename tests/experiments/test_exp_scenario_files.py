@@ -270,3 +270,17 @@ def test_parse_scenario_checks_the_top_level():
         parse_scenario([1, 2])
     with pytest.raises(ScenarioError, match="field names must be strings"):
         parse_scenario({1: 2, "trajectory": {}})
+
+
+def test_controller_options_may_be_nested_and_simulator_fields_are_blocks():
+    s = load_scenario("circle", {"controller": {"type": "task_space_id", "kp": 900,
+                                                "options": {"inverse": "dls", "dls_epsilon": 0.05}}})
+    opts = s.controller.option_dict()
+    assert opts["inverse"] == "dls" and opts["dls_epsilon"] == 0.05 and opts["kp_position"] == 900.0
+    with pytest.raises(ScenarioError, match="controller.options.inverse: given twice"):
+        load_scenario("circle", {"controller.options": {"inverse": "dls"}})
+    # a PlantSpec field no section lists may be its own block (here one a section lists too)
+    b = build(load_scenario("joint-pd", {"mass_scale": 1.1}))
+    assert b.plant.mass_scale == 1.1
+    with pytest.raises(ScenarioError, match="mass_scale: given twice"):
+        load_scenario("circle", {"mass_scale": 1.1})

@@ -117,6 +117,14 @@ def parse_controller(value: object, f: Fields) -> ControllerSpec:
     from armdyn.errors import ControlError
 
     m = f.mapping(value, "controller", None)
+    if "options" in m and "options" not in _config_fields(m.get("type", "task_space_id")):
+        # ``options: {...}``: the controller's own options nested in one block (as flat keys)
+        nested = f.mapping(m["options"] or {}, "controller.options", None)
+        m = {k: v for k, v in m.items() if k != "options"}
+        for k, v in nested.items():
+            if k in m:
+                raise f.fail(f"controller.options.{k}", "given twice (here and in controller)")
+            m[k] = v
     try:
         entry = controller_entry(m.get("type", "task_space_id"))
     except ControlError as exc:
@@ -160,6 +168,29 @@ def parse_controller(value: object, f: Fields) -> ControllerSpec:
                           gain_targets=tuple(entry.gains.items()))
 
 
+def _config_fields(kind: object) -> tuple[str, ...]:
+    from armdyn.control import controller_entry
+    from armdyn.errors import ControlError
+
+    try:
+        return controller_entry(kind).options()
+    except ControlError:
+        return ()
+
+
+def owner_blocks() -> tuple[str, ...]:
+    """Top-level blocks handed as they are to the SimSettings or PlantSpec field of that name:
+    every field no section lists (e.g. a plant's ``external_wrench``, a sensor model), so a new
+    setting of the simulator needs no change here. (PlantSpec fields may also be given inside
+    ``plant:``.)"""
+    listed = {v for sec in _SIM_SECTIONS.values() for v in sec.values()} | {
+        "duration_s", "seed", "joint_limits", "saturate"}
+    sim = tuple(k for k in _sim_fields() if k not in listed and k not in TOP_FIELDS)
+    plant = tuple(k for k in _plant_fields() if not k.startswith("payload")
+                  and k not in TOP_FIELDS and k not in sim)
+    return sim + plant
+
+
 def parse_settings(m: dict[str, Any], f: Fields, controller: ControllerSpec) -> dict[str, Any]:
     """The SimSettings fields of the ``rates``/``latency``/``sensors``/``stability`` sections,
     ``seed`` and ``joint_limits``, checked by :meth:`SimSettings.from_dict`."""
@@ -192,6 +223,10 @@ def parse_settings(m: dict[str, Any], f: Fields, controller: ControllerSpec) -> 
                 v = f.number(v, f"{section}.{k}")
             data[target] = v
             back[target] = f"{section}.{k}"
+    for k in owner_blocks():
+        if k in m and k in known:
+            data[k] = m[k]
+            back[k] = k
     if "seed" in m:
         data["seed"] = f.integer(m["seed"], "seed", minimum=0, maximum=2**63 - 1)
     if "joint_limits" in m:
@@ -222,6 +257,12 @@ def parse_plant(m: dict[str, Any], f: Fields) -> tuple[dict[str, Any], tuple[str
     for k, v in pl.items():
         data[k] = v
         back[k] = f"plant.{k}"
+    for k in owner_blocks():
+        if k in m and k in known:
+            if k in pl:
+                raise f.fail(k, f"given twice (here and as plant.{k})")
+            data[k] = m[k]
+            back[k] = k
     pay_keys = ("mass_kg", "com_m", "attached_during") + tuple(
         k[len("payload_"):] for k in known if k.startswith("payload_")
         and k not in ("payload_kg", "payload_com_m", "payload_schedule"))
@@ -262,7 +303,7 @@ def parse_fields(raw: dict[str, Any], f: Fields, *, default_name: str, folder: P
     from armdyn.sim.backends import BACKENDS, MISSING
     from armdyn.trajectory.segments import parse_segments
 
-    m = f.mapping(raw, "", TOP_FIELDS, ("trajectory",))
+    m = f.mapping(raw, "", TOP_FIELDS + owner_blocks(), ("trajectory",))
     if "name" not in m:     # the file's stem, made a plain name
         default_name = re.sub(r"[^A-Za-z0-9._\-]", "_", default_name).lstrip("._-")[:100] or "scenario"
     name = f.string(m.get("name", default_name), "name", max_length=100)
