@@ -284,3 +284,12 @@ def test_controller_options_may_be_nested_and_simulator_fields_are_blocks():
     assert b.plant.mass_scale == 1.1
     with pytest.raises(ScenarioError, match="mass_scale: given twice"):
         load_scenario("circle", {"mass_scale": 1.1})
+
+
+def test_latency_in_controller_periods():
+    s = load_scenario("circle", {"latency.delay_periods": 1, "rates.control_hz": 100})
+    assert s.delay_s == pytest.approx(0.01)
+    s = load_scenario("circle", {"latency.delay_periods": 2, "latency.delay_s": 0.001})
+    assert s.delay_s == pytest.approx(0.001 + 2 / 250)
+    with pytest.raises(ScenarioError, match="latency.delay_periods: must be >= 0"):
+        load_scenario("circle", {"latency.delay_periods": -1})

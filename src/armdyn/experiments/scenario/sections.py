@@ -35,7 +35,8 @@ _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._\-]{0,99}$")
 _SIM_SECTIONS: dict[str, dict[str, str]] = {
     "rates": {"physics_hz": "physics_rate_hz", "control_hz": "control_rate_hz",
               "integrator": "integrator"},
-    "latency": {"delay_s": "delay_s", "jitter_s": "jitter_s", "initial_torque": "initial_torque"},
+    "latency": {"delay_s": "delay_s", "delay_periods": "delay_periods", "jitter_s": "jitter_s",
+                "initial_torque": "initial_torque"},
     "sensors": {"encoder_counts_per_motor_turn": "encoder_counts_per_motor_turn",
                 "position_noise_std": "position_noise_std",
                 "velocity_noise_std": "velocity_noise_std", "velocity_from": "velocity_from"},
@@ -207,7 +208,7 @@ def parse_settings(m: dict[str, Any], f: Fields, controller: ControllerSpec) -> 
         sec = m.get(section)
         if sec is None:
             continue
-        allowed = tuple(k for k, v in keys.items() if v in known) + free
+        allowed = tuple(k for k, v in keys.items() if v in known or k == "delay_periods") + free
         sec = f.mapping(sec, section, allowed)
         for k, v in sec.items():
             target = keys.get(k, k)
@@ -227,6 +228,14 @@ def parse_settings(m: dict[str, Any], f: Fields, controller: ControllerSpec) -> 
         if k in m and k in known:
             data[k] = m[k]
             back[k] = k
+    if "delay_periods" in data and "delay_periods" not in known:
+        # a latency of whole controller periods (a transport delay that scales with the rate,
+        # as in a loop closed over topics): delay = delay_s + delay_periods / control_hz
+        periods = f.number(data.pop("delay_periods"), back["delay_periods"], nonnegative=True)
+        rate = f.number(data.get("control_rate_hz", 250.0), back.get("control_rate_hz", "rates.control_hz"),
+                        positive=True)
+        data["delay_s"] = f.number(data.get("delay_s", 0.0), back.get("delay_s", "latency.delay_s"),
+                                   nonnegative=True) + periods / rate
     if "seed" in m:
         data["seed"] = f.integer(m["seed"], "seed", minimum=0, maximum=2**63 - 1)
     if "joint_limits" in m:
