@@ -284,6 +284,8 @@ def parse_plant(m: dict[str, Any], f: Fields) -> tuple[dict[str, Any], tuple[str
             v = f.number(v, f"payload.{k}", nonnegative=True)
         elif target == "payload_com_m":
             v = f.vector(v, f"payload.{k}")
+        elif isinstance(v, list):            # e.g. an inertia: numbers, as a tuple
+            v = f.vector(v, f"payload.{k}", size=None)
         data[target] = v
         back[target] = f"payload.{k}"
     for k in ("viscous", "coulomb", "static_friction"):
