@@ -138,6 +138,8 @@ def _load_robot(scenario: Scenario, spec: Any, where: str) -> Robot:
         return spec.load()  # type: ignore[no-any-return]
     except ValueError as exc:
         raise _fail(scenario, where, exc) from None
+    except TypeError as exc:      # e.g. ``locked`` given to a load_robot that does not take it
+        raise _fail(scenario, where, f"cannot load {spec.source} with these options ({exc})") from None
     except (OSError, RecursionError, MemoryError) as exc:
         raise _fail(scenario, where, f"cannot load {spec.source}: {type(exc).__name__}: {exc}") from None
 
