@@ -199,3 +199,31 @@ def test_set_from_the_cli(tmp_path):
     for bad in ("novalue", "rates.control_hz=[1, 2", "x..y=1", "colour=red"):
         code, out, err = cli("run", "circle", "--set", bad, "--no-save")
         assert code == 2 and out == "" and err.count("\n") == 1, (bad, err)
+
+
+def test_sigint_while_the_files_are_written(tmp_path):
+    """A real Ctrl-C (SIGINT) once log.npz appears in the staging folder: exit 130, no target
+    folder, no staging folder, no lock."""
+    import signal
+    import time
+
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "src"), MPLBACKEND="Agg")
+    out = tmp_path / "S"
+    p = subprocess.Popen([sys.executable, "-m", "armdyn", "run", "circle", "--out", str(out)],
+                         env=env, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True)
+    sent = False
+    t_end = time.monotonic() + 300
+    while p.poll() is None and time.monotonic() < t_end:
+        if any(tmp_path.glob(".S.staging-*/log.npz")):
+            p.send_signal(signal.SIGINT)
+            sent = True
+            break
+        time.sleep(0.005)
+    _, err = p.communicate(timeout=300)
+    if not sent:
+        pytest.skip("the run finished before its files could be interrupted")
+    assert p.returncode == 130, err
+    assert "interrupted" in err and "Traceback" not in err
+    assert not out.exists()
+    assert list(tmp_path.iterdir()) == []
