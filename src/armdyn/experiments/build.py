@@ -172,7 +172,7 @@ def build(scenario: Scenario, robot: Robot | None = None) -> Built:
         robot = _load_robot(scenario, scenario.robot, "robot")
     searched = False
     if scenario.q0 is None:
-        from armdyn.experiments.placement import find_start
+        from armdyn.experiments.start import find_start
 
         try:
             q0 = find_start(robot, scenario)

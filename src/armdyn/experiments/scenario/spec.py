@@ -142,7 +142,7 @@ class PayloadSpec:
 class StartSearch:
     """How to find q0 when the scenario does not give one (a robot other than the file's):
     ``samples`` candidate configurations drawn with ``seed`` (see
-    :func:`armdyn.experiments.placement.find_start`)."""
+    :func:`armdyn.experiments.start.find_start`)."""
 
     samples: int = 300
     seed: int = 1
