@@ -186,6 +186,21 @@ class Scenario:
     def setting(self, name: str, default: Any = None) -> Any:
         return dict(self.settings).get(name, default)
 
+    def __getattr__(self, name: str) -> Any:
+        """Any other SimSettings or PlantSpec field by name, as its owner holds it (e.g.
+        ``scenario.external_wrench``, ``scenario.ft_sensor``, ``scenario.mass_scale``)."""
+        if name.startswith("_"):
+            raise AttributeError(name)
+        import dataclasses
+
+        from armdyn.sim import PlantSpec, SimSettings
+
+        if name in {f.name for f in dataclasses.fields(PlantSpec)}:
+            return getattr(PlantSpec.from_dict(dict(self.plant)), name)
+        if name in {f.name for f in dataclasses.fields(SimSettings)}:
+            return getattr(SimSettings.from_dict({"duration_s": 1.0, **dict(self.settings)}), name)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
     @property
     def physics_hz(self) -> float:
         return float(self.setting("physics_rate_hz", 1000.0))
