@@ -152,10 +152,11 @@ def test_concurrent_runs_into_one_out_never_mix(tmp_path):
              for kp in ("1000", "900")]
     results = [(p.wait(timeout=300), p.stdout.read(), p.stderr.read()) for p in procs]
     codes = sorted(r[0] for r in results)
-    assert codes in ([0, 2], [0, 0]), results
+    assert codes == [0, 2], results
     for code, _, err in results:
-        if code == 2:
-            assert "another run" in err and err.count("\n") == 1
+        if code == 2:   # refused while the other one ran, or after it had finished
+            assert ("another run" in err or "holds files of an earlier run" in err), err
+            assert err.count("\n") == 1
     summary = json.loads((out / "summary.json").read_text())
     with np.load(out / "log.npz") as log:
         q = log["q"]
