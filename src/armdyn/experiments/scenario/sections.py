@@ -358,7 +358,8 @@ def parse_fields(raw: dict[str, Any], f: Fields, *, default_name: str, folder: P
                              f"no segment named {short(n)}; segments are {', '.join(names)}")
     payload = PayloadSpec(mass_kg=float(plant.get("payload_kg", 0.0)),
                           com_m=tuple(plant.get("payload_com_m", (0.0, 0.0, 0.0))),  # type: ignore[arg-type]
-                          attached_during=attached)
+                          attached_during=attached,
+                          plant=tuple((k, v) for k, v in plant.items() if k.startswith("payload_")))
 
     dur = f.mapping(m.get("duration") or {}, "duration", ("total_s", "settle_s"))
     total = f.optional_number(dur.get("total_s"), "duration.total_s", positive=True)

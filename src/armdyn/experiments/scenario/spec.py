@@ -136,6 +136,25 @@ class PayloadSpec:
     mass_kg: float = 0.0
     com_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     attached_during: tuple[str, ...] | None = None
+    plant: tuple[tuple[str, Any], ...] = ()
+
+    def __getattr__(self, name: str) -> Any:
+        """Any other payload field by its scenario name (``placement`` -> PlantSpec's
+        ``payload_placement``): the file's value, else PlantSpec's default."""
+        if name.startswith("_") or name == "plant":
+            raise AttributeError(name)
+        import dataclasses
+
+        from armdyn.sim import PlantSpec
+
+        key = f"payload_{name}"
+        given = dict(self.plant)
+        if key in given:
+            return given[key]
+        for fl in dataclasses.fields(PlantSpec):
+            if fl.name == key:
+                return fl.default
+        raise AttributeError(f"'PayloadSpec' object has no attribute {name!r}")
 
 
 @dataclass(frozen=True)
