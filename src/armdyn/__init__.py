@@ -5,12 +5,13 @@
     T = robot.forward_kinematics(q)          # 4x4 end-frame pose in the base frame
     tau = robot.inverse_dynamics(q, qd, qdd)  # RNEA with gravity
 
-See DESIGN.md / docs/conventions.md for units, frames and the robot file format.
+See docs/conventions.md for units and frames, docs/robot-format.md for the robot file format.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Mapping
 
 from armdyn.errors import (ArmdynError, ControlError, IKError, ModelError, ScenarioError,
                            TrajectoryError)
@@ -27,9 +28,12 @@ __all__ = [
 
 
 def load_robot(source: str | Path, *, base_link: str | None = None,
-               tip_link: str | None = None) -> Robot:
+               tip_link: str | None = None,
+               locked: Mapping[str, float] | None = None) -> Robot:
     """A :class:`Robot` from a bundled name ("itech", "ur5", "panda"), a YAML file or a URDF.
 
-    For a URDF, ``base_link`` defaults to the root link and ``tip_link`` to the only leaf.
+    For a URDF, ``base_link`` defaults to the root link and ``tip_link`` to the only leaf;
+    joints off the base-to-tip chain are locked (at 0 clipped into their limits, or at
+    ``locked={joint: position}``) and the bodies behind them merged into the chain.
     """
-    return Robot(load_model(source, base_link=base_link, tip_link=tip_link))
+    return Robot(load_model(source, base_link=base_link, tip_link=tip_link, locked=locked))

@@ -4,6 +4,9 @@ import's error handling (unsafe XML, broken trees, unsupported joints)."""
 from __future__ import annotations
 
 import importlib.metadata
+import os
+import time
+import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -24,18 +27,28 @@ def robots_dir() -> Path:
     return Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots")))
 
 
-# (file, base_link, tip_link): chains with fixed joints, continuous joints, unaligned axes,
-# branches by fixed joints (kinova fingers) and by moving joints (panda/so101/talos grippers)
+# (file, base_link, tip_link): every arm example-robot-data ships, with chains that have fixed
+# joints, continuous joints, unaligned axes, branches by fixed joints (kinova fingers) and by
+# moving joints (grippers, fingers, wheels, heads: locked and merged)
 PUBLIC_ARMS = {
+    "ur3": ("ur_description/urdf/ur3_robot.urdf", None, "tool0"),
+    "ur3_gripper": ("ur_description/urdf/ur3_gripper.urdf", None, "tool0"),
     "ur5": ("ur_description/urdf/ur5_robot.urdf", None, "tool0"),
+    "ur5_gripper": ("ur_description/urdf/ur5_gripper.urdf", None, "tool0"),
+    "ur5_joint_limited": ("ur_description/urdf/ur5_joint_limited_robot.urdf", None, "tool0"),
     "ur10_from_base_link": ("ur_description/urdf/ur10_robot.urdf", "base_link", "ee_link"),
     "panda": ("panda_description/urdf/panda.urdf", None, "panda_hand_tcp"),
+    "panda_to_link8": ("panda_description/urdf/panda.urdf", None, "panda_link8"),
+    "panda_collision": ("panda_description/urdf/panda_collision.urdf", None, "panda_hand"),
     "kinova": ("kinova_description/robots/kinova.urdf", None, "j2s6s200_end_effector"),
     "xarm7": ("xarm_description/urdf/xarm7.urdf", None, None),
     "z1": ("z1_description/urdf/z1.urdf", None, None),
     "so100": ("so_arm_description/urdf/so100.urdf", None, None),
     "so101": ("so_arm_description/urdf/so101.urdf", None, "gripper_frame_link"),
     "talos_left_arm": ("talos_data/robots/talos_left_arm.urdf", None, "gripper_left_base_link"),
+    "baxter_left_arm": ("baxter_description/urdf/baxter.urdf", None, "left_gripper"),
+    "tiago_arm": ("tiago_description/robots/tiago.urdf", None, "arm_tool_link"),
+    "asr_twodof": ("asr_twodof_description/urdf/TwoDofs.urdf", None, None),
     "double_pendulum": ("double_pendulum_description/urdf/double_pendulum_continuous.urdf",
                         None, None),
     "finger_edu": ("finger_edu_description/robots/finger_edu.urdf", None, None),
@@ -47,19 +60,30 @@ def assert_close(a: np.ndarray, b: np.ndarray, what: str) -> None:
     np.testing.assert_allclose(a, b, rtol=RTOL, atol=RTOL * scale, err_msg=what)
 
 
-def pinocchio_chain(pm: pin.Model, tip_link: str) -> tuple[pin.Model, int]:
-    """Pinocchio's model of the chain to ``tip_link``: the joints that do not support the
-    tip are locked at zero with the bodies they carry made massless (armdyn ignores them)."""
+def pinocchio_chain(pm: pin.Model, tip_link: str,
+                    locked: dict[str, float] | None = None) -> tuple[pin.Model, int]:
+    """Pinocchio's reduced model of the chain to ``tip_link``: ``pin.buildReducedModel`` of the
+    unmodified model, locking every joint that does not support the tip at ``locked[name]``,
+    else at 0 clipped into Pinocchio's own limits (floating joints at their neutral)."""
+    locked = dict(locked or {})
     tip_joint = pm.frames[pm.getFrameId(tip_link)].parentJoint
     support = set(pm.supports[tip_joint])
     off = [j for j in range(1, pm.njoints) if j not in support]
-    pm = pin.Model(pm)
-    for j in range(1, pm.njoints):
-        if any(a in off for a in pm.supports[j]):
-            pm.inertias[j] = pin.Inertia.Zero()
-    if off:
-        pm = pin.buildReducedModel(pm, off, pin.neutral(pm))
-    return pm, pm.getFrameId(tip_link)
+    if not off:
+        return pm, pm.getFrameId(tip_link)
+    q_ref = pin.neutral(pm)
+    for j in off:
+        jm = pm.joints[j]
+        if jm.nq == 1:
+            k = jm.idx_q
+            value = locked.pop(pm.names[j], 0.0)
+            q_ref[k] = min(max(value, pm.lowerPositionLimit[k]), pm.upperPositionLimit[k])
+        elif jm.nq == 2 and jm.nv == 1:  # continuous: [cos, sin]
+            angle = locked.pop(pm.names[j], 0.0)
+            q_ref[jm.idx_q:jm.idx_q + 2] = np.cos(angle), np.sin(angle)
+    assert not locked, f"not off-chain joints in Pinocchio's model: {locked}"
+    reduced = pin.buildReducedModel(pm, off, q_ref)
+    return reduced, reduced.getFrameId(tip_link)
 
 
 def pin_configuration(pm: pin.Model, names: list[str], q: np.ndarray) -> np.ndarray:
@@ -75,11 +99,12 @@ def pin_configuration(pm: pin.Model, names: list[str], q: np.ndarray) -> np.ndar
 
 
 def compare_with_pinocchio(robot: Robot, pm_full: pin.Model, tip_link: str, seed: int,
-                           states: int = 4) -> None:
+                           states: int = 4, locked: dict[str, float] | None = None) -> None:
     """FK of the tip link (through ``model.base``), LOCAL_WORLD_ALIGNED Jacobian, RNEA with
-    gravity and CRBA at random states, against Pinocchio."""
+    gravity, CRBA, gravity torques and forward dynamics (ABA) at random states, against
+    Pinocchio's reduced model of the unmodified URDF (see :func:`pinocchio_chain`)."""
     m = robot.model
-    pm, fid = pinocchio_chain(pm_full, tip_link)
+    pm, fid = pinocchio_chain(pm_full, tip_link, locked)
     assert pm.nv == m.dof
     names = list(m.joint_names)
     # Pinocchio's joint order along the chain is ours
@@ -96,10 +121,14 @@ def compare_with_pinocchio(robot: Robot, pm_full: pin.Model, tip_link: str, seed
         assert_close(m.base @ robot.forward_kinematics(q), pd.oMf[fid].homogeneous, "FK")
         Jp = pin.computeFrameJacobian(pm, pd, qp, fid, pin.LOCAL_WORLD_ALIGNED)
         assert_close(R_base @ robot.jacobian(q), Jp, "jacobian")
-        assert_close(robot.inverse_dynamics(q, qd, qdd), pin.rnea(pm, pd, qp, qd, qdd), "rnea")
+        tau = pin.rnea(pm, pd, qp, qd, qdd).copy()
+        assert_close(robot.inverse_dynamics(q, qd, qdd), tau, "rnea")
         B = pin.crba(pm, pd, qp)
         B = np.triu(B) + np.triu(B, 1).T
         assert_close(robot.mass_matrix(q), B, "crba")
+        assert_close(robot.gravity_torques(q), pin.computeGeneralizedGravity(pm, pd, qp),
+                     "gravity")
+        assert_close(robot.forward_dynamics(q, qd, tau), pin.aba(pm, pd, qp, qd, tau), "aba")
 
 
 @pytest.mark.parametrize("arm", sorted(PUBLIC_ARMS))
@@ -118,14 +147,52 @@ def test_public_arm_matches_pinocchio(arm: str) -> None:
 def test_public_arm_details() -> None:
     panda = load_urdf(robots_dir() / PUBLIC_ARMS["panda"][0], tip_link="panda_hand_tcp")
     assert panda.dof == 7 and panda.metadata["base_link"] == "panda_link0"
-    assert panda.metadata["ignored_links"] == ["panda_leftfinger", "panda_rightfinger"]
-    assert "panda_hand" in panda.metadata["merged_links"]["panda_link7"]
+    assert panda.base_link == "panda_link0" and panda.tip_link == "panda_hand_tcp"
+    # the fingers are locked at 0 (inside their limits [0, 0.04]) and merged into link 7
+    assert panda.metadata["locked"] == {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}
+    assert panda.metadata["ignored_links"] == []
+    merged = panda.metadata["merged_links"]["panda_link7"]
+    assert {"panda_hand", "panda_leftfinger", "panda_rightfinger"} <= set(merged)
     assert np.isfinite(panda.upper).all() and np.isfinite(panda.effort_limit).all()
     kinova = load_urdf(robots_dir() / PUBLIC_ARMS["kinova"][0],
                        tip_link="j2s6s200_end_effector")
     # continuous joints: no position limits
     assert np.isinf(kinova.upper[0]) and np.isinf(kinova.lower[3])
     assert "j2s6s200_link_finger_tip_1" in kinova.metadata["merged_links"]["j2s6s200_link_6"]
+
+
+def test_so101_jaw_is_locked_where_asked_and_matches_pinocchio() -> None:
+    path = robots_dir() / PUBLIC_ARMS["so101"][0]
+    if not path.exists():
+        pytest.skip("so101 not shipped by this example-robot-data")
+    default = armdyn.load_robot(str(path), tip_link="gripper_frame_link")
+    (jaw, at), = default.model.metadata["locked"].items()
+    pm_full = pin.buildModelFromUrdf(str(path))
+    k = pm_full.joints[pm_full.getJointId(jaw)].idx_q
+    assert at == min(max(0.0, pm_full.lowerPositionLimit[k]), pm_full.upperPositionLimit[k])
+    opened = 0.5 * pm_full.upperPositionLimit[k] + 0.1
+    robot = armdyn.load_robot(str(path), tip_link="gripper_frame_link", locked={jaw: opened})
+    assert robot.model.metadata["locked"] == {jaw: opened}
+    compare_with_pinocchio(robot, pm_full, "gripper_frame_link", seed=5, locked={jaw: opened})
+    # the jaw's pose changes the arm's dynamics (it is not dropped)
+    q = np.full(robot.dof, 0.3)
+    assert not np.allclose(robot.gravity_torques(q), default.gravity_torques(q), rtol=1e-6)
+
+
+def test_locked_joint_errors() -> None:
+    with pytest.raises(ModelError, match=r"locked: joint 'j2' is on the chain; joints off the "
+                                         r"chain are \['finger_joint'\]"):
+        model_from_urdf_string(FIXTURE, tip_link="tcp", locked={"j2": 0.1})
+    with pytest.raises(ModelError, match="locked: joint 'cover' is fixed"):
+        model_from_urdf_string(FIXTURE, tip_link="tcp", locked={"cover": 0.1})
+    with pytest.raises(ModelError, match="locked: joint 'nope' is not a joint of the file"):
+        model_from_urdf_string(FIXTURE, tip_link="tcp", locked={"nope": 0.1})
+    with pytest.raises(ModelError, match=r"'finger_joint': 0.5 is outside its limits"):
+        model_from_urdf_string(FIXTURE, tip_link="tcp", locked={"finger_joint": 0.5})
+    with pytest.raises(ModelError, match="'finger_joint': expected a number"):
+        model_from_urdf_string(FIXTURE, tip_link="tcp", locked={"finger_joint": "open"})
+    with pytest.raises(ModelError, match="apply to URDF files only"):
+        armdyn.load_robot("itech", locked={"j": 0.0})
 
 
 # ------------------------------------------------------------------------- fixtures
@@ -189,14 +256,19 @@ def test_fixture_matches_pinocchio() -> None:
     assert model.link_names == ("l1", "l2", "l3")
     assert model.metadata["urdf_links"] == ["world", "pedestal", "l1", "l2", "l3", "flange",
                                             "tcp"]
-    assert model.metadata["ignored_links"] == ["finger"]
+    assert model.metadata["ignored_links"] == []
+    assert model.metadata["locked"] == {"finger_joint": 0.0}
+    assert "finger" in model.metadata["merged_links"]["l3"]
     assert model.metadata["static_links"] == ["world", "pedestal"]
     assert sorted(model.metadata["merged_links"]["l1"]) == ["l1", "l1_cover", "l1_sensor"]
     np.testing.assert_allclose(np.linalg.norm(model.axis, axis=1), 1.0)
     np.testing.assert_allclose(model.link_offset, np.tile(np.eye(4), (3, 1, 1)))
-    np.testing.assert_allclose(model.mass, [1.7, 0.8, 0.6])  # cover/sensor and tcp merged
+    np.testing.assert_allclose(model.mass, [1.7, 0.8, 0.65])  # cover/sensor, tcp, finger merged
     compare_with_pinocchio(Robot(model), pin.buildModelFromXML(FIXTURE), "tcp", seed=1,
                            states=6)
+    opened = model_from_urdf_string(FIXTURE, tip_link="tcp", locked={"finger_joint": 0.03})
+    compare_with_pinocchio(Robot(opened), pin.buildModelFromXML(FIXTURE), "tcp", seed=3,
+                           locked={"finger_joint": 0.03})
 
 
 def test_fixture_from_a_sub_base_and_a_mid_tip() -> None:
@@ -278,7 +350,7 @@ def _replace(old: str, new: str) -> str:
 
 
 @pytest.mark.parametrize("text, kwargs, pattern", [
-    (FIXTURE, {}, r"3 leaf links below 'world': \['l1_sensor', 'tcp', 'finger'\]; pass tip"),
+    (FIXTURE, {}, r"3 leaf links below 'world': \['finger', 'l1_sensor', 'tcp'\]; pass tip"),
     (FIXTURE, {"tip_link": "nope"}, r"unknown tip_link 'nope'; links are \[.*'tcp'"),
     (FIXTURE, {"base_link": "nope", "tip_link": "tcp"}, r"unknown base_link 'nope'; links are"),
     (FIXTURE, {"base_link": "l2", "tip_link": "l1"}, r"'l1' is not below base_link 'l2'"),
@@ -320,7 +392,7 @@ def test_bad_urdf_gets_a_clear_error(text: str, kwargs: dict, pattern: str) -> N
 
 
 def test_missing_file() -> None:
-    with pytest.raises(ModelError, match="cannot read the URDF file"):
+    with pytest.raises(ModelError, match="arm.urdf: cannot read URDF file"):
         load_urdf("/nonexistent/arm.urdf")
 
 
@@ -331,3 +403,67 @@ def test_off_chain_problems_are_ignored() -> None:
                         '<parent link="world"/><child link="drone"/></joint></robot>')
     model = model_from_urdf_string(text, tip_link="tcp")
     assert model.dof == 3
+
+
+# ------------------------------------------------------------------ hostile files (#10)
+def _links(*names: str) -> str:
+    return "".join(f'<link name="{n}"/>' for n in names)
+
+
+def _fixed(name: str, parent: str, child: str) -> str:
+    return (f'<joint name="{name}" type="fixed"><parent link="{parent}"/>'
+            f'<child link="{child}"/></joint>')
+
+
+@pytest.mark.parametrize("text, kwargs", [
+    ("<robot name='c'>" + _links("a", "b", "c") + _fixed("ab", "a", "b") + _fixed("ba", "b", "a")
+     + _fixed("ac", "a", "c") + "</robot>", {"base_link": "a", "tip_link": "c"}),
+    ("<robot name='c'>" + _links("a", "b", "c") + _fixed("ab", "a", "b") + _fixed("ba", "b", "a")
+     + _fixed("ac", "a", "c") + "</robot>", {"base_link": "b", "tip_link": "c"}),
+    ("<robot name='s'>" + _links("base", "l1") + _fixed("self", "base", "base")
+     + "<joint name='j' type='revolute'><parent link='base'/><child link='l1'/></joint>"
+     + "</robot>", {"base_link": "base", "tip_link": "l1"}),
+    ("<robot name='s'>" + _links("base") + _fixed("self", "base", "base") + "</robot>", {}),
+], ids=["two-cycle-from-a", "two-cycle-from-b", "self-loop", "self-loop-alone"])
+def test_cycles_are_refused_at_once(text: str, kwargs: dict) -> None:
+    tracemalloc.start()
+    t0 = time.process_time()
+    with pytest.raises(ModelError, match="form a cycle through links"):
+        model_from_urdf_string(text, **kwargs)
+    elapsed = time.process_time() - t0
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert elapsed < 1.0 and peak < 5e6
+
+
+def test_urdf_files_must_be_regular_and_bounded(tmp_path: Path) -> None:
+    z = tmp_path / "z.urdf"
+    os.symlink("/dev/zero", z)
+    with pytest.raises(ModelError, match="z.urdf: URDF file must be a regular file"):
+        armdyn.load_robot(z)
+    latin = tmp_path / "latin.urdf"
+    latin.write_bytes(FIXTURE.replace("fixture", "caf\xe9").encode("latin-1"))
+    with pytest.raises(ModelError, match="latin.urdf: URDF file is not UTF-8 text"):
+        armdyn.load_robot(latin, tip_link="tcp")
+    with pytest.raises(ModelError, match="cannot read"):
+        armdyn.load_robot(tmp_path / ("n" * 5000 + ".urdf"))
+
+
+@pytest.mark.parametrize("old, new, pattern", [
+    ('<link name="world"/>', '<link name="world"><inertial><mass value="-5"/><inertia ixx="1" '
+     'iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>',
+     r"link 'world' <inertial> <mass> value: must be >= 0"),
+    ('<link name="world"/>', '<link name="world"><inertial><mass value="1"/><inertia ixx="-1" '
+     'iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>',
+     r"link 'world' <inertial> <inertia>: inertia matrix is not positive"),
+    ('<mass value="0.8"/>', '<mass value="1e308"/>', r"link 'l2' <inertial> <mass> value"),
+    ('xyz="0 0 0.3"', 'xyz="0 0 1e308"', r"'j2' <origin> xyz: beyond"),
+    ('ixx="0.002" iyy="0.01" izz="0.01"', 'ixx="1e300" iyy="1e300" izz="1e300"',
+     r"link 'l2' <inertial> <inertia>: entries beyond"),
+    ('<link name="l2">', f'<link name="{"x" * 5000}"/><link name="l2">',
+     r"<link> name: 5000 characters"),
+    ('<robot name="fixture">', f'<robot name="{"r" * 5000}">', r"<robot> name: 5000 characters"),
+])
+def test_absurd_urdf_values_are_refused(old: str, new: str, pattern: str) -> None:
+    with pytest.raises(ModelError, match=pattern):
+        model_from_urdf_string(_replace(old, new), tip_link="tcp")

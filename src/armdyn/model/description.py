@@ -1,7 +1,11 @@
-"""The YAML robot description of DESIGN.md -> :class:`~armdyn.model.model.Model`.
+"""The YAML robot description (docs/robot-format.md) -> :class:`~armdyn.model.model.Model`.
 
 Every field is checked; a bad file gets one :class:`~armdyn.errors.ModelError` naming the
-file, the joint and the field. Angles may be numbers or strings such as ``"-pi/2"``.
+file, the joint and the field. Angles may be numbers or strings such as ``"-pi/2"``: at most
+``MAX_EXPRESSION`` characters of numbers, ``pi``/``tau``/``e``, + - * / ** and parentheses,
+evaluated in floats without recursion limits being reached. The file is read through
+:mod:`armdyn._yaml` (a regular file of bounded size; no alias bombs, duplicate keys or
+unbounded nesting).
 """
 
 from __future__ import annotations
@@ -13,14 +17,14 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-import yaml
-
+from armdyn import _yaml
 from armdyn.errors import ModelError
 from armdyn.model.dh import CONVENTIONS, DHJoint, model_from_dh
-from armdyn.model.model import Model
+from armdyn.model.model import MAX_LENGTH, MAX_POSITION, Model, check_name
 from armdyn.model.transforms import xyz_rpy
 
-_TOP_KEYS = {"name", "convention", "gravity", "base", "tool", "joints", "source", "notes"}
+_TOP_KEYS = {"name", "convention", "gravity", "base", "tool", "joints", "source", "notes",
+             "base_link", "tip_link"}
 _JOINT_KEYS = {"name", "type", "a", "alpha", "d", "theta", "limits", "link", "friction",
                "motor", "notes"}
 _LINK_KEYS = {"mass", "com", "inertia", "notes"}
@@ -28,6 +32,7 @@ _LIMIT_KEYS = {"position", "velocity", "effort"}
 _BINOPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
            ast.Div: operator.truediv, ast.Pow: operator.pow}
 _NAMES = {"pi": math.pi, "tau": math.tau, "e": math.e}
+MAX_EXPRESSION = 100  # characters in an arithmetic string such as "-2*pi/3"
 
 
 def parse_number(value: object, where: str) -> float:
@@ -37,18 +42,26 @@ def parse_number(value: object, where: str) -> float:
         ModelError: anything else (names ``where``).
     """
     if isinstance(value, bool):
-        raise ModelError(f"{where}: expected a number, got {value!r}")
+        raise ModelError(f"{where}: expected a number, got {_brief(value)}")
     if isinstance(value, (int, float)):
-        x = float(value)
+        try:
+            x = float(value)
+        except OverflowError:
+            raise ModelError(f"{where}: number out of range") from None
     elif isinstance(value, str):
+        if len(value) > MAX_EXPRESSION:
+            raise ModelError(f"{where}: a number given as text may have at most "
+                             f"{MAX_EXPRESSION} characters, got {len(value)}")
         try:
             x = float(_eval(ast.parse(value.strip(), mode="eval").body))
-        except (SyntaxError, ValueError, TypeError, ZeroDivisionError, KeyError) as exc:
-            raise ModelError(f"{where}: cannot read {value!r} as a number") from exc
+        except (SyntaxError, ValueError, TypeError, ZeroDivisionError, KeyError,
+                OverflowError, RecursionError, MemoryError) as exc:
+            raise ModelError(f"{where}: cannot read {value!r} as a number ({type(exc).__name__})"
+                             ) from None
     else:
-        raise ModelError(f"{where}: expected a number, got {value!r}")
+        raise ModelError(f"{where}: expected a number, got {_brief(value)}")
     if not math.isfinite(x):
-        raise ModelError(f"{where}: must be finite, got {value!r}")
+        raise ModelError(f"{where}: must be finite, got {_brief(value)}")
     return x
 
 
@@ -62,19 +75,38 @@ def _eval(node: ast.AST) -> float:
         v = _eval(node.operand)
         return -v if isinstance(node.op, ast.USub) else v
     if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
-        return _BINOPS[type(node.op)](_eval(node.left), _eval(node.right))
+        result = _BINOPS[type(node.op)](_eval(node.left), _eval(node.right))
+        if isinstance(result, complex):  # (-8) ** 0.5
+            raise ValueError("not a real number")
+        return result
     raise ValueError("unsupported expression")
+
+
+def _brief(value: object) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:80] + f"... ({len(text)} characters)"
+
+
+def _bounded(value: object, limit: float, where: str, unit: str) -> float:
+    x = parse_number(value, where)
+    if abs(x) > limit:
+        raise ModelError(f"{where}: {x:g} {unit} is beyond {limit:g} {unit} in magnitude")
+    return x
 
 
 def _numbers(value: object, size: int, where: str) -> list[float]:
     if not isinstance(value, (list, tuple)) or len(value) != size:
-        raise ModelError(f"{where}: expected a list of {size} numbers, got {value!r}")
+        raise ModelError(f"{where}: expected a list of {size} numbers, got {_brief(value)}")
     return [parse_number(v, f"{where}[{k}]") for k, v in enumerate(value)]
 
 
 def _mapping(value: object, where: str, allowed: set[str]) -> Mapping[str, Any]:
     if not isinstance(value, Mapping):
-        raise ModelError(f"{where}: expected a mapping, got {value!r}")
+        raise ModelError(f"{where}: expected a mapping, got {_brief(value)}")
+    odd = [k for k in value if not isinstance(k, str)]
+    if odd:
+        raise ModelError(f"{where}: field names must be text, got {_brief(odd[0])}; allowed: "
+                         f"{sorted(allowed)}")
     unknown = sorted(set(value) - allowed)
     if unknown:
         raise ModelError(f"{where}: unknown field(s) {unknown}; allowed: {sorted(allowed)}")
@@ -96,7 +128,12 @@ def inertia_from_list(values: list[float]) -> np.ndarray:
 def model_from_dict(data: object, origin: str = "<dict>") -> Model:
     """Build a model from the parsed YAML mapping ``data``; ``origin`` names it in errors."""
     top = _mapping(data, origin, _TOP_KEYS)
-    name = str(top.get("name", Path(origin).stem))
+    name = check_name(top.get("name", Path(origin).stem or "robot"), f"{origin}: name")
+    names = {key: check_name(top.get(key, default), f"{origin}: {key}")
+             for key, default in (("base_link", "base_link"), ("tip_link", "tool"))}
+    source = top.get("source", "")
+    if not isinstance(source, str):
+        raise ModelError(f"{origin}: source must be text, got {_brief(source)}")
     convention = top.get("convention", "standard_dh")
     if convention not in CONVENTIONS:
         raise ModelError(f"{origin}: convention must be one of {list(CONVENTIONS)}, "
@@ -110,6 +147,7 @@ def model_from_dict(data: object, origin: str = "<dict>") -> Model:
     joints = []
     for i, raw in enumerate(raw_joints):
         jname = raw.get("name", f"joint{i + 1}") if isinstance(raw, Mapping) else f"#{i + 1}"
+        jname = check_name(jname, f"{origin}: joints[{i}].name")
         where = f"{origin}: joint {jname!r}"
         j = _mapping(raw, where, _JOINT_KEYS)
         for key in ("a", "alpha", "d", "theta"):
@@ -120,10 +158,10 @@ def model_from_dict(data: object, origin: str = "<dict>") -> Model:
             raise ModelError(f"{where}: type must be 'revolute' or 'prismatic', got {jtype!r}")
         kw: dict[str, Any] = dict(
             name=str(jname), type=jtype,
-            a=parse_number(j["a"], f"{where}: a"),
-            alpha=parse_number(j["alpha"], f"{where}: alpha"),
-            d=parse_number(j["d"], f"{where}: d"),
-            theta=parse_number(j["theta"], f"{where}: theta"),
+            a=_bounded(j["a"], MAX_LENGTH, f"{where}: a", "m"),
+            alpha=_bounded(j["alpha"], MAX_POSITION, f"{where}: alpha", "rad"),
+            d=_bounded(j["d"], MAX_LENGTH, f"{where}: d", "m"),
+            theta=_bounded(j["theta"], MAX_POSITION, f"{where}: theta", "rad"),
         )
         if "link" in j:
             link = _mapping(j["link"], f"{where}: link", _LINK_KEYS)
@@ -155,8 +193,8 @@ def model_from_dict(data: object, origin: str = "<dict>") -> Model:
         joints.append(DHJoint(**kw))
     try:
         return model_from_dh(joints, convention=convention, name=name, gravity=gravity,
-                             base=base, tool=tool, source=str(top.get("source", "")).strip(),
-                             metadata={"file": origin})
+                             base=base, tool=tool, source=source.strip(),
+                             metadata={"file": origin}, **names)
     except ModelError as exc:
         raise ModelError(f"{origin}: {exc}") from None
 
@@ -165,15 +203,10 @@ def load_yaml(path: str | Path) -> Model:
     """Read a YAML robot description file.
 
     Raises:
-        ModelError: the file is missing, not YAML, or has a bad field (named).
+        ModelError: the file is missing, not a regular file, too large, not UTF-8, not
+            YAML (or YAML that :mod:`armdyn._yaml` refuses), or has a bad field (named).
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ModelError(f"{p}: cannot read robot file ({exc.strerror})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ModelError(f"{p}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    text = _yaml.read_text(p, error=ModelError, what="robot file")
+    data = _yaml.safe_load(text, source=str(p), error=ModelError)
     return model_from_dict(data, origin=str(p))

@@ -60,8 +60,13 @@ def model_from_dh(
     tool: np.ndarray | None = None,
     source: str = "",
     metadata: dict[str, object] | None = None,
+    base_link: str = "base_link",
+    tip_link: str = "tool",
 ) -> Model:
     """Build a model from a DH table (see the module docstring for the conventions).
+
+    Links are named ``link1`` .. ``linkn``, the base frame ``base_link`` and the end frame
+    ``tool`` unless ``base_link``/``tip_link`` say otherwise (exports use these names).
 
     Raises:
         ModelError: unknown convention or joint type, or a bad field (named).
@@ -125,4 +130,6 @@ def model_from_dh(
         gear_ratio=[j.gear_ratio for j in joints],
         source=source,
         metadata={"convention": convention, **(metadata or {})},
+        base_link=base_link,
+        tip_link=tip_link,
     )

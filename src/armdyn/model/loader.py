@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from importlib import resources
 from pathlib import Path
+from typing import Mapping
 
 from armdyn.errors import ModelError
 from armdyn.model.description import load_yaml
@@ -22,31 +23,43 @@ def bundled_robot_path(name: str) -> Path:
 
 
 def load_model(source: str | Path, *, base_link: str | None = None,
-               tip_link: str | None = None) -> Model:
+               tip_link: str | None = None,
+               locked: Mapping[str, float] | None = None) -> Model:
     """Build a :class:`Model` from a bundled name, a YAML path or a URDF path.
 
     Args:
         source: "itech" (see :func:`bundled_robots`), "path/to/arm.yaml" or "arm.urdf".
         base_link, tip_link: URDF only: the chain to take (defaults: the root link and the
             only leaf).
+        locked: URDF only: positions [rad or m] of joints off the chain (default 0 clipped
+            into the joint's limits); see :func:`armdyn.model.urdf.load_urdf`.
 
     Raises:
         ModelError: unknown name, unreadable or broken file (the message names what).
     """
+    if not isinstance(source, (str, Path)):
+        raise ModelError(f"robot: expected a name or a path, got {type(source).__name__}")
     text = str(source)
+    shown = text if len(text) <= 200 else text[:200] + f"... ({len(text)} characters)"
+    if not text or "\x00" in text:
+        raise ModelError(f"robot: {shown!r} is not a robot name or file")
     path = Path(text)
     if path.suffix.lower() == ".urdf":
         from armdyn.model.urdf import load_urdf
 
-        return load_urdf(path, base_link=base_link, tip_link=tip_link)
-    if base_link is not None or tip_link is not None:
-        raise ModelError("base_link and tip_link apply to URDF files only")
+        return load_urdf(path, base_link=base_link, tip_link=tip_link, locked=locked)
+    if base_link is not None or tip_link is not None or locked:
+        raise ModelError("base_link, tip_link and locked apply to URDF files only")
     if path.suffix.lower() in (".yaml", ".yml"):
         return load_yaml(path)
     names = bundled_robots()
     if text in names:
         return load_yaml(bundled_robot_path(text))
-    if path.exists():
-        raise ModelError(f"{text}: robot files must end in .yaml, .yml or .urdf")
-    raise ModelError(f"unknown robot {text!r}: not a file, and not one of the bundled "
+    try:
+        exists = path.exists()
+    except (OSError, ValueError):
+        exists = False
+    if exists:
+        raise ModelError(f"{shown}: robot files must end in .yaml, .yml or .urdf")
+    raise ModelError(f"unknown robot {shown!r}: not a file, and not one of the bundled "
                      f"robots {names}")

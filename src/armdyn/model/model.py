@@ -36,6 +36,15 @@ PRISMATIC = 1
 JointType = Literal["revolute", "prismatic"]
 _TYPE_CODES: dict[str, int] = {"revolute": REVOLUTE, "prismatic": PRISMATIC}
 _EYE3 = np.eye(3)
+
+# Bounds no real arm reaches; above them FK and dynamics would overflow or lose all precision.
+MAX_LENGTH = 1e3        # m: any translation (placement, link offset, tool, base, CoM)
+MAX_MASS = 1e5          # kg per link
+MAX_INERTIA = 1e6       # kg·m² per entry
+MAX_GRAVITY = 1e3       # m/s² (about 100 g)
+MAX_POSITION = 1e4      # rad or m: finite joint position limits
+MAX_RATE = 1e9          # velocity and effort limits, friction, armature, gear ratio
+MAX_NAME = 200          # characters in a robot, joint or link name
 _LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 
 
@@ -65,6 +74,9 @@ class Model:
         armature: (n,) reflected rotor inertia gear_ratio² · rotor_inertia [kg·m²].
         gear_ratio: (n,) motor turns per joint turn (1 where not given).
         source: free text saying where the data came from.
+        metadata: front-end details (file, convention, URDF chain, locked joints, ...).
+        base_link: name of the base frame's link (URDF: ``base_link``; DH: "base_link").
+        tip_link: name of the end frame (URDF: ``tip_link``; DH: "tool").
     """
 
     name: str
@@ -90,6 +102,8 @@ class Model:
     gear_ratio: FloatArray
     source: str = ""
     metadata: dict[str, object] = field(default_factory=dict)
+    base_link: str = "base_link"
+    tip_link: str = "tool"
 
     @property
     def dof(self) -> int:
@@ -163,6 +177,9 @@ def _close(a: FloatArray, b: FloatArray, atol: float) -> bool:
 def _check_transform(T: FloatArray, what: str) -> None:
     if not np.isfinite(T).all():
         raise ModelError(f"{what}: contains NaN or infinite values")
+    if np.abs(T[:3, 3]).max() > MAX_LENGTH:
+        raise ModelError(f"{what}: translation {T[:3, 3].tolist()} m is beyond "
+                         f"{MAX_LENGTH:g} m")
     R = T[:3, :3]
     if not _close(R.T @ R, _EYE3, 1e-9) or abs(np.linalg.det(R) - 1.0) > 1e-9:
         raise ModelError(f"{what}: rotation part is not a proper rotation matrix")
@@ -175,6 +192,8 @@ def check_inertia(I: FloatArray, what: str) -> None:
     satisfies the triangle inequality (each principal moment <= the sum of the other two)."""
     if not np.isfinite(I).all():
         raise ModelError(f"{what}: contains NaN or infinite values")
+    if np.abs(I).max() > MAX_INERTIA:
+        raise ModelError(f"{what}: entries beyond {MAX_INERTIA:g} kg·m²")
     scale = max(float(np.abs(I).max()), 1e-300)
     if not _close(I, I.T, 1e-12 * scale + 1e-15):
         raise ModelError(f"{what}: inertia matrix is not symmetric")
@@ -186,6 +205,26 @@ def check_inertia(I: FloatArray, what: str) -> None:
         raise ModelError(
             f"{what}: principal moments {ev} break the triangle inequality "
             "(no rigid body has them)")
+
+
+def check_name(value: object, what: str) -> str:
+    """``value`` as a name: a non-empty string of at most MAX_NAME printable characters.
+
+    Raises:
+        ModelError: naming ``what``.
+    """
+    if not isinstance(value, str) or not value:
+        raise ModelError(f"{what}: expected a non-empty string, got {_brief(value)}")
+    if len(value) > MAX_NAME:
+        raise ModelError(f"{what}: {len(value)} characters; at most {MAX_NAME} are accepted")
+    if not value.isprintable():
+        raise ModelError(f"{what}: {value!r} holds control characters")
+    return value
+
+
+def _brief(value: object) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:80] + "..."
 
 
 def build_model(
@@ -213,25 +252,33 @@ def build_model(
     gear_ratio: object | None = None,
     source: str = "",
     metadata: dict[str, object] | None = None,
+    base_link: str = "base_link",
+    tip_link: str = "tool",
 ) -> Model:
     """Check every field and build a :class:`Model`.
 
     ``joint_types`` may hold the strings "revolute"/"prismatic" or the codes 0/1. Optional
     arrays default to: identity offsets/tool/base, unbounded limits, no friction or armature,
-    unit gear ratios.
+    unit gear ratios. Magnitudes are bounded (``MAX_LENGTH``, ``MAX_MASS``, ``MAX_INERTIA``,
+    ``MAX_GRAVITY``, ``MAX_POSITION``, ``MAX_RATE``) so that kinematics and dynamics stay
+    finite; names are non-empty printable strings of at most ``MAX_NAME`` characters.
 
     Raises:
         ModelError: naming the joint and field that is wrong.
     """
-    joint_names = tuple(str(x) for x in joint_names)
+    name = check_name(name, "robot name")
+    joint_names = tuple(check_name(x, f"robot {name!r}: joint name") for x in joint_names)
     n = len(joint_names)
     if n == 0:
         raise ModelError(f"robot {name!r}: has no moving joints")
     if len(set(joint_names)) != n:
         raise ModelError(f"robot {name!r}: joint names are not unique: {joint_names}")
-    link_names = tuple(str(x) for x in (link_names or [f"link{i + 1}" for i in range(n)]))
+    link_names = tuple(check_name(x, f"robot {name!r}: link name")
+                       for x in (link_names or [f"link{i + 1}" for i in range(n)]))
     if len(link_names) != n:
         raise ModelError(f"robot {name!r}: {len(link_names)} link names for {n} joints")
+    base_link = check_name(base_link, f"robot {name!r}: base_link")
+    tip_link = check_name(tip_link, f"robot {name!r}: tip_link")
 
     codes = []
     for i, t in enumerate(list(joint_types)):  # type: ignore[call-overload]
@@ -274,6 +321,9 @@ def build_model(
 
     if not np.isfinite(gravity_a).all():
         raise ModelError(f"robot {name!r}: gravity contains NaN or infinite values")
+    if float(np.linalg.norm(gravity_a)) > MAX_GRAVITY:
+        raise ModelError(f"robot {name!r}: gravity {gravity_a.tolist()} m/s² is beyond "
+                         f"{MAX_GRAVITY:g} m/s² in magnitude")
     _check_transform(tool_a, f"robot {name!r}: tool")
     _check_transform(base_a, f"robot {name!r}: base")
     for i, jn in enumerate(joint_names):
@@ -284,24 +334,35 @@ def build_model(
         if not np.isfinite(norm) or norm < 1e-12:
             raise ModelError(f"{where}: axis must be a finite non-zero vector, got {axis_a[i]}")
         axis_a[i] /= norm
-        if not np.isfinite(mass_a[i]) or mass_a[i] < 0:
-            raise ModelError(f"{where}: link mass must be finite and >= 0, got {mass_a[i]}")
+        if not np.isfinite(mass_a[i]) or mass_a[i] < 0 or mass_a[i] > MAX_MASS:
+            raise ModelError(f"{where}: link mass must be finite, >= 0 and <= {MAX_MASS:g} kg, "
+                             f"got {mass_a[i]}")
         if not np.isfinite(com_a[i]).all():
             raise ModelError(f"{where}: link centre of mass contains NaN or infinite values")
+        if np.abs(com_a[i]).max() > MAX_LENGTH:
+            raise ModelError(f"{where}: link centre of mass {com_a[i].tolist()} m is beyond "
+                             f"{MAX_LENGTH:g} m")
         check_inertia(inertia_a[i], f"{where}: link inertia")
         inertia_a[i] = 0.5 * (inertia_a[i] + inertia_a[i].T)
         for what, arr in (("velocity limit", vel_a), ("effort limit", eff_a)):
-            if np.isnan(arr[i]) or arr[i] <= 0:
-                raise ModelError(f"{where}: {what} must be > 0, got {arr[i]}")
+            if np.isnan(arr[i]) or arr[i] <= 0 or (np.isfinite(arr[i]) and arr[i] > MAX_RATE):
+                raise ModelError(f"{where}: {what} must be > 0 and <= {MAX_RATE:g} "
+                                 f"(inf: unknown), got {arr[i]}")
         for what, arr in (("viscous friction", visc_a), ("coulomb friction", coul_a),
                           ("armature", arm_a)):
-            if not np.isfinite(arr[i]) or arr[i] < 0:
-                raise ModelError(f"{where}: {what} must be finite and >= 0, got {arr[i]}")
-        if not np.isfinite(gear_a[i]) or gear_a[i] <= 0:
-            raise ModelError(f"{where}: gear ratio must be finite and > 0, got {gear_a[i]}")
+            if not np.isfinite(arr[i]) or arr[i] < 0 or arr[i] > MAX_RATE:
+                raise ModelError(f"{where}: {what} must be finite, >= 0 and <= {MAX_RATE:g}, "
+                                 f"got {arr[i]}")
+        if not np.isfinite(gear_a[i]) or gear_a[i] <= 0 or gear_a[i] > MAX_RATE:
+            raise ModelError(f"{where}: gear ratio must be finite, > 0 and <= {MAX_RATE:g}, "
+                             f"got {gear_a[i]}")
         if np.isnan(lower_a[i]) or np.isnan(upper_a[i]) or lower_a[i] > upper_a[i]:
             raise ModelError(f"{where}: position limits must satisfy lower <= upper, "
                              f"got [{lower_a[i]}, {upper_a[i]}]")
+        for what, value in (("lower", lower_a[i]), ("upper", upper_a[i])):
+            if np.isfinite(value) and abs(value) > MAX_POSITION:
+                raise ModelError(f"{where}: {what} position limit {value} is beyond "
+                                 f"{MAX_POSITION:g} (use no limit for an unbounded joint)")
 
     def frozen(a: np.ndarray) -> np.ndarray:
         a = np.ascontiguousarray(a)
@@ -316,5 +377,6 @@ def build_model(
         gravity=frozen(gravity_a), lower=frozen(lower_a), upper=frozen(upper_a),
         velocity_limit=frozen(vel_a), effort_limit=frozen(eff_a), viscous=frozen(visc_a),
         coulomb=frozen(coul_a), armature=frozen(arm_a), gear_ratio=frozen(gear_a),
-        source=source, metadata=dict(metadata or {}),
+        source=source, metadata=dict(metadata or {}), base_link=base_link,
+        tip_link=tip_link,
     )
