@@ -58,7 +58,7 @@ def link_inertials_in_dh(urdf_model, dh_rows, convention, base) -> list[tuple]:
 
 
 def fmt(x: float) -> str:
-    return f"{x:.9g}"
+    return f"{x:.12g}"
 
 
 def angle(x: float) -> str:
@@ -97,6 +97,8 @@ def write_ur5() -> None:
 name: ur5
 convention: standard_dh
 gravity: [0.0, 0.0, -9.81]
+base_link: base        # the URDF's frame "base" (base_link turned by pi about z) is DH frame 0
+tip_link: tool0        # DH frame 6 is the URDF's tool0
 source: >
   Universal Robots DH parameters (UR5); inertial data and limits from ur_description
   (example-robot-data 6.0.0, ur5_robot.urdf).
@@ -113,8 +115,11 @@ def write_panda() -> None:
     rows = [(0.0, 0.0, 0.333, 0.0), (0.0, -PI / 2, 0.0, 0.0), (0.0, PI / 2, 0.316, 0.0),
             (0.0825, PI / 2, 0.0, 0.0), (-0.0825, -PI / 2, 0.384, 0.0), (0.0, PI / 2, 0.0, 0.0),
             (0.088, PI / 2, 0.0, 0.0)]
+    # the hand is fixed to link 8 (fixed to link 7); the finger joints are off the chain to
+    # link 7, so the import locks them at 0 and merges hand and fingers into link 7
     pm = load_urdf(urdf_path("panda_description/urdf/panda.urdf"), base_link="panda_link0",
                    tip_link="panda_link7")
+    assert pm.metadata["locked"] == {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}
     inert = link_inertials_in_dh(pm, rows, "modified_dh", np.eye(4))
     head = """# Franka Emika Panda (7 joints), modified (Craig) DH convention.
 # Kinematics: Franka Emika's published DH table (a = 0, 0, 0, 0.0825, -0.0825, 0, 0.088;
@@ -122,11 +127,15 @@ def write_panda() -> None:
 #   flange d = 0.107 as the tool).
 # Masses, centres of mass and inertias (about the CoM) and limits: franka_description's
 #   panda.urdf as shipped by example-robot-data 6.0.0 (its link frames are the DH frames),
-#   checked and written by scripts/derive_bundled_arms.py. No rotor inertia or friction is
+#   checked and written by scripts/derive_bundled_arms.py. Link 7 carries the hand and both
+#   fingers (the finger joints locked at 0, closed), merged as armdyn's URDF import merges
+#   them: this is the arm as shipped, with its gripper. No rotor inertia or friction is
 #   given there (its damping tags are not identified values), so both are zero here.
 name: panda
 convention: modified_dh
 gravity: [0.0, 0.0, -9.81]
+base_link: panda_link0
+tip_link: panda_link8  # the flange: DH frame 7 and the tool d = 0.107
 tool: {xyz: [0.0, 0.0, 0.107], rpy: [0.0, 0.0, 0.0]}
 source: >
   Franka Emika Panda DH parameters (modified DH); inertial data and limits from

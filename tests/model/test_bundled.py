@@ -32,56 +32,54 @@ def test_bundled_names_and_sources():
 
 
 CASES = [
-    # (bundled name, URDF file, tip link, rotation base_link <- DH base)
+    # (bundled name, URDF file, tip link, rotation URDF root <- DH base)
     ("ur5", "ur_description/urdf/ur5_robot.urdf", "tool0", np.diag([-1.0, -1.0, 1.0])),
     ("panda", "panda_description/urdf/panda.urdf", "panda_link8", np.eye(3)),
 ]
 
 
+def _close(a: np.ndarray, b: np.ndarray, what: str) -> None:
+    np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9 * max(1.0, float(np.abs(b).max())),
+                               err_msg=what)
+
+
 @pytest.mark.parametrize("name,urdf,tip,R_base", CASES)
 def test_bundled_arm_matches_pinocchio_urdf(name, urdf, tip, R_base):
+    """The DH files against Pinocchio's reduced model of the makers' unmodified URDF: every
+    joint that is not one of ours (the Panda's fingers) locked at 0, which Pinocchio merges
+    with the hand into link 7 — the bundled Panda carries its hand and closed fingers."""
     robot = armdyn.load_robot(name)
     pm_full = pin.buildModelFromUrdf(str(_urdf(urdf)))
-    # lock every joint that is not one of ours (the panda's fingers) at zero
     ours = set(robot.joint_names)
     lock = [pm_full.getJointId(nm) for nm in pm_full.names[1:] if nm not in ours]
-    pm = pin.buildReducedModel(pm_full, lock, pin.neutral(pm_full)) if lock else pm_full
+    assert (name == "panda") == bool(lock)
+    q_ref = pin.neutral(pm_full)  # the finger joints' 0 is inside their limits [0, 0.04]
+    pm = pin.buildReducedModel(pm_full, lock, q_ref) if lock else pm_full
     pd = pm.createData()
     fid = pm.getFrameId(tip)
     rng = np.random.default_rng(7)
     n = robot.dof
     for _ in range(5):
         q, qd, qdd = rng.uniform(-1.0, 1.0, size=(3, n))
-        if name != "panda":  # the panda's hand rides on link 7 in the URDF: see the next test
-            tau_pin = pin.rnea(pm, pd, q, qd, qdd)
-            tau = robot.inverse_dynamics(q, qd, qdd)
-            assert np.allclose(tau, tau_pin, rtol=1e-9, atol=1e-9 * max(1, abs(tau_pin).max()))
-            B = pin.crba(pm, pd, q)
-            B = np.triu(B) + np.triu(B, 1).T
-            assert np.allclose(robot.mass_matrix(q), B, rtol=1e-9, atol=1e-9 * abs(B).max())
+        tau_pin = pin.rnea(pm, pd, q, qd, qdd).copy()
+        _close(robot.inverse_dynamics(q, qd, qdd), tau_pin, f"{name}: rnea")
+        B = pin.crba(pm, pd, q)
+        _close(robot.mass_matrix(q), np.triu(B) + np.triu(B, 1).T, f"{name}: crba")
+        _close(robot.gravity_torques(q), pin.computeGeneralizedGravity(pm, pd, q),
+               f"{name}: gravity")
+        _close(robot.forward_dynamics(q, qd, tau_pin), pin.aba(pm, pd, q, qd, tau_pin),
+               f"{name}: aba")
         pin.framesForwardKinematics(pm, pd, q)
-        p_pin = pd.oMf[fid].translation
-        p_ours = R_base @ robot.forward_kinematics(q)[:3, 3]
-        assert np.allclose(p_ours, p_pin, atol=1e-9), (name, p_ours, p_pin)
+        T_pin = pd.oMf[fid].homogeneous
+        T = robot.forward_kinematics(q)
+        _close(R_base @ T[:3, 3], T_pin[:3, 3], f"{name}: end position")
+        _close(R_base @ T[:3, :3], T_pin[:3, :3], f"{name}: end orientation")
 
 
-def test_panda_links_match_pinocchio_without_hand():
-    """Panda: our 7 links against Pinocchio on the URDF with hand and fingers made massless."""
-    robot = armdyn.load_robot("panda")
-    pm_full = pin.buildModelFromUrdf(str(_urdf("panda_description/urdf/panda.urdf")))
-    ours = set(robot.joint_names)
-    lock = [pm_full.getJointId(nm) for nm in pm_full.names[1:] if nm not in ours]
-    pm = pin.buildReducedModel(pm_full, lock, pin.neutral(pm_full))
-    # the hand (and the locked fingers) hang on joint 7: remove their inertia from it
-    j7 = pm.getJointId("panda_joint7")
-    pm_ref = pin.buildModelFromUrdf(str(_urdf("panda_description/urdf/panda.urdf")))
-    link7 = pm_ref.inertias[pm_ref.getJointId("panda_joint7")]
-    # Pinocchio merged link7 + hand + fingers into joint 7's body; rebuild it from link7 only
-    pm.inertias[j7] = link7
-    pd = pm.createData()
-    rng = np.random.default_rng(3)
-    for _ in range(5):
-        q, qd, qdd = rng.uniform(-1.0, 1.0, size=(3, 7))
-        tau_pin = pin.rnea(pm, pd, q, qd, qdd)
-        assert np.allclose(robot.inverse_dynamics(q, qd, qdd), tau_pin, rtol=1e-9,
-                           atol=1e-9 * abs(tau_pin).max())
+def test_bundled_names_match_the_urdf_frames():
+    assert (armdyn.load_robot("ur5").model.base_link,
+            armdyn.load_robot("ur5").model.tip_link) == ("base", "tool0")
+    assert (armdyn.load_robot("panda").model.base_link,
+            armdyn.load_robot("panda").model.tip_link) == ("panda_link0", "panda_link8")
+    itech = armdyn.load_robot("itech").model
+    assert (itech.base_link, itech.tip_link) == ("base_link", "tool")

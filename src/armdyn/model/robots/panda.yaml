@@ -4,11 +4,15 @@
 #   flange d = 0.107 as the tool).
 # Masses, centres of mass and inertias (about the CoM) and limits: franka_description's
 #   panda.urdf as shipped by example-robot-data 6.0.0 (its link frames are the DH frames),
-#   checked and written by scripts/derive_bundled_arms.py. No rotor inertia or friction is
+#   checked and written by scripts/derive_bundled_arms.py. Link 7 carries the hand and both
+#   fingers (the finger joints locked at 0, closed), merged as armdyn's URDF import merges
+#   them: this is the arm as shipped, with its gripper. No rotor inertia or friction is
 #   given there (its damping tags are not identified values), so both are zero here.
 name: panda
 convention: modified_dh
 gravity: [0.0, 0.0, -9.81]
+base_link: panda_link0
+tip_link: panda_link8  # the flange: DH frame 7 and the tool d = 0.107
 tool: {xyz: [0.0, 0.0, 0.107], rpy: [0.0, 0.0, 0.0]}
 source: >
   Franka Emika Panda DH parameters (modified DH); inertial data and limits from
@@ -88,6 +92,6 @@ joints:
     theta: 0.0
     limits: {position: [-2.8973, 2.8973], velocity: 2.61, effort: 12}
     link:
-      mass: 1.465522
-      com: [0.00175610149, 0.00138820158, 0.099156443]
-      inertia: [0.0163960416, 0.0139734025, 0.00667530824, 0.000394963965, -0.000710115616, -0.00105380877]
+      mass: 1.495522
+      com: [0.00172087429763, 0.00136035441716, 0.100485281149]
+      inertia: [0.0165298537126, 0.0141072486422, 0.00667695555664, 0.000394892297119, -0.000706695710615, -0.00105110532705]
