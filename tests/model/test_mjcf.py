@@ -1,5 +1,6 @@
-"""MJCF export against MuJoCo's own algorithms: mj_inverse, mj_fullM, mj_forward, the
-end_effector site pose and Jacobian, damping, and the hidden payload."""
+"""MJCF export against MuJoCo's own algorithms: mj_inverse, mj_fullM, mj_forward (with
+MuJoCo's default gravity), the end-frame site's pose in the base body and its Jacobian,
+damping, and the hidden payload."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from chains import random_dh_model  # noqa: E402
 
 import armdyn  # noqa: E402
 from armdyn.errors import ModelError  # noqa: E402
-from armdyn.model.mjcf import MIN_MASS, matrix_to_quat, mujoco_model, to_mjcf  # noqa: E402
+from armdyn.model.mjcf import MIN_MASS, mujoco_model, to_mjcf  # noqa: E402
 from armdyn.model.model import Model  # noqa: E402
 from armdyn.robot import Robot  # noqa: E402
 
@@ -67,26 +68,38 @@ def mj_inverse(mm: mujoco.MjModel, q: np.ndarray, qd: np.ndarray,
     return d.qfrc_inverse.copy(), d
 
 
+@pytest.mark.parametrize("world", ["gravity", "base"])
 @pytest.mark.parametrize("case", CASES)
-def test_mujoco_matches_our_dynamics(case: str) -> None:
+def test_mujoco_matches_our_dynamics(case: str, world: str) -> None:
     model = case_model(case)
     robot = Robot(model)
-    mm = mujoco_model(model, damping=False)  # mj_inverse subtracts passive damping forces
-    sid = mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_SITE, "end_effector")
-    R6 = np.kron(np.eye(2), model.base[:3, :3])
-    np.testing.assert_allclose(mm.opt.gravity, model.base[:3, :3] @ model.gravity, atol=1e-12)
+    # mj_inverse subtracts passive damping forces: no damping
+    mm = mujoco_model(model, damping=False, world=world)
+    sid = mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_SITE, model.tip_link)
+    bid = mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_BODY, model.base_link)
+    assert sid >= 0 and bid >= 0
+    assert mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_SITE, "end_effector") >= 0
+    if world == "gravity":
+        np.testing.assert_array_equal(mm.opt.gravity, [0.0, 0.0, -9.81])  # MuJoCo's default
+    else:
+        np.testing.assert_allclose(mm.opt.gravity, model.base[:3, :3] @ model.gravity,
+                                   atol=1e-12)
+        np.testing.assert_allclose(mm.body_pos[bid], model.base[:3, 3], atol=1e-12)
     for q, qd, qdd in states(model, seed=len(case)):
         tau, d = mj_inverse(mm, q, qd, qdd)
         assert_close(tau, robot.inverse_dynamics(q, qd, qdd), "mj_inverse")
         assert_close(full_mass_matrix(mm, d), robot.mass_matrix(q), "mj_fullM")
         mujoco.mj_kinematics(mm, d)
         mujoco.mj_comPos(mm, d)
-        T = np.eye(4)
+        T, B = np.eye(4), np.eye(4)
         T[:3, :3] = d.site_xmat[sid].reshape(3, 3)
         T[:3, 3] = d.site_xpos[sid]
-        assert_close(T, model.base @ robot.forward_kinematics(q), "end_effector site")
+        B[:3, :3] = d.xmat[bid].reshape(3, 3)
+        B[:3, 3] = d.xpos[bid]
+        assert_close(np.linalg.solve(B, T), robot.forward_kinematics(q), "end site in base")
         jacp, jacr = np.zeros((3, mm.nv)), np.zeros((3, mm.nv))
         mujoco.mj_jacSite(mm, d, jacp, jacr, sid)
+        R6 = np.kron(np.eye(2), B[:3, :3])
         assert_close(np.vstack([jacp, jacr]), R6 @ robot.jacobian(q), "mj_jacSite")
         # forward dynamics: MuJoCo's qacc for our torques
         d2 = mujoco.MjData(mm)
@@ -175,19 +188,3 @@ def test_bad_options() -> None:
     with pytest.raises(ValueError, match="payload_com"):
         to_mjcf(model, payload_mass=1.0, payload_com=[0.0, 1.0])
     assert issubclass(ModelError, ValueError)
-
-
-def test_quaternion_matches_mujoco() -> None:
-    rng = np.random.default_rng(0)
-    for _ in range(50):
-        q = rng.normal(size=4)
-        if rng.random() < 0.3:
-            q[rng.integers(4)] = 0.0
-        q /= np.linalg.norm(q)
-        R = np.zeros(9)
-        mujoco.mju_quat2Mat(R, q)
-        mine = matrix_to_quat(R.reshape(3, 3))
-        np.testing.assert_allclose(mine, q * np.sign(q[0]) if q[0] != 0 else mine, atol=1e-12)
-        back = np.zeros(9)
-        mujoco.mju_quat2Mat(back, mine)
-        np.testing.assert_allclose(back, R, atol=1e-12)

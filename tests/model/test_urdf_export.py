@@ -46,18 +46,21 @@ def test_pinocchio_reads_the_export(case: str) -> None:
     pm = pin.buildModelFromXML(text)
     assert pm.nv == model.dof
     assert [pm.names[j] for j in range(1, pm.njoints)] == list(model.joint_names)
-    pm.gravity = pin.Motion(np.concatenate([model.base[:3, :3] @ model.gravity, np.zeros(3)]))
+    # Pinocchio's default gravity, 9.81 m/s² along its world's −z: the export turned the base
+    np.testing.assert_array_equal(pm.gravity.linear, [0.0, 0.0, -9.81])
     pd = pm.createData()
-    fid = pm.getFrameId("tool")
+    fid, bid = pm.getFrameId(model.tip_link), pm.getFrameId(model.base_link)
     robot = Robot(model)
-    R6 = np.kron(np.eye(2), model.base[:3, :3])
     rng = np.random.default_rng(3)
     for _ in range(4):
         q, qd, qdd = random_state(model, rng)
         qp = pin_configuration(pm, list(model.joint_names), q)
         pin.framesForwardKinematics(pm, pd, qp)
-        assert_close(model.base @ robot.forward_kinematics(q), pd.oMf[fid].homogeneous, "FK")
+        base = pd.oMf[bid].homogeneous
+        assert_close(np.linalg.solve(base, pd.oMf[fid].homogeneous),
+                     robot.forward_kinematics(q), "FK in the base frame")
         J = pin.computeFrameJacobian(pm, pd, qp, fid, pin.LOCAL_WORLD_ALIGNED)
+        R6 = np.kron(np.eye(2), base[:3, :3])
         assert_close(R6 @ robot.jacobian(q), J, "jacobian")
         # URDF has no armature: compare without it
         assert_close(robot.inverse_dynamics(q, qd, qdd, armature=False),
@@ -76,15 +79,17 @@ def test_round_trip(case: str, tmp_path: Path) -> None:
     model = case_model(case)
     path = save_urdf(model, tmp_path / f"{case}.urdf")
     back = load_urdf(path, base_link="base_link")
-    assert back.joint_names == model.joint_names
-    assert back.metadata["tip_link"] == "tool"
-    np.testing.assert_allclose(back.base, model.base, atol=1e-12)
+    assert back.joint_names == model.joint_names and back.link_names == model.link_names
+    assert back.metadata["tip_link"] == "tool" and back.tip_link == model.tip_link
+    # the base sits under a world whose −z is the model's gravity direction
+    np.testing.assert_allclose(back.base[:3, :3] @ model.gravity, [0.0, 0.0, -9.81],
+                               atol=1e-12)
     for field in ("joint_types", "lower", "upper", "velocity_limit", "effort_limit",
                   "viscous", "coulomb", "mass"):
         np.testing.assert_array_equal(getattr(back, field), getattr(model, field), field)
-    # URDF carries neither gravity nor armature
-    np.testing.assert_allclose(back.gravity, model.base[:3, :3].T @ [0, 0, -9.81])
-    ours, theirs = Robot(model), Robot(back.with_changes(gravity=model.gravity))
+    # the gravity direction comes back (9.81 m/s²); armature does not (URDF has none)
+    np.testing.assert_allclose(back.gravity, model.gravity, atol=1e-12)
+    ours, theirs = Robot(model), Robot(back)
     rng = np.random.default_rng(5)
     for _ in range(5):
         q, qd, qdd = random_state(model, rng)
@@ -99,10 +104,11 @@ def test_export_layout_and_geometry() -> None:
     model = armdyn.load_robot("itech").model
     root = ET.fromstring(to_urdf(model))
     links = [link.get("name") for link in root.findall("link")]
-    assert links == ["base_link", *model.link_names, "tool"]  # ITECH's base is the identity
+    # ITECH's x0 points down: a world link holds the base turned
+    assert links == ["world", "base_link", *model.link_names, "tool"]
     types = [j.get("type") for j in root.findall("joint")]
-    assert types == ["revolute"] * 6 + ["fixed"]
-    for link in root.findall("link")[:-1]:
+    assert types == ["fixed"] + ["revolute"] * 6 + ["fixed"]
+    for link in root.findall("link")[1:-1]:
         assert link.find("visual/geometry/sphere") is not None
     # the arm's 0.16 + 0.219 + 0.213 + 0.217 m of links are drawn as cylinders
     lengths = [float(c.get("length")) for c in root.iter("cylinder")]
@@ -123,11 +129,13 @@ def test_continuous_and_massless_and_world_link() -> None:
     joints = {j.get("name"): j for j in root.findall("joint")}
     assert joints["j1"].get("type") == "continuous" and joints["j1"].find("limit") is None
     assert root.find("link[@name='link1']/inertial") is None
-    assert joints["base_joint"].find("parent").get("link") == "world"
+    assert joints["base_link_joint"].find("parent").get("link") == "world"
     default = model_from_urdf_string(text)  # root link "world" is the base frame then
     assert default.metadata["base_link"] == "world"
-    np.testing.assert_allclose(default.placement[0], model.base @ model.placement[0],
-                               atol=1e-12)
+    np.testing.assert_allclose(default.gravity, [0.0, 0.0, -9.81])
+    B = model_from_urdf_string(text, base_link="base_link").base
+    np.testing.assert_allclose(default.placement[0], B @ model.placement[0], atol=1e-12)
+    np.testing.assert_allclose(B[:3, :3] @ model.gravity, [0.0, 0.0, -9.81], atol=1e-12)
     back = model_from_urdf_string(text, base_link="base_link")
     np.testing.assert_array_equal(back.effort_limit, model.effort_limit)
     assert back.mass[0] == 0.0

@@ -1,15 +1,28 @@
-"""MJCF export: a :class:`~armdyn.model.model.Model` -> a MuJoCo model of the same arm.
+"""MJCF export: a :class:`~armdyn.model.model.Model` (or a Robot) -> a MuJoCo model of the same
+arm.
 
-Layout. ``worldbody`` holds body ``base`` at ``model.base`` (world <- base); inside it, one
-nested body per link: body i is joint frame J_i, placed in its parent by ``placement[i]``
+Layout. ``worldbody`` holds body ``model.base_link`` (the base frame) at
+:func:`~armdyn.model.model.export_world_pose`; inside it, one nested body per link, named
+``model.link_names[i]``: body i is joint frame J_i, placed in its parent by ``placement[i]``
 (``pos`` [m] and ``quat`` w, x, y, z), with a ``hinge`` (revolute) or ``slide`` (prismatic)
-joint at its origin along ``axis[i]``, and ``<inertial pos=com mass fullinertia>`` in the body
-frame (inertia about the CoM [kg·m²]). Site ``end_effector`` is the end frame
-(``link_offset[n-1] @ tool`` in the last body). One ``<motor>`` per joint, gear 1, no control
-clipping. Contacts are disabled; geoms are primitive visuals without mass or contact.
+joint ``model.joint_names[i]`` at its origin along ``axis[i]``, and ``<inertial pos=com mass
+fullinertia>`` in the body frame (inertia about the CoM [kg·m²]). Site ``model.tip_link`` is
+the end frame (``link_offset[n-1] @ tool`` in the last body; see Sites). One ``<motor>`` per joint, gear 1,
+no control clipping. Contacts are disabled; geoms are primitive visuals without mass or contact.
+A name that would appear twice gets a suffix (``_2``); a base named ``world`` at the world's
+origin is MuJoCo's world body itself.
 
-Gravity. MuJoCo's gravity is in the world frame: the model's base-frame gravity is written
-rotated by ``model.base`` (R_wb g_b).
+Gravity (``world="gravity"``, the default of :func:`to_mjcf`). The base sits under the world
+at ``model.base`` turned so that the model's gravity points along the world's −z (ITECH, whose
+x0 points down, gets a quarter turn about y), and the file writes no gravity where its
+magnitude is MuJoCo's default 9.81 m/s² (else ``0 0 -|g|``): MuJoCo's own gravity then gives
+armdyn's joint torques. With ``world="base"`` (the default of :func:`mujoco_model`, which the
+simulator uses) the base sits at ``model.base`` and the gravity vector is written rotated by it
+(R_wb g_b), so that MuJoCo's world positions are those of armdyn's world frame. Joint-space
+results are the same either way.
+
+Sites. The end frame is site ``model.tip_link`` and, under a fixed name for tools that look
+for it, site ``end_effector`` at the same pose.
 
 Optional payload. ``payload_mass`` > 0 adds a body ``payload`` welded at the end frame (a point
 mass at ``payload_com`` [m], end-frame coordinates) so the plant carries a load that a
@@ -33,7 +46,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from armdyn.errors import ModelError
-from armdyn.model.model import Model
+from armdyn.kinematics.rotations import rotation_to_quaternion
+from armdyn.model.model import STANDARD_GRAVITY, Model, as_model, export_world_pose
 
 if TYPE_CHECKING:  # mujoco is an optional extra
     import mujoco
@@ -42,6 +56,7 @@ FloatArray = NDArray[np.float64]
 MIN_MASS = 1e-9
 MIN_INERTIA = 1e-12
 INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
+WORLDS = ("gravity", "base")
 
 
 def _num(x: float) -> str:
@@ -53,29 +68,9 @@ def _vec(v: ArrayLike) -> str:
     return " ".join(_num(x) for x in np.asarray(v, dtype=float).ravel())
 
 
-def matrix_to_quat(R: FloatArray) -> FloatArray:
-    """(4,) unit quaternion [w, x, y, z] (w >= 0) of a 3x3 rotation (Shepperd's method)."""
-    t = np.trace(R)
-    if t > 0:
-        s = 2.0 * math.sqrt(1.0 + t)
-        q = [0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s]
-    elif R[0, 0] >= R[1, 1] and R[0, 0] >= R[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
-        q = [(R[2, 1] - R[1, 2]) / s, 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s]
-    elif R[1, 1] >= R[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
-        q = [(R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s]
-    else:
-        s = 2.0 * math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
-        q = [(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s]
-    qa = np.array(q)
-    qa /= np.linalg.norm(qa)
-    return -qa if qa[0] < 0 else qa
-
-
 def _pose(elem: ET.Element, T: FloatArray) -> None:
     elem.set("pos", _vec(T[:3, 3]))
-    elem.set("quat", _vec(matrix_to_quat(T[:3, :3])))
+    elem.set("quat", _vec(rotation_to_quaternion(T[:3, :3])))
 
 
 def _unique(names: list[str], taken: set[str]) -> list[str]:
@@ -110,26 +105,30 @@ def _safe_inertia(mass: float, inertia: FloatArray) -> tuple[float, FloatArray]:
     return m, I
 
 
-def to_mjcf(model: Model, *, timestep: float = 0.001, integrator: str = "RK4",
+def to_mjcf(robot: object, *, timestep: float = 0.001, integrator: str = "RK4",
             payload_mass: float = 0.0, payload_com: ArrayLike | None = None,
             gravity: bool = True, armature: bool = True, damping: bool = True,
-            geometry: bool = True) -> str:
-    """MJCF text of ``model`` (see the module docstring for the layout).
+            geometry: bool = True, world: str = "gravity") -> str:
+    """MJCF text of a Robot or Model (see the module docstring for the layout and gravity).
 
     Args:
+        robot: an :class:`armdyn.Robot` or a :class:`~armdyn.model.model.Model`.
         timestep: physics step [s].
         integrator: one of ``INTEGRATORS``.
         payload_mass: mass [kg] of a point payload welded at the end frame (0: none).
         payload_com: (3,) payload position in the end frame [m] (default its origin).
-        gravity: write the model's gravity (else zero gravity).
+        gravity: apply the model's gravity (else zero gravity).
         armature: write the joints' armature (reflected rotor inertia) [kg·m²].
         damping: write viscous friction as joint ``damping`` [N·m·s/rad] and Coulomb friction
             as ``frictionloss`` [N·m].
         geometry: add visual geoms (no mass, no contact).
+        world: "gravity" (MuJoCo's default gravity along the world's −z is the model's) or
+            "base" (the world frame is the model's; gravity written); see the module docstring.
 
     Raises:
-        ValueError: a bad option (named).
+        ValueError: a bad option (named); ModelError if ``robot`` is neither.
     """
+    model = as_model(robot)
     if not (math.isfinite(timestep) and timestep > 0):
         raise ValueError(f"timestep: must be a finite number > 0, got {timestep}")
     if integrator not in INTEGRATORS:
@@ -142,9 +141,16 @@ def to_mjcf(model: Model, *, timestep: float = 0.001, integrator: str = "RK4",
 
     n = model.dof
     end = model.link_offset[-1] @ model.tool
-    g_world = model.base[:3, :3] @ model.gravity if gravity else np.zeros(3)
-    body_names = _unique(["base", "payload", *model.link_names], {"world"})
-    base_name, payload_name, links = body_names[0], body_names[1], body_names[2:]
+    if world not in WORLDS:
+        raise ValueError(f"world: must be one of {WORLDS}, got {world!r}")
+    world_pose = export_world_pose(model) if world == "gravity" else np.array(model.base)
+    g = float(np.linalg.norm(model.gravity))
+    # MuJoCo's world body is "world": a base of that name at the world's origin is the world
+    in_world = model.base_link == "world" and np.array_equal(world_pose, np.eye(4))
+    body_names = _unique([model.base_link, *model.link_names, "payload"],
+                         set() if in_world else {"world"})
+    base_name, links, payload_name = body_names[0], body_names[1:-1], body_names[-1]
+    site_name, alias = _unique([model.tip_link, "end_effector"], set(body_names) | {"world"})
     reach = float(sum(np.linalg.norm(model.placement[:, :3, 3], axis=1))
                   + np.linalg.norm(end[:3, 3]))
     radius = min(max(0.02 * reach, 0.004), 0.04)
@@ -152,14 +158,22 @@ def to_mjcf(model: Model, *, timestep: float = 0.001, integrator: str = "RK4",
     root = ET.Element("mujoco", model=model.name)
     ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false",
                   autolimits="false")
-    option = ET.SubElement(root, "option", timestep=_num(timestep), integrator=integrator,
-                           gravity=_vec(g_world))
+    option = ET.SubElement(root, "option", timestep=_num(timestep), integrator=integrator)
+    if not gravity:
+        option.set("gravity", "0 0 0")
+    elif world == "base":
+        option.set("gravity", _vec(model.base[:3, :3] @ model.gravity))
+    elif g != STANDARD_GRAVITY:
+        option.set("gravity", _vec([0.0, 0.0, -g]))
     ET.SubElement(option, "flag", contact="disable")
     default = ET.SubElement(root, "default")
     ET.SubElement(default, "geom", contype="0", conaffinity="0", group="1")
     world = ET.SubElement(root, "worldbody")
-    parent = ET.SubElement(world, "body", name=base_name)
-    _pose(parent, model.base)
+    if in_world:
+        parent = world
+    else:
+        parent = ET.SubElement(world, "body", name=base_name)
+        _pose(parent, world_pose)
     if geometry:
         _geoms(parent, [model.placement[0][:3, 3]], 1.5 * radius, "0.5 0.5 0.55 1")
     for i in range(n):
@@ -184,8 +198,10 @@ def to_mjcf(model: Model, *, timestep: float = 0.001, integrator: str = "RK4",
             _geoms(body, [model.link_offset[i][:3, 3], nxt], radius,
                    "1 0.5 0.1 1" if i % 2 else "0.7 0.7 0.75 1")
         parent = body
-    site = ET.SubElement(parent, "site", name="end_effector", size=_num(radius), group="2")
+    site = ET.SubElement(parent, "site", name=site_name, size=_num(radius), group="2")
     _pose(site, end)
+    if site_name != "end_effector":
+        _pose(ET.SubElement(parent, "site", name=alias, size=_num(radius), group="2"), end)
     if payload_mass > 0:
         payload = ET.SubElement(parent, "body", name=payload_name)
         _pose(payload, end)
@@ -202,8 +218,10 @@ def to_mjcf(model: Model, *, timestep: float = 0.001, integrator: str = "RK4",
     return ET.tostring(root, encoding="unicode") + "\n"
 
 
-def mujoco_model(model: Model, **kwargs: Any) -> "mujoco.MjModel":
-    """A compiled ``mujoco.MjModel`` of :func:`to_mjcf` (``kwargs`` go to it).
+def mujoco_model(robot: object, *, world: str = "base", **kwargs: Any) -> "mujoco.MjModel":
+    """A compiled ``mujoco.MjModel`` of :func:`to_mjcf` of a Robot or Model (``kwargs`` go to
+    it). Joint-space results (``qfrc_inverse``, ``qacc``) are armdyn's, with its gravity; with
+    the default ``world="base"`` MuJoCo's world positions are armdyn's world frame too.
 
     Raises:
         ModelError: mujoco is not installed or refuses the model.
@@ -212,7 +230,8 @@ def mujoco_model(model: Model, **kwargs: Any) -> "mujoco.MjModel":
         import mujoco
     except ImportError as exc:  # pragma: no cover - optional extra
         raise ModelError("mujoco is not installed: pip install 'armdyn[mujoco]'") from exc
-    xml = to_mjcf(model, **kwargs)
+    model = as_model(robot)
+    xml = to_mjcf(model, world=world, **kwargs)
     try:
         return mujoco.MjModel.from_xml_string(xml)
     except ValueError as exc:

@@ -157,6 +157,37 @@ class Model:
 
 
 _FIELDS = tuple(f for f in Model.__dataclass_fields__)
+STANDARD_GRAVITY = 9.81  # m/s²: what URDF consumers (Pinocchio, Gazebo) and MuJoCo assume
+
+
+def as_model(source: object) -> Model:
+    """``source`` if it is a :class:`Model`, the model of a :class:`~armdyn.robot.Robot`.
+
+    Raises:
+        ModelError: anything else.
+    """
+    if isinstance(source, Model):
+        return source
+    inner = getattr(source, "model", None)
+    if isinstance(inner, Model):
+        return inner
+    raise ModelError(f"expected an armdyn Robot or Model, got {type(source).__name__}")
+
+
+def export_world_pose(model: Model) -> FloatArray:
+    """(4, 4) pose of the base frame in the frame that exports call the world: ``model.base``
+    turned, if need be, by the smallest rotation that makes gravity point along the world's
+    −z. A consumer that applies gravity along its own −z (URDF tools, Pinocchio, MuJoCo) then
+    applies armdyn's gravity direction (ITECH, whose x0 points down, gets a quarter turn about
+    y). With zero gravity ``model.base`` is kept."""
+    g_world = model.base[:3, :3] @ model.gravity
+    if not np.any(g_world):
+        return np.array(model.base)
+    from armdyn.model.transforms import rotation_onto
+
+    fix = np.eye(4)
+    fix[:3, :3] = rotation_onto(g_world, np.array([0.0, 0.0, -1.0]))
+    return fix @ model.base
 
 
 def _array(value: object, shape: tuple[int, ...], what: str) -> FloatArray:

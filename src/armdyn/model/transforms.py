@@ -69,3 +69,20 @@ def inverse(T: FloatArray) -> FloatArray:
     out[:3, :3] = R.T
     out[:3, 3] = -R.T @ T[:3, 3]
     return out
+
+
+def rotation_onto(a: FloatArray, b: FloatArray) -> FloatArray:
+    """The smallest rotation (3, 3) taking the direction of ``a`` onto that of ``b`` (both
+    non-zero 3-vectors); a half turn about an axis normal to ``a`` where they are opposite."""
+    u = np.asarray(a, dtype=float) / np.linalg.norm(a)
+    w = np.asarray(b, dtype=float) / np.linalg.norm(b)
+    v, c = np.cross(u, w), float(u @ w)
+    if np.linalg.norm(v) < 1e-12:
+        if c > 0:
+            return np.eye(3)
+        # any axis normal to u: the cross product with the coordinate axis least along u
+        n = np.cross(u, np.eye(3)[int(np.argmin(np.abs(u)))])
+        n /= np.linalg.norm(n)
+        return 2.0 * np.outer(n, n) - np.eye(3)
+    K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    return np.eye(3) + K + K @ K / (1.0 + c)

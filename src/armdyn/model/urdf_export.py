@@ -1,17 +1,26 @@
-"""URDF export: a :class:`~armdyn.model.model.Model` -> URDF text that ROS tools (RViz, Gazebo,
-MoveIt), Pinocchio and MuJoCo read, and that :func:`armdyn.model.urdf.load_urdf` reads back to
-the same kinematics and dynamics.
+"""URDF export: a :class:`~armdyn.model.model.Model` (or a Robot) -> URDF text that ROS tools
+(RViz, Gazebo, MoveIt), Pinocchio and MuJoCo read, and that
+:func:`armdyn.model.urdf.load_urdf` reads back to the same kinematics and dynamics.
 
-Layout. Link ``base_link`` is the base frame; URDF link i (named after ``model.link_names[i]``)
-is joint frame J_i, so joint i's ``<origin>`` is ``placement[i]`` (xyz [m], URDF rpy [rad])
-and its ``<axis>`` is ``axis[i]``. The end frame is link ``tool``, fixed to the last link by
-``link_offset[n-1] @ tool``. If ``model.base`` is not the identity, a root link ``world`` holds
-``base_link`` at that pose (load the file back with ``base_link="base_link"`` to get the base
-frame again).
+Names. The model's own names are kept: link ``model.base_link`` is the base frame, URDF link i
+is ``model.link_names[i]`` (joint frame J_i) moved by joint ``model.joint_names[i]``, and the
+end frame is link ``model.tip_link`` (a URDF import keeps the names it read; a DH model has
+``base_link``, ``link1`` .. ``linkn`` and ``tool``). Only a name that would appear twice gets a
+suffix (``_2``).
 
-Not representable in URDF, so not written: gravity (URDF has none: importers assume
-[0, 0, -9.81] m/s² in the root link), armature and gear ratios, and the DH link frames L_i of a
-DH model (only J_i and the end frame are links; J_i and L_i differ by ``link_offset``).
+Layout. Joint i's ``<origin>`` is ``placement[i]`` (xyz [m], URDF rpy [rad]) and its ``<axis>``
+is ``axis[i]``; the end frame is fixed to the last link by ``link_offset[n-1] @ tool``.
+
+Gravity. URDF has no gravity: its consumers apply 9.81 m/s² along the root link's −z. So the
+base is placed under a root link ``world`` at :func:`~armdyn.model.model.export_world_pose`
+(``model.base``, turned so that the model's gravity points along the world's −z; ITECH, whose
+x0 points down, gets a quarter turn about y). Pinocchio, Gazebo or MuJoCo loading the file with
+their default gravity then get armdyn's joint torques. ``world`` is left out where that pose
+is the identity. A gravity magnitude other than 9.81 m/s² cannot be written (a comment says
+so). Load the file back with ``base_link=model.base_link`` to get the base frame again.
+
+Not representable in URDF, so not written: armature and gear ratios, and the DH link frames L_i
+of a DH model (only J_i and the end frame are links; J_i and L_i differ by ``link_offset``).
 
 Limits: a revolute joint without finite position limits is ``continuous``. Unknown velocity or
 effort limits (inf) are written as 0, the value that :mod:`armdyn.model.urdf` reads as "not
@@ -28,8 +37,8 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from armdyn.model.model import Model
-from armdyn.model.transforms import matrix_to_rpy
+from armdyn.model.model import (STANDARD_GRAVITY, Model, as_model, export_world_pose)
+from armdyn.model.transforms import matrix_to_rpy, rotation_onto
 
 FloatArray = NDArray[np.float64]
 
@@ -60,16 +69,6 @@ def _unique(names: list[str], taken: set[str]) -> list[str]:
     return out
 
 
-def _rotation_z_to(d: FloatArray) -> FloatArray:
-    """A rotation taking +z onto the unit vector ``d``."""
-    z = np.array([0.0, 0.0, 1.0])
-    v, c = np.cross(z, d), float(z @ d)
-    if np.linalg.norm(v) < 1e-12:
-        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
-    K = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
-    return np.eye(3) + K + K @ K / (1.0 + c)
-
-
 def _visuals(link: ET.Element, path: list[FloatArray], radius: float, color: str) -> None:
     """A sphere at the frame origin and cylinders along the polyline origin -> ``path`` [m]."""
     vis = ET.SubElement(link, "visual")
@@ -83,7 +82,7 @@ def _visuals(link: ET.Element, path: list[FloatArray], radius: float, color: str
         if length > 1e-6:
             vis = ET.SubElement(link, "visual")
             T = np.eye(4)
-            T[:3, :3] = _rotation_z_to(segment / length)
+            T[:3, :3] = rotation_onto(np.array([0.0, 0.0, 1.0]), segment)
             T[:3, 3] = start + 0.5 * segment
             _origin(vis, T)
             ET.SubElement(ET.SubElement(vis, "geometry"), "cylinder", radius=_num(radius),
@@ -92,23 +91,30 @@ def _visuals(link: ET.Element, path: list[FloatArray], radius: float, color: str
         start = np.asarray(point, dtype=float)
 
 
-def to_urdf(model: Model, *, geometry: bool = True) -> str:
-    """URDF text of ``model`` (see the module docstring for the layout and what is lost).
+def to_urdf(robot: object, *, geometry: bool = True) -> str:
+    """URDF text of a Robot or Model (see the module docstring for names, layout, gravity and
+    what is lost).
 
     Args:
-        model: the model.
+        robot: an :class:`armdyn.Robot` or a :class:`~armdyn.model.model.Model`.
         geometry: add primitive visuals (a sphere at each joint frame, cylinders through the
             link frame to the next joint frame) so viewers show the arm; they carry no mass.
+
+    Raises:
+        ModelError: ``robot`` is neither.
     """
+    model = as_model(robot)
     n = model.dof
     end = model.link_offset[-1] @ model.tool
+    world_pose = export_world_pose(model)
     taken: set[str] = set()
-    base_name, tool_name = _unique(["base_link", "tool"], taken)
-    world_name = _unique(["world"], taken)[0] if not np.allclose(model.base, np.eye(4),
-                                                                 atol=0, rtol=0) else None
+    base_name, tool_name = _unique([model.base_link, model.tip_link], taken)
     link_names = _unique(list(model.link_names), taken)
+    world_name = _unique(["world"], taken)[0] if not np.array_equal(world_pose, np.eye(4)) \
+        else None
     joint_names = _unique(list(model.joint_names), set())
-    tool_joint, base_joint = _unique(["tool_joint", "base_joint"], set(joint_names))
+    tool_joint, base_joint = _unique([f"{tool_name}_joint", f"{base_name}_joint"],
+                                     set(joint_names))
     reach = float(sum(np.linalg.norm(model.placement[:, :3, 3], axis=1))
                   + np.linalg.norm(end[:3, 3]))
     radius = min(max(0.03 * reach, 0.005), 0.05)
@@ -116,6 +122,10 @@ def to_urdf(model: Model, *, geometry: bool = True) -> str:
     robot = ET.Element("robot", name=model.name)
     robot.append(ET.Comment(f" exported by armdyn from: {model.source or model.name} "
                             .replace("--", "- -")))
+    g = float(np.linalg.norm(model.gravity))
+    if abs(g - STANDARD_GRAVITY) > 1e-9 * STANDARD_GRAVITY:
+        robot.append(ET.Comment(f" gravity: {_num(g)} m/s² along the world's -z (URDF cannot "
+                                f"say so; consumers assume {STANDARD_GRAVITY}) "))
     if geometry:
         # MuJoCo's URDF importer drops visuals unless told otherwise (others ignore this tag)
         ET.SubElement(ET.SubElement(robot, "mujoco"), "compiler", discardvisual="false")
@@ -124,7 +134,7 @@ def to_urdf(model: Model, *, geometry: bool = True) -> str:
     if world_name is not None:
         ET.SubElement(robot, "link", name=world_name)
         j = ET.SubElement(robot, "joint", name=base_joint, type="fixed")
-        _origin(j, model.base)
+        _origin(j, world_pose)
         ET.SubElement(j, "parent", link=world_name)
         ET.SubElement(j, "child", link=base_name)
     base = ET.SubElement(robot, "link", name=base_name)
@@ -179,8 +189,8 @@ def to_urdf(model: Model, *, geometry: bool = True) -> str:
     return '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding="unicode") + "\n"
 
 
-def save_urdf(model: Model, path: str | Path, *, geometry: bool = True) -> Path:
-    """Write :func:`to_urdf` of ``model`` to ``path`` (UTF-8) and return the path."""
+def save_urdf(robot: object, path: str | Path, *, geometry: bool = True) -> Path:
+    """Write :func:`to_urdf` of a Robot or Model to ``path`` (UTF-8) and return the path."""
     out = Path(path)
-    out.write_text(to_urdf(model, geometry=geometry), encoding="utf-8")
+    out.write_text(to_urdf(robot, geometry=geometry), encoding="utf-8")
     return out
