@@ -141,3 +141,62 @@ def test_bad_arguments_are_named() -> None:
         solve_ik(robot, T, max_iterations=0)
     with pytest.raises(ValueError, match="tol_position"):
         solve_ik(robot, T, tol_position=-1.0)
+
+
+# ------------------------------------------------------ full-turn joints: nearest the seed
+def _ur5() -> Robot:
+    import armdyn
+
+    return armdyn.load_robot("ur5")
+
+
+def test_ur5_full_turn_joints_stay_near_the_seed() -> None:
+    """Issue 9.6: UR5 (joints 1-6 range ±2π) with q1 = 0.1 seeded at q + 0.2 gave q1 = −6.18."""
+    robot = _ur5()
+    m = robot.model
+    assert np.all(m.upper - m.lower >= 2 * np.pi)
+    q = np.array([0.1, -1.2, 1.4, -0.8, 0.15, -0.05])
+    T = robot.forward_kinematics(q)
+    res = solve_ik(robot, T, q + 0.2)
+    _check_solution(robot, res, T)
+    np.testing.assert_allclose(res.q, q, atol=1e-5)
+    # seeds a whole turn away get the solution a whole turn away (still within ±2π)
+    for k in (0, 4, 5):
+        seed = q + 0.2
+        seed[k] -= 2 * np.pi
+        res = solve_ik(robot, T, seed)
+        _check_solution(robot, res, T)
+        expected = q.copy()
+        if m.lower[k] <= seed[k] - 0.2:  # joint 6: −0.05 − 2π is beyond −2π
+            expected[k] = seed[k] - 0.2
+        np.testing.assert_allclose(res.q, expected, atol=1e-5)
+
+
+def test_continuous_joints_return_the_equivalent_nearest_the_seed() -> None:
+    robot = _ur5()
+    m = robot.model
+    free = robot.with_model(m.with_changes(lower=np.full(6, -np.inf), upper=np.full(6, np.inf)))
+    q = np.array([3.0, -1.2, 1.4, -0.8, 3.05, -3.1])
+    T = free.forward_kinematics(q)
+    seed = q + 0.2
+    seed[[0, 4, 5]] += [2 * np.pi, 4 * np.pi, -2 * np.pi]   # several turns away, unbounded
+    res = solve_ik(free, T, seed)
+    _check_solution(free, res, T)
+    expected = q.copy()
+    expected[[0, 4, 5]] += [2 * np.pi, 4 * np.pi, -2 * np.pi]
+    np.testing.assert_allclose(res.q, expected, atol=1e-5)
+    assert np.all(np.abs(res.q - seed) <= np.pi)
+
+
+def test_restarted_solution_is_still_reported_nearest_the_seed() -> None:
+    robot = _ur5()
+    q = np.array([-2.5, -1.0, 1.2, -1.5, 0.4, 2.9])
+    T = robot.forward_kinematics(q)
+    seed = np.array([2.0, -2.0, -1.0, 1.0, -2.0, -2.0])
+    res = solve_ik(robot, T, seed, restarts=30, seed=1)
+    _check_solution(robot, res, T)
+    for i in range(6):  # no whole-turn equivalent within the limits is nearer the seed
+        for shift in (-2 * np.pi, 2 * np.pi):
+            other = res.q[i] + shift
+            if robot.model.lower[i] <= other <= robot.model.upper[i]:
+                assert abs(other - seed[i]) >= abs(res.q[i] - seed[i])

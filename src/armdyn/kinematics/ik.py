@@ -10,7 +10,10 @@ geometric Jacobian (the log-map error's Jacobian to first order, Siciliano et al
 (÷10 on success, ×10 on failure). With ``respect_limits`` every iterate is projected on the
 joint limits, and joints held at a limit by the descent direction are left out of the step
 (an active set), so the step stays a descent step for the others; revolute joints whose range
-spans a full turn (e.g. ±π) are wrapped into it instead of stopped. When an attempt stalls or runs
+spans a full turn (e.g. ±π, ±2π) are turned back by whole turns when they leave it instead of
+stopped. The returned q is, for every such full-turn joint and every continuous (unbounded
+revolute) joint, the equivalent position (q + 2πk, within the limits) nearest the seed ``q0``:
+the same pose, the smallest motion from where the arm is. When an attempt stalls or runs
 out of iterations the solver restarts from joint positions sampled within the limits (a seeded
 generator, so results are reproducible). It never returns a bad q silently: the result says
 whether it succeeded and, if not, why.
@@ -39,6 +42,7 @@ __all__ = ["IKResult", "max_reach", "solve_ik"]
 _LAMBDA_MAX = 1e8       # an attempt has stalled when λ² must exceed this to lower the error
 _MAX_STEP = 0.5         # largest joint step per iteration [rad or m]
 _WINDOW, _PROGRESS = 20, 1e-6   # stalled: ‖e‖² fell by less than 1e-6 of itself in 20 steps
+_TURN = 2.0 * math.pi
 
 
 @dataclass(frozen=True)
@@ -98,15 +102,34 @@ class _Problem:
         m = robot.model
         self.lower = m.lower if respect_limits else np.full(m.dof, -np.inf)
         self.upper = m.upper if respect_limits else np.full(m.dof, np.inf)
-        # revolute joints whose range spans a full turn never need to stop at a limit: wrap
-        self.wrap = (m.is_revolute & np.isfinite(self.lower) & np.isfinite(self.upper)
-                     & (self.upper - self.lower >= 2 * math.pi - 1e-9))
+        # revolute joints whose range spans a full turn (continuous ones included) reach every
+        # angle: any solution has equivalents q + 2πk
+        self.turn = m.is_revolute & (self.upper - self.lower >= 2 * math.pi - 1e-9)
+        # ... and those with finite limits never need to stop at one: turn back by whole turns
+        self.wrap = self.turn & np.isfinite(self.lower) & np.isfinite(self.upper)
 
     def clamp(self, q: FloatArray) -> FloatArray:
+        """``q`` within the limits: full-turn joints outside their range are turned back by
+        the fewest whole turns, the others are clipped."""
         q = q.copy()
         w = self.wrap
-        q[w] = self.lower[w] + np.mod(q[w] - self.lower[w], 2 * math.pi)
+        above = w & (q > self.upper)
+        below = w & (q < self.lower)
+        q[above] -= _TURN * np.ceil((q[above] - self.upper[above]) / _TURN)
+        q[below] += _TURN * np.ceil((self.lower[below] - q[below]) / _TURN)
         return np.clip(q, self.lower, self.upper)
+
+    def nearest(self, q: FloatArray, seed: FloatArray) -> FloatArray:
+        """The equivalent of ``q`` (whole turns on full-turn joints, within the limits)
+        nearest ``seed``."""
+        out = q.copy()
+        for i in np.flatnonzero(self.turn):
+            base = q[i] - _TURN * round((q[i] - seed[i]) / _TURN)
+            inside = [c for c in (base - _TURN, base, base + _TURN)
+                      if self.lower[i] <= c <= self.upper[i]]
+            if inside:
+                out[i] = min(inside, key=lambda c: abs(c - seed[i]))
+        return out
 
     def errors(self, q: FloatArray) -> tuple[FloatArray, float, float]:
         """(task error e, position error [m], orientation error [rad])."""
@@ -187,8 +210,9 @@ def solve_ik(robot: "Robot", T_target: ArrayLike, q0: ArrayLike | None = None, *
     Args:
         robot: the arm.
         T_target: (4, 4) desired end-frame pose in the base frame [m].
-        q0: (n,) start [rad or m], clamped into the limits; default the middle of the limits
-            (0 where unbounded).
+        q0: (n,) start and seed [rad or m], clamped into the limits; default the middle of
+            the limits (0 where unbounded). Full-turn and continuous joints of the answer are
+            the equivalents (q + 2πk) nearest it.
         position_only: match the position only (orientation error is still reported).
         tol_position: success threshold on ‖p_d − p‖ [m].
         tol_orientation: success threshold on the angle of R_d Rᵀ [rad].
@@ -226,8 +250,10 @@ def solve_ik(robot: "Robot", T_target: ArrayLike, q0: ArrayLike | None = None, *
     else:
         q_start = _checks.vector(q0, n, "q0")
     q_start = pb.clamp(q_start)
+    seed_q = q_start.copy()
 
     def result(q: FloatArray, ok: bool, iters: int, msg: str, attempts: int) -> IKResult:
+        q = pb.nearest(q, seed_q)
         _, ep, eo = pb.errors(q)
         out = IKResult(q=q.copy(), success=ok, iterations=iters, position_error_m=ep,
                        orientation_error_rad=eo, message=msg, attempts=attempts)
