@@ -171,7 +171,8 @@ def model_from_dict(data: object, origin: str = "<dict>") -> Model:
             kw["mass"] = parse_number(link["mass"], f"{where}: link.mass")
             if kw["mass"] < 0:
                 raise ModelError(f"{where}: link.mass must be >= 0, got {kw['mass']}")
-            kw["com"] = _numbers(link["com"], 3, f"{where}: link.com")
+            kw["com"] = [_bounded(v, MAX_LENGTH, f"{where}: link.com[{k}]", "m")
+                         for k, v in enumerate(_numbers(link["com"], 3, f"{where}: link.com"))]
             kw["inertia"] = inertia_from_list(_numbers(link["inertia"], 6, f"{where}: link.inertia"))
         if "limits" in j:
             lim = _mapping(j["limits"], f"{where}: limits", _LIMIT_KEYS)

@@ -352,7 +352,7 @@ def build_model(
 
     if not np.isfinite(gravity_a).all():
         raise ModelError(f"robot {name!r}: gravity contains NaN or infinite values")
-    if float(np.linalg.norm(gravity_a)) > MAX_GRAVITY:
+    if np.abs(gravity_a).max() > MAX_GRAVITY or float(np.linalg.norm(gravity_a)) > MAX_GRAVITY:
         raise ModelError(f"robot {name!r}: gravity {gravity_a.tolist()} m/s² is beyond "
                          f"{MAX_GRAVITY:g} m/s² in magnitude")
     _check_transform(tool_a, f"robot {name!r}: tool")
