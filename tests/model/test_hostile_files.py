@@ -5,6 +5,7 @@ OSError."""
 from __future__ import annotations
 
 import copy
+import sys
 import os
 import time
 import tracemalloc
@@ -13,10 +14,12 @@ from pathlib import Path
 import pytest
 import yaml
 
-import armdyn
-from armdyn.errors import ModelError
-from armdyn.model.description import load_yaml
-from armdyn.model.loader import bundled_robot_path
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import armdyn  # noqa: E402
+from armdyn.errors import ModelError  # noqa: E402
+from armdyn.model.description import load_yaml  # noqa: E402
+from armdyn.model.loader import bundled_robot_path  # noqa: E402
 
 ITECH_TEXT = bundled_robot_path("itech").read_text(encoding="utf-8")
 
@@ -190,3 +193,29 @@ def test_long_robot_source_is_a_model_error_not_oserror() -> None:
         assert len(err) < 600
     with pytest.raises(ModelError, match="expected a name or a path"):
         armdyn.load_robot(42)  # type: ignore[arg-type]
+
+
+def test_api_arguments_of_the_wrong_type_are_model_errors(tmp_path: Path) -> None:
+    from test_urdf import FIXTURE
+
+    path = tmp_path / "arm.urdf"
+    path.write_text(FIXTURE, encoding="utf-8")
+    for kwargs, words in [({"locked": [1, 2]}, "locked: expected a mapping"),
+                          ({"tip_link": ["tcp"]}, "tip_link: expected a link name"),
+                          ({"base_link": 3, "tip_link": "tcp"}, "base_link: expected"),
+                          ({"tip_link": "tcp", "locked": {1: 0.0}}, "locked: expected")]:
+        with pytest.raises(ModelError, match=words):
+            armdyn.load_robot(path, **kwargs)
+    with pytest.raises(ModelError, match="robot: expected a name or a path, got bytes"):
+        armdyn.load_robot(b"itech")  # type: ignore[arg-type]
+
+
+def test_too_many_joints_and_huge_tool_angles(tmp_path: Path) -> None:
+    data = _itech()
+    data["joints"] = [dict(j, name=f"j{k}") for k, j in enumerate(data["joints"] * 200)]
+    assert "1200 joints; at most 1000" in str(_bounded(lambda: load_yaml(
+        _write(tmp_path, yaml.safe_dump(data))), seconds=10.0, megabytes=200.0))
+    data = _itech()
+    data["tool"] = {"xyz": [0, 0, 0], "rpy": [1e308, 0, 0]}
+    assert "tool.rpy[0]" in str(_bounded(lambda: load_yaml(_write(tmp_path,
+                                                                    yaml.safe_dump(data)))))

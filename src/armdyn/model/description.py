@@ -115,8 +115,12 @@ def _mapping(value: object, where: str, allowed: set[str]) -> Mapping[str, Any]:
 
 def _transform(value: object, where: str) -> np.ndarray:
     m = _mapping(value, where, {"xyz", "rpy"})
-    return xyz_rpy(_numbers(m.get("xyz", [0, 0, 0]), 3, f"{where}.xyz"),
-                   _numbers(m.get("rpy", [0, 0, 0]), 3, f"{where}.rpy"))
+    xyz = _numbers(m.get("xyz", [0, 0, 0]), 3, f"{where}.xyz")
+    rpy = _numbers(m.get("rpy", [0, 0, 0]), 3, f"{where}.rpy")
+    for k in range(3):
+        _bounded(xyz[k], MAX_LENGTH, f"{where}.xyz[{k}]", "m")
+        _bounded(rpy[k], MAX_POSITION, f"{where}.rpy[{k}]", "rad")
+    return xyz_rpy(xyz, rpy)
 
 
 def inertia_from_list(values: list[float]) -> np.ndarray:

@@ -45,6 +45,7 @@ MAX_GRAVITY = 1e3       # m/s² (about 100 g)
 MAX_POSITION = 1e4      # rad or m: finite joint position limits
 MAX_RATE = 1e9          # velocity and effort limits, friction, armature, gear ratio
 MAX_NAME = 200          # characters in a robot, joint or link name
+MAX_JOINTS = 1000       # moving joints in one chain
 _LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 
 
@@ -302,6 +303,8 @@ def build_model(
     n = len(joint_names)
     if n == 0:
         raise ModelError(f"robot {name!r}: has no moving joints")
+    if n > MAX_JOINTS:
+        raise ModelError(f"robot {name!r}: {n} joints; at most {MAX_JOINTS} are accepted")
     if len(set(joint_names)) != n:
         raise ModelError(f"robot {name!r}: joint names are not unique: {joint_names}")
     link_names = tuple(check_name(x, f"robot {name!r}: link name")

@@ -123,6 +123,13 @@ def model_from_urdf_string(text: str, *, base_link: str | None = None,
                            tip_link: str | None = None, where: str = "<urdf string>",
                            locked: Mapping[str, float] | None = None) -> Model:
     """Build a model from URDF text (see :func:`load_urdf`); ``where`` names it in errors."""
+    for what, value in (("base_link", base_link), ("tip_link", tip_link)):
+        if value is not None and not isinstance(value, str):
+            raise ModelError(f"{what}: expected a link name, got {_brief(value)}")
+    if locked is not None and (not isinstance(locked, Mapping)
+                               or not all(isinstance(k, str) for k in locked)):
+        raise ModelError(f"locked: expected a mapping of joint names to positions, got "
+                         f"{_brief(locked)}")
     if len(where) > 300:
         where = where[:300] + "..."
     if not isinstance(text, str):
