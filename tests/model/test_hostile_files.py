@@ -62,9 +62,9 @@ def _bomb(levels: int = 10) -> str:
 @pytest.mark.parametrize("where", ["notes", "source", "joint_notes"])
 def test_alias_bomb_is_refused_quickly(tmp_path: Path, where: str) -> None:
     if where == "joint_notes":
+        nested = _bomb().replace("\n  ", "\n      ").replace("  b0", "      b0", 1)
         text = ITECH_TEXT.replace("  - name: joint1\n", "  - name: joint1\n    notes:\n"
-                                  + _bomb().replace("\n  ", "\n      ").replace("  b0", "      b0", 1)
-                                  + "\n", 1)
+                                  + nested + "\n", 1)
     else:
         text = ITECH_TEXT + f"{where}:\n" + _bomb() + "\n"
     path = _write(tmp_path, text)

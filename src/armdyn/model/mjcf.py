@@ -7,8 +7,8 @@ Layout. ``worldbody`` holds body ``model.base_link`` (the base frame) at
 (``pos`` [m] and ``quat`` w, x, y, z), with a ``hinge`` (revolute) or ``slide`` (prismatic)
 joint ``model.joint_names[i]`` at its origin along ``axis[i]``, and ``<inertial pos=com mass
 fullinertia>`` in the body frame (inertia about the CoM [kg·m²]). Site ``model.tip_link`` is
-the end frame (``link_offset[n-1] @ tool`` in the last body; see Sites). One ``<motor>`` per joint, gear 1,
-no control clipping. Contacts are disabled; geoms are primitive visuals without mass or contact.
+the end frame (``link_offset[n-1] @ tool`` in the last body; see Sites). One ``<motor>`` per
+joint, gear 1, no control clipping. Contacts are disabled; geoms are primitive visuals without mass or contact.
 A name that would appear twice gets a suffix (``_2``); a base named ``world`` at the world's
 origin is MuJoCo's world body itself.
 
@@ -51,6 +51,8 @@ from armdyn.model.model import STANDARD_GRAVITY, Model, as_model, export_world_p
 
 if TYPE_CHECKING:  # mujoco is an optional extra
     import mujoco
+
+    from armdyn.robot import Robot
 
 FloatArray = NDArray[np.float64]
 MIN_MASS = 1e-9
@@ -105,7 +107,7 @@ def _safe_inertia(mass: float, inertia: FloatArray) -> tuple[float, FloatArray]:
     return m, I
 
 
-def to_mjcf(robot: object, *, timestep: float = 0.001, integrator: str = "RK4",
+def to_mjcf(robot: "Robot | Model", *, timestep: float = 0.001, integrator: str = "RK4",
             payload_mass: float = 0.0, payload_com: ArrayLike | None = None,
             gravity: bool = True, armature: bool = True, damping: bool = True,
             geometry: bool = True, world: str = "gravity") -> str:
@@ -218,7 +220,7 @@ def to_mjcf(robot: object, *, timestep: float = 0.001, integrator: str = "RK4",
     return ET.tostring(root, encoding="unicode") + "\n"
 
 
-def mujoco_model(robot: object, *, world: str = "base", **kwargs: Any) -> "mujoco.MjModel":
+def mujoco_model(robot: "Robot | Model", *, world: str = "base", **kwargs: Any) -> "mujoco.MjModel":
     """A compiled ``mujoco.MjModel`` of :func:`to_mjcf` of a Robot or Model (``kwargs`` go to
     it). Joint-space results (``qfrc_inverse``, ``qacc``) are armdyn's, with its gravity; with
     the default ``world="base"`` MuJoCo's world positions are armdyn's world frame too.

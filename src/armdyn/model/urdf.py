@@ -341,8 +341,8 @@ def _build(root: ET.Element, where: str, base_link: str | None, tip_link: str | 
                              f"{_listing(roots)}); pass base_link")
         base_link = roots[0]
     elif base_link not in links:
-        raise ModelError(f"{where}: unknown base_link {_brief(base_link)}{_near(base_link, links)}; "
-                         f"links are {_listing(links)}")
+        raise ModelError(f"{where}: unknown base_link {_brief(base_link)}"
+                         f"{_near(base_link, links)}; links are {_listing(links)}")
 
     check_inertia(inertials[base_link].inertia,
                   f"{where}: link {base_link!r} <inertial> <inertia>")
@@ -459,7 +459,8 @@ def _brief(value: object) -> str:
 
 def _near(name: object, names: object) -> str:
     """ " (did you mean ...?)" for a misspelt name, else ""."""
-    close = difflib.get_close_matches(str(name)[:200], list(names), n=3)  # type: ignore[call-overload]
+    candidates = [str(n) for n in names]  # type: ignore[attr-defined]
+    close = difflib.get_close_matches(str(name)[:200], candidates, n=3)
     return f" (did you mean {', '.join(map(repr, close))}?)" if close else ""
 
 
