@@ -103,6 +103,9 @@ def _build_parser() -> _Parser:
     r.add_argument("--progress", action="store_true",
                    help="show progress on stderr even when it is not a terminal")
 
+    from armdyn.ros.cli import add_ros_parser
+
+    add_ros_parser(sub)
     sub.add_parser("scenarios", help="list the bundled scenarios")
     sub.add_parser("robots", help="list the bundled robots")
     i = sub.add_parser("info", help="print a robot's model and its end-frame pose at q = 0")
@@ -289,6 +292,10 @@ def main(argv: Sequence[str] | None = None, *, stdout: TextIO | None = None,
             return _overview(out)
         if args.command == "run":
             return _cmd_run(args, out, err)
+        if args.command == "ros":
+            from armdyn.ros.cli import cmd_ros
+
+            return cmd_ros(args, out, err)
         if args.command == "scenarios":
             return _cmd_scenarios(out)
         if args.command == "robots":

@@ -1,0 +1,354 @@
+"""The controller node: an armdyn controller and the scenario's reference, over ROS.
+
+    python3 -m armdyn.ros.controller_node circle --clock sim --command-form array
+
+It ticks on each ``/joint_states`` message: the message's stamp is the tick's simulated (ROS)
+time t_k = k / control_rate; the node samples the reference there exactly as
+:func:`armdyn.sim.simulate` does (the same batch of samples, so a lockstep run over ROS is
+bit for bit the in-process run), asks the controller for torques from the measured q, q̇ and
+publishes them on one of the two command forms (:mod:`armdyn.ros.wire`): ``array``
+(``/<robot>/effort_command``, Float64MultiArray) or ``joint`` (one Float64 per joint).
+
+The controller is the scenario's (``armdyn.experiments.build``), or any registered one by name
+(``--controller computed_torque --controller-options '{"kp": 400, "kd": 40}'``,
+:func:`armdyn.control.make_controller`).
+
+Watchdog: no ``/joint_states`` within two controller periods (wall clock; in lockstep, where
+simulated time stands still while the simulator is gone, ``--lockstep-timeout`` wall seconds)
+→ the safe state: gravity compensation at the last measured q (with damping where the
+controller fails on a fresh state), logged; in wall mode the hold torque is published at the
+controller's rate. A controller that fails or returns non-finite torques gets the hold torque
+instead: the node never publishes NaN. A state whose stamp goes back in time (a restarted
+simulator) resets the controller and is served again.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from armdyn.control import make_controller
+from armdyn.control.base import Controller
+from armdyn.errors import ControlError, ScenarioError
+from armdyn.experiments.build import Built
+from armdyn.ros import safety, wire
+from armdyn.ros.scenario_args import add_scenario_arguments, built_from_args, strip_ros_arguments
+from armdyn.trajectory.base import JointSample, TaskSample
+
+FloatArray = NDArray[np.float64]
+
+__all__ = ["ControllerNode", "main"]
+
+#: set by the simulator when its last tick is answered (cleared when it connects)
+DONE_PARAM = "/armdyn_sim/done"
+
+_FAILURES = (ArithmeticError, np.linalg.LinAlgError, ControlError, ValueError)
+
+
+class _TickReference:
+    """The reference at controller tick k, sampled as the in-process loop samples it."""
+
+    def __init__(self, built: Built) -> None:
+        s = built.settings
+        self._ref = built.reference
+        self._dt = s.dt
+        self._m = s.steps_per_tick
+        N = s.n_steps
+        self._K = -(-N // self._m)
+        self._first = built.reference.sample(0.0)
+        many = getattr(built.reference, "sample_many", None)
+        full = many(np.arange(N + 1) * s.dt) if callable(many) else None
+        self._batch = None if full is None else full.rows(slice(0, self._K * self._m, self._m))
+
+    def time(self, k: int) -> float:
+        """t_k [s], the same float the in-process loop computes."""
+        return (k * self._m) * self._dt
+
+    def at(self, k: int) -> TaskSample | JointSample:
+        if k == 0:
+            return self._first
+        if self._batch is not None and 0 < k < self._K:
+            return self._batch.at(k)
+        return self._ref.sample(self.time(k))
+
+
+class ControllerNode:
+    """The controller's ROS side.
+
+    Args:
+        built: the scenario built (robot, controller, reference, settings).
+        controller: a controller to use instead of the scenario's.
+        clock: ``"sim"`` (lockstep) or ``"wall"``.
+        command_form: ``"array"`` or ``"joint"``.
+        damping: damping rate of the safe state [1/s].
+        lockstep_timeout_s: the watchdog's wall timeout in lockstep.
+    """
+
+    def __init__(self, built: Built, *, controller: Controller | None = None,
+                 clock: str = "sim", command_form: str = "array",
+                 damping: float = safety.DEFAULT_DAMPING,
+                 lockstep_timeout_s: float = 2.0) -> None:
+        if command_form not in wire.COMMAND_FORMS:
+            raise ScenarioError(f"command_form: must be one of {', '.join(wire.COMMAND_FORMS)};"
+                                f" got {command_form!r}")
+        if clock not in ("sim", "wall"):
+            raise ScenarioError(f"clock: must be sim or wall; got {clock!r}")
+        self.built = built
+        self.robot = built.robot
+        self.n = built.robot.dof
+        self.controller = built.controller if controller is None else controller
+        if int(self.controller.dof) != self.n:
+            raise ScenarioError(f"controller: has {self.controller.dof} joints, the robot {self.n}")
+        self.clock = clock
+        self.form = command_form
+        self.damping = float(damping)
+        self.period = 1.0 / built.settings.control_rate_hz
+        self.timeout = 2 * self.period if clock == "wall" else max(2 * self.period,
+                                                                   lockstep_timeout_s)
+        self.reference = _TickReference(built)
+        self.events = safety.Events("armdyn_controller")
+        self._names = list(self.robot.joint_names)
+        self._order: dict[tuple[str, ...], NDArray[np.int64]] = {}
+        self._lock = threading.Lock()
+        self._pub_lock = threading.Lock()
+        self._k_last = -1
+        self._last_wall = 0.0
+        self._q_last: FloatArray | None = None
+        self._holding = False
+        self._failing = False
+        self._stop = threading.Event()
+        self.counts = {"states": 0, "commands": 0, "hold_commands": 0, "failures": 0,
+                       "restarts": 0, "non_finite_replaced": 0}
+        self._t0 = time.perf_counter()
+        self.warm_up()
+
+    def warm_up(self) -> None:
+        """One tick at the start state and the hold law, then a reset: the compiled kernels
+        are loaded before the first real tick (which would otherwise wait for them)."""
+        q0 = np.array(self.built.q0, dtype=np.float64)
+        try:
+            self.controller.torques(0.0, q0, np.zeros(self.n), self.reference.at(0))
+        except _FAILURES:
+            pass
+        safety.hold_torques(self.robot, q0, np.ones(self.n), self.damping)
+        self.controller.reset()
+
+    # ------------------------------------------------------------------ ROS side
+    def connect(self) -> None:
+        rospy = wire.init_node("armdyn_controller")
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64, Float64MultiArray
+
+        self._rospy = rospy
+        name = self.robot.name
+        if self.form == "array":
+            self._array_pub = wire.publisher(wire.array_topic(name), Float64MultiArray)
+            self._array_msg = Float64MultiArray()
+        else:
+            self._joint_pubs = [wire.publisher(wire.joint_topic(name, j), Float64)
+                                for j in self._names]
+            self._joint_msgs = [Float64() for _ in self._names]
+        self._sub = rospy.Subscriber(wire.JOINT_STATES, JointState, self.on_state,
+                                     tcp_nodelay=True)
+        self._watchdog = threading.Thread(target=self._watch, name="armdyn-watchdog",
+                                          daemon=True)
+        self._watchdog.start()
+
+    def close(self) -> None:
+        self._stop.set()
+        rospy = getattr(self, "_rospy", None)
+        if rospy is not None:
+            rospy.signal_shutdown("armdyn controller done")
+
+    def publish(self, tau: FloatArray) -> None:
+        """Publish ``tau`` (n,) [N·m] on the node's command form (finite: checked here)."""
+        if not np.isfinite(tau).all():
+            self.counts["non_finite_replaced"] += 1
+            tau = np.zeros(self.n) if self._q_last is None else \
+                safety.hold_torques(self.robot, self._q_last, np.zeros(self.n), self.damping)
+        with self._pub_lock:
+            if self.form == "array":
+                self._array_msg.data = tau.tolist()
+                self._array_pub.publish(self._array_msg)
+            else:
+                for pub, msg, v in zip(self._joint_pubs, self._joint_msgs, tau.tolist()):
+                    msg.data = v
+                    pub.publish(msg)
+        self.counts["commands"] += 1
+
+    # ------------------------------------------------------------------ ticks
+    def _joint_order(self, names: tuple[str, ...]) -> NDArray[np.int64]:
+        idx = self._order.get(names)
+        if idx is None:
+            if sorted(names) != sorted(self._names):
+                raise ControlError(f"/joint_states: joints {list(names)} are not the robot's "
+                                   f"{self._names}")
+            idx = np.array([names.index(j) for j in self._names], dtype=np.int64)
+            self._order[names] = idx
+        return idx
+
+    def tau_for(self, k: int, q: FloatArray, qd: FloatArray) -> FloatArray:
+        """(n,) the command of tick ``k`` from the measured (q, q̇); the hold torque (with
+        damping) where the controller fails or returns anything not finite."""
+        t = self.reference.time(k)
+        try:
+            tau = np.asarray(self.controller.torques(t, q, qd, self.reference.at(k)),
+                             dtype=np.float64)
+            if tau.shape != (self.n,) or not np.isfinite(tau).all():
+                raise ArithmeticError("the controller returned torques that are not finite")
+            if self._failing:
+                self._failing = False
+                self.events.add(t, time.perf_counter() - self._t0, "controller recovered")
+            return tau
+        except _FAILURES as exc:
+            self.counts["failures"] += 1
+            if not self._failing:
+                self._failing = True
+                self.events.add(t, time.perf_counter() - self._t0,
+                                f"controller failed ({type(exc).__name__}: {exc}): holding "
+                                f"gravity compensation with damping")
+            return safety.hold_torques(self.robot, q, qd, self.damping)
+
+    def on_state(self, msg: Any) -> None:
+        """A /joint_states message: one controller tick."""
+        wall = time.perf_counter()
+        stamp = msg.header.stamp.to_sec()
+        k = int(round(stamp * self.built.settings.control_rate_hz))
+        try:
+            idx = self._joint_order(tuple(msg.name))
+        except ControlError as exc:
+            self.events.add(stamp, wall - self._t0, str(exc))
+            return
+        q = np.array(msg.position, dtype=np.float64)[idx]
+        qd = np.array(msg.velocity, dtype=np.float64)[idx]
+        with self._lock:
+            if k <= self._k_last and self._k_last >= 0:
+                self.counts["restarts"] += 1
+                self.events.add(stamp, wall - self._t0,
+                                f"time went back ({self.reference.time(self._k_last):.3f} s -> "
+                                f"{stamp:.3f} s): simulator restarted, controller reset")
+                self.controller.reset()
+            if self._holding:
+                self._holding = False
+                self.events.add(stamp, wall - self._t0, "/joint_states back: control resumed")
+            self._k_last = k
+            self._last_wall = wall
+            self._q_last = q
+        self.counts["states"] += 1
+        if not (np.isfinite(q).all() and np.isfinite(qd).all()):
+            return
+        self.publish(self.tau_for(k, q, qd))
+
+    def _watch(self) -> None:
+        while not self._stop.wait(self.period / 2):
+            with self._lock:
+                if self._k_last < 0:
+                    continue
+                silent = time.perf_counter() - self._last_wall
+                if not self._holding and silent > self.timeout:
+                    self._holding = True
+                    if self._peer_done():
+                        self.events.add(self.reference.time(self._k_last),
+                                        time.perf_counter() - self._t0,
+                                        "the simulator finished its run")
+                        self._stop.set()
+                        continue
+                    self.events.add(self.reference.time(self._k_last),
+                                    time.perf_counter() - self._t0,
+                                    f"no /joint_states for {silent * 1e3:.1f} ms: holding "
+                                    f"gravity compensation")
+                hold = self._holding and self.clock == "wall"
+                q = self._q_last
+            if hold and q is not None:
+                self.publish(safety.hold_torques(self.robot, q, np.zeros(self.n), self.damping))
+                self.counts["hold_commands"] += 1
+
+    def _peer_done(self) -> bool:
+        try:
+            return bool(self._rospy.get_param(DONE_PARAM, False))
+        except Exception:  # noqa: BLE001 - a master gone away: not done
+            return False
+
+    def report(self) -> dict[str, Any]:
+        return {"events": self.events.items, "counts": dict(self.counts),
+                "command_form": self.form, "clock": self.clock}
+
+    def spin(self) -> None:
+        while not self._stop.wait(0.1):
+            if self._rospy.is_shutdown():
+                break
+
+
+# ---------------------------------------------------------------------------------------------
+# Command line
+# ---------------------------------------------------------------------------------------------
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="armdyn_controller", description=__doc__.split("\n\n")[0])
+    add_scenario_arguments(p)
+    p.add_argument("--clock", choices=("sim", "wall"), default="sim")
+    p.add_argument("--command-form", choices=wire.COMMAND_FORMS, default="array")
+    p.add_argument("--controller", default="", metavar="KIND",
+                   help="a registered controller instead of the scenario's")
+    p.add_argument("--controller-options", default="{}", metavar="JSON")
+    p.add_argument("--damping", type=float, default=safety.DEFAULT_DAMPING)
+    p.add_argument("--lockstep-timeout", type=float, default=2.0, metavar="S")
+    p.add_argument("--report", default="", metavar="FILE",
+                   help="write the events and counts there (JSON) on exit")
+    return p
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(strip_ros_arguments(list(sys.argv[1:] if argv is None else argv)))
+    signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        built = built_from_args(args)
+        controller = None
+        if args.controller:
+            try:
+                options = json.loads(args.controller_options or "{}")
+            except json.JSONDecodeError as exc:
+                raise ScenarioError(f"--controller-options: not JSON ({exc})") from exc
+            controller = make_controller(args.controller, built.robot, options)
+        node = ControllerNode(built, controller=controller, clock=args.clock,
+                              command_form=args.command_form, damping=args.damping,
+                              lockstep_timeout_s=args.lockstep_timeout)
+    except ValueError as exc:
+        sys.stderr.write(f"armdyn_controller: error: {exc}\n")
+        return 2
+    code = 0
+    try:
+        node.connect()
+        node.spin()
+    except TimeoutError as exc:
+        sys.stderr.write(f"armdyn_controller: error: {exc}\n")
+        code = 1
+    except KeyboardInterrupt:
+        code = 0
+    finally:
+        node.close()
+        if args.report:
+            p = Path(args.report)
+            p.parent.mkdir(parents=True, exist_ok=True)
+            tmp = p.with_suffix(p.suffix + ".tmp")
+            tmp.write_text(json.dumps(node.report()))
+            tmp.replace(p)
+    return code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,490 @@
+"""The simulator node: armdyn's plant (builtin or MuJoCo physics) at the physics rate, over ROS.
+
+    python3 -m armdyn.ros.sim_node circle --clock sim --result DIR [--overrides JSON]
+
+At each controller tick (every m = physics_rate / control_rate steps) it measures the state as
+:class:`armdyn.sim.sensors.Sensors` does, publishes ``/clock`` and ``/joint_states`` (stamp: the
+tick's simulated time), and takes effort commands on both forms of :mod:`armdyn.ros.wire`. The
+command in force is held (zero-order hold) and saturated at the effort limits.
+
+Two clocks:
+
+- ``sim`` (lockstep): the run is :func:`armdyn.sim.simulate` itself, with the remote controller
+  standing in for the in-process one: each tick publishes the state and waits for the command
+  that answers it, so the tick and the physics steps wait for each other, the transport adds
+  no latency beyond the scenario's own ``delay_s``/``jitter_s`` (applied by the loop as in
+  ``armdyn run``), and a run repeats bit for bit — it is ``armdyn run`` with the controller in
+  another process.
+- ``wall``: physics steps paced to the wall clock (step i starts at t0 + i·dt); a command is
+  applied from the first step that starts after it arrived, so the latency is the real one
+  (at least one physics step), measured per tick (``tick_latency``, and the round trip in
+  ``result.json``).
+
+Watchdog: no complete command within two controller periods of the last one (wall), or none
+within ``--lockstep-timeout`` wall seconds of a state (lockstep) → the safe state
+(:func:`armdyn.ros.safety.hold_torques` on the plant's true state: ``brake``; or the last
+command: ``hold``), logged; the next complete command ends it (a restarted controller is picked
+up again). Non-finite or wrongly sized commands are refused and counted.
+
+Output in ``--result DIR``: ``log.npz`` (:class:`armdyn.sim.SimLog`, the same as ``armdyn run``)
+and ``result.json`` (wall time, events, messages received/refused/lost, round-trip times).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import signal
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from armdyn.errors import ScenarioError
+from armdyn.experiments.build import Built
+from armdyn.model.urdf_export import to_urdf
+from armdyn.ros import safety, wire
+from armdyn.ros.controller_node import DONE_PARAM
+from armdyn.ros.scenario_args import add_scenario_arguments, built_from_args, strip_ros_arguments
+from armdyn.sim import divergence as dv
+from armdyn.sim import integrators as ig
+from armdyn.sim.backends import BACKEND_ERROR, make_backend
+from armdyn.sim.log import SimLog
+from armdyn.sim.loop import _finish, simulate
+from armdyn.sim.plant import build_plant
+from armdyn.sim.sensors import Sensors
+from armdyn.trajectory.base import TaskSample
+
+FloatArray = NDArray[np.float64]
+
+__all__ = ["SimulatorNode", "SimOutcome", "main", "SAFE_MODES", "CLOCKS"]
+
+CLOCKS = ("sim", "wall")
+SAFE_MODES = ("brake", "hold")
+
+
+@dataclass
+class SimOutcome:
+    """One run of the simulator node.
+
+    Attributes:
+        log: the run's log (physics rate), as ``armdyn run`` writes it.
+        wall_time_s: wall time of the loop [s] (from the first tick to the last step).
+        events: watchdog events (see :class:`armdyn.ros.safety.Events`).
+        stats: messages and timing: ticks, commands received per form, refused, lost ticks,
+            round-trip times [s] of the answered ticks, overruns (wall).
+    """
+
+    log: SimLog
+    wall_time_s: float
+    events: list[dict[str, object]]
+    stats: dict[str, Any] = field(default_factory=dict)
+
+    def save(self, out_dir: str | Path) -> None:
+        d = Path(out_dir)
+        d.mkdir(parents=True, exist_ok=True)
+        self.log.save(d / "log.npz")
+        doc = {"wall_time_s": self.wall_time_s, "events": self.events, "stats": self.stats}
+        tmp = d / "result.json.tmp"
+        tmp.write_text(json.dumps(doc))
+        tmp.replace(d / "result.json")   # the file appears whole, or not at all
+
+
+class _RemoteController:
+    """The :class:`~armdyn.control.base.Controller` the lockstep loop calls: each tick goes
+    over ROS to the controller node and back."""
+
+    def __init__(self, node: "SimulatorNode") -> None:
+        self._node = node
+        self.dof = node.n
+        self.last = None
+
+    def reset(self) -> None:
+        pass
+
+    def torques(self, t: float, q: FloatArray, qd: FloatArray,
+                reference: object) -> FloatArray:
+        return self._node._lockstep_tick(t, q, qd)
+
+
+class SimulatorNode:
+    """The simulator's ROS side (publishers, subscribers, watchdog) and its two loops.
+
+    Args:
+        built: the scenario built (robot, settings, plant, reference, q0).
+        clock: ``"sim"`` (lockstep) or ``"wall"``.
+        safe: ``"brake"`` (gravity compensation with damping on the true state) or ``"hold"``
+            (the last command) when commands are lost.
+        damping: damping rate of the brake [1/s].
+        lockstep_timeout_s: wall seconds a lockstep tick waits for its command before the
+            safe state (then each tick waits one controller period of wall time).
+        connect_timeout_s: wall seconds to wait for the controller to connect.
+    """
+
+    def __init__(self, built: Built, *, clock: str = "sim", safe: str = "brake",
+                 damping: float = safety.DEFAULT_DAMPING, lockstep_timeout_s: float = 2.0,
+                 connect_timeout_s: float = 30.0) -> None:
+        if clock not in CLOCKS:
+            raise ScenarioError(f"clock: must be one of {', '.join(CLOCKS)}; got {clock!r}")
+        if safe not in SAFE_MODES:
+            raise ScenarioError(f"safe: must be one of {', '.join(SAFE_MODES)}; got {safe!r}")
+        self.built = built
+        self.clock = clock
+        self.safe_mode = safe
+        self.damping = float(damping)
+        self.lockstep_timeout_s = float(lockstep_timeout_s)
+        self.connect_timeout_s = float(connect_timeout_s)
+        self.robot = built.robot
+        self.n = built.robot.dof
+        self.settings = built.settings
+        self.period = 1.0 / self.settings.control_rate_hz
+        self.events = safety.Events("armdyn_sim")
+        self.inbox = wire.CommandInbox(self.n)
+        self._lost = False
+        self._effort = np.zeros(self.n)
+        self._last_cmd = np.zeros(self.n)
+        self._rtt: list[float] = []
+        self._lost_ticks = 0
+        self._ticks = 0
+        self._t_wall0 = 0.0
+        self._plant_robot = built.robot
+        self._n_ticks = -(-self.settings.n_steps // self.settings.steps_per_tick)
+        self.warm_up()
+
+    def warm_up(self) -> None:
+        """Load the compiled kernels of the plant, the backend and the brake before the
+        first tick (in wall mode a late first step would be a real delay)."""
+        b = self.built
+        q0 = np.array(b.q0, dtype=np.float64)
+        safety.hold_torques(self.robot, q0, np.ones(self.n), self.damping)
+        P = build_plant(b.robot, b.plant, b.settings, q0)
+        be = make_backend(b.scenario.backend, P, b.settings, dv.bounds_for(b.robot.model,
+                                                                           b.settings))
+        be.reset(q0, np.zeros(self.n))
+        out = np.zeros((1, self.n))
+        be.advance(np.zeros((1, self.n)), P.step_payload[:1], out, out.copy(), out.copy())
+        Sensors(P.model, b.settings).measure(q0, np.zeros(self.n))
+
+    # ------------------------------------------------------------------ ROS side
+    def connect(self) -> None:
+        """Join the master, advertise and subscribe, set ``/robot_description``; then wait
+        for the controller (a subscriber of /joint_states and a publisher of either command
+        form)."""
+        rospy = wire.init_node("armdyn_sim")
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64, Float64MultiArray
+
+        self._rospy = rospy
+        rospy.set_param("/robot_description", to_urdf(self.robot.model))
+        rospy.set_param(DONE_PARAM, False)
+        name = self.robot.name
+        self._state_pub = wire.publisher(wire.JOINT_STATES, JointState)
+        self._clock_pub = wire.publisher(wire.CLOCK, Clock)
+        self._clock_msg = Clock()
+        self._state_msg = JointState()
+        self._state_msg.name = list(self.robot.joint_names)
+        self._subs = [rospy.Subscriber(wire.array_topic(name), Float64MultiArray,
+                                       self.inbox.on_array, tcp_nodelay=True)]
+        for j, joint in enumerate(self.robot.joint_names):
+            self._subs.append(rospy.Subscriber(wire.joint_topic(name, joint), Float64,
+                                               lambda msg, j=j: self.inbox.on_joint(j, msg),
+                                               tcp_nodelay=True))
+        end = time.monotonic() + self.connect_timeout_s
+        while not self._peer_connected():
+            if time.monotonic() > end:
+                raise TimeoutError(f"no controller connected to {wire.JOINT_STATES} and "
+                                   f"{wire.array_topic(name)} (or the per-joint command "
+                                   f"topics) after {self.connect_timeout_s:g} s")
+            time.sleep(0.02)
+        # the connections are up in both directions: the first state will not be dropped
+        time.sleep(0.1)
+
+    def _peer_connected(self) -> bool:
+        if self._state_pub.get_num_connections() < 1:
+            return False
+        if self._subs[0].get_num_connections() >= 1:
+            return True
+        return all(s.get_num_connections() >= 1 for s in self._subs[1:])
+
+    def _publish(self, t: float, q: FloatArray, qd: FloatArray) -> float:
+        """Publish /clock and /joint_states for time ``t``; returns the wall time."""
+        stamp = self._rospy.Time.from_sec(t)
+        self._clock_msg.clock = stamp
+        self._clock_pub.publish(self._clock_msg)
+        m = self._state_msg
+        m.header.stamp = stamp
+        m.position = q.tolist()
+        m.velocity = qd.tolist()
+        m.effort = self._effort.tolist()
+        wall = time.perf_counter()
+        self._state_pub.publish(m)
+        return wall
+
+    def close(self) -> None:
+        rospy = getattr(self, "_rospy", None)
+        if rospy is not None:
+            rospy.signal_shutdown("armdyn simulator done")
+
+    # ------------------------------------------------------------------ safe state
+    def _safe_torques(self, q: FloatArray, qd: FloatArray) -> FloatArray:
+        if self.safe_mode == "hold":
+            return self._last_cmd.copy()
+        return safety.hold_torques(self._plant_robot, q, qd, self.damping)
+
+    def _saturated(self, tau: FloatArray) -> FloatArray:
+        if not self.settings.saturate:
+            return tau
+        lim = self.robot.model.effort_limit
+        return np.clip(tau, -lim, lim)
+
+    # ------------------------------------------------------------------ lockstep
+    def _lockstep_tick(self, t: float, q: FloatArray, qd: FloatArray) -> FloatArray:
+        marker = self.inbox.marker()
+        wall = self._publish(t, q, qd)
+        self._ticks += 1
+        timeout = self.period if self._lost else self.lockstep_timeout_s
+        got = self.inbox.wait(marker, timeout)
+        if got is None:
+            self._lost_ticks += 1
+            tau = self._safe_torques(q, qd)
+            if not self._lost:
+                self._lost = True
+                what = "braking" if self.safe_mode == "brake" else "holding the last command"
+                self.events.add(t, time.perf_counter() - self._t_wall0,
+                                f"no command for {timeout * 1e3:.0f} ms of wall time: {what}")
+        else:
+            self._rtt.append(got.wall - wall)
+            if self._lost:
+                self._lost = False
+                self.events.add(t, time.perf_counter() - self._t_wall0,
+                                f"commands back ({got.form}): control resumed")
+            tau = got.tau
+            self._last_cmd = tau
+        self._effort = self._saturated(tau)
+        if self._ticks == self._n_ticks:
+            self._rospy.set_param(DONE_PARAM, True)
+        return tau
+
+    def _run_lockstep(self) -> SimLog:
+        b = self.built
+        backend = b.scenario.backend
+        return simulate(b.robot, _RemoteController(self), b.reference, b.settings, b.plant,
+                        backend=backend, q0=b.q0)  # type: ignore[arg-type]
+
+    # ------------------------------------------------------------------ wall clock
+    def _run_wall(self) -> SimLog:
+        b = self.built
+        s = b.settings
+        robot = b.robot
+        n = self.n
+        q0 = np.array(b.q0, dtype=np.float64)
+        P = build_plant(robot, b.plant, s, q0)
+        bounds = dv.bounds_for(robot.model, s)
+        be = make_backend(b.scenario.backend, P, s, bounds)
+        be.reset(q0, np.zeros(n))
+        sensors = Sensors(P.model, s)
+        N, m, dt = s.n_steps, s.steps_per_tick, s.dt
+        K = -(-N // m)
+        Q = np.empty((N + 1, n))
+        QD = np.empty((N + 1, n))
+        QDD = np.zeros((N + 1, n))
+        TAU = np.empty((N + 1, n))
+        TAUC = np.empty((N + 1, n))
+        tick_t = np.arange(K) * m * dt
+        tick_qm = np.zeros((K, n))
+        tick_qdm = np.zeros((K, n))
+        tick_cmd = np.zeros((K, n))
+        tick_lat = np.full(K, -1.0)
+        answered = np.zeros(K, dtype=bool)
+        pub_wall = np.zeros(K)
+        step_payload = P.step_payload
+        marker = self.inbox.marker()
+        last_cmd_step: int | None = None
+        lost_after = 2 * m              # steps without a command before the safe state
+        safe = True                     # until the first command arrives
+        cur_c = safety.hold_torques(P.robots[int(step_payload[0])], be.q, be.qd, self.damping)
+        cur_s = self._saturated(cur_c)
+        reason = ""
+        end = N
+        overruns = 0
+        k_last = -1
+        t0 = time.perf_counter() + 0.002
+        self._t_wall0 = t0
+        i = 0
+        for i in range(N):
+            target = t0 + i * dt
+            now = time.perf_counter()
+            if now < target:
+                time.sleep(target - now)
+            elif now - target > dt:
+                overruns += 1
+            got, marker = self.inbox.take(marker)
+            t = i * dt
+            if got is not None:
+                if k_last >= 0 and not answered[k_last]:
+                    answered[k_last] = True
+                    tick_cmd[k_last] = got.tau
+                    tick_lat[k_last] = (i - k_last * m) * dt
+                    self._rtt.append(got.wall - pub_wall[k_last])
+                why = dv.torque_violation(got.tau, bounds, t)
+                if why:
+                    reason, end = why, i
+                    Q[i], QD[i], TAU[i], TAUC[i] = be.q, be.qd, cur_s, cur_c
+                    break
+                if safe and last_cmd_step is not None:
+                    self.events.add(t, time.perf_counter() - t0,
+                                    f"commands back ({got.form}): control resumed")
+                safe = False
+                last_cmd_step = i
+                cur_c = got.tau
+                cur_s = self._saturated(cur_c)
+                self._last_cmd = cur_c
+            elif not safe and last_cmd_step is not None and i - last_cmd_step >= lost_after:
+                safe = True
+                what = "braking" if self.safe_mode == "brake" else "holding the last command"
+                self.events.add(t, time.perf_counter() - t0,
+                                f"no command for {(i - last_cmd_step) * dt * 1e3:.1f} ms "
+                                f"(two controller periods): {what}")
+            if safe:
+                cur_c = self._safe_torques(be.q, be.qd) if self.safe_mode == "brake" \
+                    else self._last_cmd
+                cur_s = self._saturated(cur_c)
+            if i % m == 0:
+                k = i // m
+                if k_last >= 0 and not answered[k_last]:
+                    self._lost_ticks += 1
+                    tick_cmd[k_last] = cur_c
+                qm, qdm = sensors.measure(be.q, be.qd)
+                tick_qm[k] = qm
+                tick_qdm[k] = qdm
+                self._effort = cur_s
+                pub_wall[k] = self._publish(t, qm, qdm)
+                self._ticks += 1
+                k_last = k
+            TAU[i] = cur_s
+            TAUC[i] = cur_c
+            done, status, joint = be.advance(TAU[i:i + 1], step_payload[i:i + 1], Q[i:i + 1],
+                                             QD[i:i + 1], QDD[i:i + 1])
+            if status != ig.OK:
+                end = i
+                tf = (i + 1) * dt
+                if status == ig.VELOCITY:
+                    reason = dv.velocity_reason(float(be.bad[1, joint]), joint,
+                                                float(bounds.velocity[joint]), tf)
+                elif status == ig.SINGULAR:
+                    reason = f"mass matrix singular at t={tf:.3f} s"
+                elif status == BACKEND_ERROR:
+                    reason = f"{be.name} failed at t={tf:.3f} s: {be.message}"
+                else:
+                    reason = f"non-finite state at t={tf:.3f} s"
+                break
+        else:
+            Q[N], QD[N], TAU[N], TAUC[N] = be.q, be.qd, cur_s, cur_c
+            self._rospy.set_param(DONE_PARAM, True)
+            # the answer to the last tick, if it came during the last step
+            got, marker = self.inbox.take(marker)
+            if got is not None and k_last >= 0 and not answered[k_last]:
+                answered[k_last] = True
+                tick_cmd[k_last] = got.tau
+                tick_lat[k_last] = (N - k_last * m) * dt
+                self._rtt.append(got.wall - pub_wall[k_last])
+            elif k_last >= 0 and not answered[k_last]:
+                self._lost_ticks += 1
+                tick_cmd[k_last] = cur_c
+        self._overruns = overruns
+        ticks = k_last + 1
+        rows = end + 1
+        first = b.reference.sample(0.0)
+        is_task = isinstance(first, TaskSample)
+        refs = [first]
+        return _finish(robot, P, b.reference, is_task, s, b.plant, b.scenario.backend, Q, QD,
+                       QDD if be.fills_qdd else None, TAU, TAUC, rows, tick_t[:ticks],
+                       tick_qm[:ticks], tick_qdm[:ticks], tick_cmd[:ticks], tick_lat[:ticks],
+                       ticks, reason, bounds, refs, None)
+
+    # ------------------------------------------------------------------ run
+    def run(self) -> SimOutcome:
+        """Run the scenario (after :meth:`connect`) and return the outcome."""
+        t0 = time.perf_counter()
+        self._t_wall0 = t0
+        log = self._run_lockstep() if self.clock == "sim" else self._run_wall()
+        wall = time.perf_counter() - self._t_wall0
+        rtt = np.array(self._rtt)
+        stats: dict[str, Any] = {
+            "clock": self.clock,
+            "ticks": self._ticks,
+            "received": dict(self.inbox.received),
+            "refused": self.inbox.refused,
+            "lost_ticks": self._lost_ticks,
+            "round_trip_s": rtt.tolist(),
+            "round_trip_median_s": float(np.median(rtt)) if rtt.size else None,
+            "round_trip_p99_s": float(np.percentile(rtt, 99)) if rtt.size else None,
+            "overruns": int(getattr(self, "_overruns", 0)),
+            "real_time_factor": (float(log.duration) / wall if wall > 0 else math.inf),
+        }
+        log.info["transport"] = "ros"
+        log.info["ros_clock"] = self.clock
+        log.info["ros_events"] = self.events.items
+        return SimOutcome(log=log, wall_time_s=wall, events=self.events.items, stats=stats)
+
+
+# ---------------------------------------------------------------------------------------------
+# Command line
+# ---------------------------------------------------------------------------------------------
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="armdyn_sim", description=__doc__.split("\n\n")[0])
+    add_scenario_arguments(p)
+    p.add_argument("--clock", choices=CLOCKS, default="sim")
+    p.add_argument("--safe", choices=SAFE_MODES, default="brake")
+    p.add_argument("--damping", type=float, default=safety.DEFAULT_DAMPING)
+    p.add_argument("--lockstep-timeout", type=float, default=2.0, metavar="S")
+    p.add_argument("--connect-timeout", type=float, default=30.0, metavar="S")
+    p.add_argument("--result", default="", metavar="DIR",
+                   help="write log.npz and result.json there")
+    return p
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(strip_ros_arguments(list(sys.argv[1:] if argv is None else argv)))
+    signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        built = built_from_args(args)
+        node = SimulatorNode(built, clock=args.clock, safe=args.safe, damping=args.damping,
+                             lockstep_timeout_s=args.lockstep_timeout,
+                             connect_timeout_s=args.connect_timeout)
+    except ValueError as exc:
+        sys.stderr.write(f"armdyn_sim: error: {exc}\n")
+        return 2
+    try:
+        node.connect()
+        outcome = node.run()
+        if args.result:
+            outcome.save(args.result)
+        st = outcome.stats
+        sys.stderr.write(f"[armdyn_sim] done: {st['ticks']} ticks, {st['lost_ticks']} lost, "
+                         f"{outcome.log.duration:.3f} s simulated in {outcome.wall_time_s:.3f} s"
+                         f" ({'stable' if outcome.log.stable else outcome.log.reason})\n")
+        return 0
+    except TimeoutError as exc:
+        sys.stderr.write(f"armdyn_sim: error: {exc}\n")
+        return 1
+    except KeyboardInterrupt:
+        return 130
+    finally:
+        node.close()
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
