@@ -83,7 +83,7 @@ class RosRun:
         st = self.sim.get("stats", {})
         med, p99 = st.get("round_trip_median_s"), st.get("round_trip_p99_s")
         events = list(self.sim.get("events", [])) + list(self.controller.get("events", []))
-        events.sort(key=lambda e: (e.get("wall", 0.0)))
+        events.sort(key=lambda e: (e.get("t", 0.0), e.get("wall", 0.0)))
         s.update({
             "transport": "ros",
             "clock": self.clock,
