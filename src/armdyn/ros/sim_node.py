@@ -332,14 +332,14 @@ class SimulatorNode:
                     tick_cmd[k_last] = got.tau
                     tick_lat[k_last] = (i - k_last * m) * dt
                     self._rtt.append(got.wall - pub_wall[k_last])
+                if safe and last_cmd_step is not None:
+                    self.events.add(t, time.perf_counter() - t0,
+                                    f"commands back ({got.form}): control resumed")
                 why = dv.torque_violation(got.tau, bounds, t)
                 if why:
                     reason, end = why, i
                     Q[i], QD[i], TAU[i], TAUC[i] = be.q, be.qd, cur_s, cur_c
                     break
-                if safe and last_cmd_step is not None:
-                    self.events.add(t, time.perf_counter() - t0,
-                                    f"commands back ({got.form}): control resumed")
                 safe = False
                 last_cmd_step = i
                 cur_c = got.tau
@@ -413,6 +413,9 @@ class SimulatorNode:
         """Run the scenario (after :meth:`connect`) and return the outcome."""
         t0 = time.perf_counter()
         self._t_wall0 = t0
+        sys.stderr.write(f"[armdyn_sim] running: {self.clock} clock, "
+                         f"{self.settings.duration_s:.3f} s to simulate\n")
+        sys.stderr.flush()
         log = self._run_lockstep() if self.clock == "sim" else self._run_wall()
         wall = time.perf_counter() - self._t_wall0
         rtt = np.array(self._rtt)

@@ -1,0 +1,42 @@
+"""Shared pieces of the ROS tests: skip without ROS, the CLI in-process, waiting on output."""
+
+from __future__ import annotations
+
+import io
+import importlib.util
+import time
+
+import pytest
+
+from armdyn.cli import main
+
+
+def _ros_missing() -> str:
+    for mod in ("rospy", "rosmaster", "rosgraph_msgs", "sensor_msgs", "std_msgs"):
+        if importlib.util.find_spec(mod) is None:
+            return (f"ROS 1 is not installed ({mod} missing): run scripts/install_ros.sh "
+                    f"(Debian's python3-rospy & co.)")
+    return ""
+
+
+ROS_MISSING = _ros_missing()
+needs_ros = pytest.mark.skipif(bool(ROS_MISSING), reason=ROS_MISSING or "ROS present")
+
+
+def cli(*argv: str) -> tuple[int, str, str]:
+    out, err = io.StringIO(), io.StringIO()
+    code = main(list(argv), stdout=out, stderr=err)
+    return code, out.getvalue(), err.getvalue()
+
+
+def wait_for_output(session, name: str, text: str, timeout: float = 60.0) -> None:
+    """Wait until process ``name`` of ``session`` has written ``text``."""
+    end = time.monotonic() + timeout
+    while text not in session.output(name):
+        p = session.procs[name]
+        if p.poll() is not None:
+            raise AssertionError(f"{name} exited ({p.returncode}): {session.output(name)[-800:]}")
+        if time.monotonic() > end:
+            raise AssertionError(f"{name} did not write {text!r} in {timeout} s: "
+                                 f"{session.output(name)[-800:]}")
+        time.sleep(0.05)
