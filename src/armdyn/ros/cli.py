@@ -24,7 +24,11 @@ from typing import Any, TextIO
 
 from armdyn.ros import INSTALL_HINT
 
-__all__ = ["add_ros_parser", "cmd_ros", "run_over_ros", "RosRun"]
+__all__ = ["add_ros_parser", "cmd_ros", "run_over_ros", "RosRun", "WALL_NICE"]
+
+#: the nodes' scheduling priority in wall-clock mode (a control loop on a shared machine runs
+#: before batch work where the user may raise priorities; ignored where not allowed)
+WALL_NICE = -10
 
 
 def add_ros_parser(sub: Any) -> None:
@@ -117,7 +121,8 @@ def run_over_ros(scenario: str, overrides: dict[str, object] | None = None, *,
                  clock: str = "sim", command_form: str = "array",
                  work_dir: str | Path | None = None, timeout_s: float | None = None,
                  sim_args: list[str] | None = None,
-                 controller_args: list[str] | None = None) -> RosRun:
+                 controller_args: list[str] | None = None,
+                 nice: int | None = None) -> RosRun:
     """Run ``scenario`` (bundled name or YAML file, with ``overrides`` as ``armdyn run``'s
     options give them) with both nodes over ROS; every process started is stopped on return.
 
@@ -133,6 +138,8 @@ def run_over_ros(scenario: str, overrides: dict[str, object] | None = None, *,
     from armdyn.sim.log import SimLog
 
     require_rospy()
+    if nice is None:
+        nice = WALL_NICE if clock == "wall" else 0
     overrides = dict(overrides or {})
     built = build(load_scenario(scenario, overrides))
     own_dir = work_dir is None
@@ -140,7 +147,7 @@ def run_over_ros(scenario: str, overrides: dict[str, object] | None = None, *,
     res_dir = work / "sim"
     report = work / "controller.json"
     limit = timeout_s if timeout_s is not None else 60.0 + 20.0 * built.settings.duration_s
-    with RosSession(work, use_sim_time=(clock == "sim")) as ros:
+    with RosSession(work, use_sim_time=(clock == "sim"), nice=nice) as ros:
         ros.start_controller(scenario, overrides=overrides, clock=clock,
                              command_form=command_form, report=report,
                              extra=list(controller_args or []))

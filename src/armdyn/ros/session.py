@@ -35,12 +35,19 @@ class NodeFailed(RuntimeError):
     """A node exited with an error (its status and the tail of its output in the message)."""
 
 
-def _parent_death_signal() -> None:  # runs in the child between fork and exec
-    try:
-        libc = ctypes.CDLL("libc.so.6", use_errno=True)
-        libc.prctl(1, signal.SIGTERM)   # PR_SET_PDEATHSIG
-    except OSError:
-        pass
+def _child_setup(nice: int):  # type: ignore[no-untyped-def]
+    def setup() -> None:  # runs in the child between fork and exec
+        try:
+            libc = ctypes.CDLL("libc.so.6", use_errno=True)
+            libc.prctl(1, signal.SIGTERM)   # PR_SET_PDEATHSIG
+        except OSError:
+            pass
+        if nice:
+            try:
+                os.setpriority(os.PRIO_PROCESS, 0, nice)
+            except OSError:
+                pass                        # not allowed: the default priority
+    return setup
 
 
 class RosSession:
@@ -51,10 +58,14 @@ class RosSession:
         master_uri: a master to use; default: ``ROS_MASTER_URI`` if a master answers there,
             else a new rosmaster on 127.0.0.1 at a free port.
         use_sim_time: the ``/use_sim_time`` parameter (True for lockstep).
+        nice: scheduling priority of the nodes (negative: before other processes, where the
+            user may; a real-time loop on a shared machine wants it). The master keeps 0.
     """
 
     def __init__(self, work_dir: str | Path, *, master_uri: str | None = None,
-                 use_sim_time: bool = True, master_timeout_s: float = 20.0) -> None:
+                 use_sim_time: bool = True, master_timeout_s: float = 20.0,
+                 nice: int = 0) -> None:
+        self.nice = int(nice)
         self.work_dir = Path(work_dir)
         self.work_dir.mkdir(parents=True, exist_ok=True)
         self.procs: dict[str, subprocess.Popen] = {}
@@ -70,15 +81,16 @@ class RosSession:
         self.env["PYTHONUNBUFFERED"] = "1"
 
     # ------------------------------------------------------------------ processes
-    def start(self, name: str, argv: list[str]) -> subprocess.Popen:
-        """Start ``argv`` as the session's process ``name`` (output to ``<name>.log``)."""
+    def start(self, name: str, argv: list[str], nice: int | None = None) -> subprocess.Popen:
+        """Start ``argv`` as the session's process ``name`` (output to ``<name>.log``) at
+        priority ``nice`` (default: the session's)."""
         log = self.work_dir / f"{name}.log"
         self._logs[name] = log
         fh = open(log, "ab")
         try:
             p = subprocess.Popen(argv, env=self.env, stdin=subprocess.DEVNULL, stdout=fh,
                                  stderr=subprocess.STDOUT, start_new_session=True,
-                                 preexec_fn=_parent_death_signal)
+                                 preexec_fn=_child_setup(self.nice if nice is None else nice))
         finally:
             fh.close()
         self.procs[name] = p
@@ -132,7 +144,7 @@ class RosSession:
             self.env["ROS_MASTER_URI"] = self.master_uri
             self.start("master", [sys.executable, "-c",
                                   "import sys, rosmaster; sys.exit(rosmaster.rosmaster_main())",
-                                  "--core", "-p", str(port), "-w", "3"])
+                                  "--core", "-p", str(port), "-w", "3"], nice=0)
             self.started_master = True
             end = time.monotonic() + self.master_timeout_s
             while not wire.master_online(self.master_uri):

@@ -21,9 +21,10 @@ Two clocks:
   ``result.json``).
 
 Watchdog: no complete command within two controller periods of the last one (wall), or none
-within ``--lockstep-timeout`` wall seconds of a state (lockstep) → the safe state
-(:func:`armdyn.ros.safety.hold_torques` on the plant's true state: ``brake``; or the last
-command: ``hold``), logged; the next complete command ends it (a restarted controller is picked
+within ``--lockstep-timeout`` wall seconds of a state (lockstep) → the safe state, logged:
+``hold`` (default) holds the last command, and brakes once no command came for
+``--brake-after`` (50 ms of simulated time); ``brake`` brakes at once (the brake is
+:func:`armdyn.ros.safety.hold_torques` on the plant's true state); the next complete command ends it (a restarted controller is picked
 up again). Non-finite or wrongly sized commands are refused and counted.
 
 Output in ``--result DIR``: ``log.npz`` (:class:`armdyn.sim.SimLog`, the same as ``armdyn run``)
@@ -118,17 +119,19 @@ class SimulatorNode:
     Args:
         built: the scenario built (robot, settings, plant, reference, q0).
         clock: ``"sim"`` (lockstep) or ``"wall"``.
-        safe: ``"brake"`` (gravity compensation with damping on the true state) or ``"hold"``
-            (the last command) when commands are lost.
+        safe: what the plant gets when commands are lost: ``"hold"`` (the last command, then
+            after ``brake_after_s`` of simulated time the brake) or ``"brake"`` (the brake at
+            once: gravity compensation with damping on the true state).
+        brake_after_s: how long ``"hold"`` holds the last command [s].
         damping: damping rate of the brake [1/s].
         lockstep_timeout_s: wall seconds a lockstep tick waits for its command before the
             safe state (then each tick waits one controller period of wall time).
         connect_timeout_s: wall seconds to wait for the controller to connect.
     """
 
-    def __init__(self, built: Built, *, clock: str = "sim", safe: str = "brake",
+    def __init__(self, built: Built, *, clock: str = "sim", safe: str = "hold",
                  damping: float = safety.DEFAULT_DAMPING, lockstep_timeout_s: float = 2.0,
-                 connect_timeout_s: float = 30.0) -> None:
+                 brake_after_s: float = 0.05, connect_timeout_s: float = 30.0) -> None:
         if clock not in CLOCKS:
             raise ScenarioError(f"clock: must be one of {', '.join(CLOCKS)}; got {clock!r}")
         if safe not in SAFE_MODES:
@@ -138,6 +141,9 @@ class SimulatorNode:
         self.safe_mode = safe
         self.damping = float(damping)
         self.lockstep_timeout_s = float(lockstep_timeout_s)
+        self.brake_after_s = float(brake_after_s)
+        self._lost_since = 0.0
+        self._braking = False
         self.connect_timeout_s = float(connect_timeout_s)
         self.robot = built.robot
         self.n = built.robot.dof
@@ -232,11 +238,6 @@ class SimulatorNode:
             rospy.signal_shutdown("armdyn simulator done")
 
     # ------------------------------------------------------------------ safe state
-    def _safe_torques(self, q: FloatArray, qd: FloatArray) -> FloatArray:
-        if self.safe_mode == "hold":
-            return self._last_cmd.copy()
-        return safety.hold_torques(self._plant_robot, q, qd, self.damping)
-
     def _saturated(self, tau: FloatArray) -> FloatArray:
         if not self.settings.saturate:
             return tau
@@ -252,13 +253,23 @@ class SimulatorNode:
         got = self.inbox.wait(marker, timeout)
         if got is None:
             self._lost_ticks += 1
-            tau = self._safe_torques(q, qd)
             if not self._lost:
                 self._lost = True
+                self._lost_since = t
                 what = "braking" if self.safe_mode == "brake" else "holding the last command"
                 self.events.add(t, time.perf_counter() - self._t_wall0,
                                 f"no command for {timeout * 1e3:.0f} ms of wall time: {what}")
+            brake = (self.safe_mode == "brake" or not self._rtt
+                     or t - self._lost_since >= self.brake_after_s)
+            if brake and self.safe_mode == "hold" and not self._braking:
+                self.events.add(t, time.perf_counter() - self._t_wall0,
+                                f"no command for {(t - self._lost_since) * 1e3:.0f} ms of "
+                                f"simulated time: braking")
+            self._braking = brake
+            tau = (safety.hold_torques(self._plant_robot, q, qd, self.damping) if brake
+                   else self._last_cmd.copy())
         else:
+            self._braking = False
             self._rtt.append(got.wall - wall)
             if self._lost:
                 self._lost = False
@@ -307,6 +318,8 @@ class SimulatorNode:
         marker = self.inbox.marker()
         last_cmd_step: int | None = None
         lost_after = 2 * m              # steps without a command before the safe state
+        brake_steps = max(lost_after, int(round(self.brake_after_s / dt)))
+        braking = True
         safe = True                     # until the first command arrives
         cur_c = safety.hold_torques(P.robots[int(step_payload[0])], be.q, be.qd, self.damping)
         cur_s = self._saturated(cur_c)
@@ -323,7 +336,11 @@ class SimulatorNode:
             if now < target:
                 time.sleep(target - now)
             elif now - target > dt:
+                # more than a step late (the process was not scheduled): slip instead of
+                # catching up, so that the controller always has real time to answer, as a
+                # real-time simulator does (its real-time factor drops below 1)
                 overruns += 1
+                t0 += now - target
             got, marker = self.inbox.take(marker)
             t = i * dt
             if got is not None:
@@ -340,20 +357,28 @@ class SimulatorNode:
                     reason, end = why, i
                     Q[i], QD[i], TAU[i], TAUC[i] = be.q, be.qd, cur_s, cur_c
                     break
-                safe = False
+                safe = braking = False
                 last_cmd_step = i
                 cur_c = got.tau
                 cur_s = self._saturated(cur_c)
                 self._last_cmd = cur_c
             elif not safe and last_cmd_step is not None and i - last_cmd_step >= lost_after:
                 safe = True
-                what = "braking" if self.safe_mode == "brake" else "holding the last command"
+                braking = self.safe_mode == "brake"
+                what = "braking" if braking else "holding the last command"
                 self.events.add(t, time.perf_counter() - t0,
                                 f"no command for {(i - last_cmd_step) * dt * 1e3:.1f} ms "
                                 f"(two controller periods): {what}")
+            if (safe and not braking and last_cmd_step is not None
+                    and i - last_cmd_step >= brake_steps):
+                braking = True
+                self.events.add(t, time.perf_counter() - t0,
+                                f"no command for {(i - last_cmd_step) * dt * 1e3:.1f} ms: "
+                                f"braking")
             if safe:
-                cur_c = self._safe_torques(be.q, be.qd) if self.safe_mode == "brake" \
-                    else self._last_cmd
+                cur_c = self._last_cmd if not braking and last_cmd_step is not None else \
+                    safety.hold_torques(P.robots[int(step_payload[i])], be.q, be.qd,
+                                        self.damping)
                 cur_s = self._saturated(cur_c)
             if i % m == 0:
                 k = i // m
@@ -446,7 +471,10 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="armdyn_sim", description=__doc__.split("\n\n")[0])
     add_scenario_arguments(p)
     p.add_argument("--clock", choices=CLOCKS, default="sim")
-    p.add_argument("--safe", choices=SAFE_MODES, default="brake")
+    p.add_argument("--safe", choices=SAFE_MODES, default="hold",
+                   help="hold: the last command, then the brake after --brake-after; brake: "
+                        "the brake at once")
+    p.add_argument("--brake-after", type=float, default=0.05, metavar="S")
     p.add_argument("--damping", type=float, default=safety.DEFAULT_DAMPING)
     p.add_argument("--lockstep-timeout", type=float, default=2.0, metavar="S")
     p.add_argument("--connect-timeout", type=float, default=30.0, metavar="S")
@@ -465,6 +493,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         built = built_from_args(args)
         node = SimulatorNode(built, clock=args.clock, safe=args.safe, damping=args.damping,
+                             brake_after_s=args.brake_after,
                              lockstep_timeout_s=args.lockstep_timeout,
                              connect_timeout_s=args.connect_timeout)
     except ValueError as exc:
