@@ -79,6 +79,11 @@ class RosSession:
         self.env["ROS_HOME"] = str(self.work_dir / "ros_home")
         self.env["ROS_LOG_DIR"] = str(self.work_dir / "ros_log")
         self.env["PYTHONUNBUFFERED"] = "1"
+        # the nodes import the armdyn this process runs, wherever they start
+        path = [str(Path(p).resolve()) for p in self.env.get("PYTHONPATH", "").split(os.pathsep)
+                if p]
+        if path:
+            self.env["PYTHONPATH"] = os.pathsep.join(path)
 
     # ------------------------------------------------------------------ processes
     def start(self, name: str, argv: list[str], nice: int | None = None) -> subprocess.Popen:
