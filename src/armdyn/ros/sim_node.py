@@ -218,11 +218,17 @@ class SimulatorNode:
             return True
         return all(s.get_num_connections() >= 1 for s in self._subs[1:])
 
-    def _publish(self, t: float, q: FloatArray, qd: FloatArray) -> float:
-        """Publish /clock and /joint_states for time ``t``; returns the wall time."""
-        stamp = self._rospy.Time.from_sec(t)
-        self._clock_msg.clock = stamp
+    def _publish_clock(self, t: float) -> None:
+        self._clock_msg.clock = self._rospy.Time.from_sec(t)
         self._clock_pub.publish(self._clock_msg)
+
+    def _publish(self, t: float, q: FloatArray, qd: FloatArray, clock: bool = True) -> float:
+        """Publish /clock (if ``clock``) and /joint_states for time ``t``; returns the wall
+        time of the state's publication."""
+        stamp = self._rospy.Time.from_sec(t)
+        if clock:
+            self._clock_msg.clock = stamp
+            self._clock_pub.publish(self._clock_msg)
         m = self._state_msg
         m.header.stamp = stamp
         m.position = q.tolist()
@@ -247,10 +253,14 @@ class SimulatorNode:
     # ------------------------------------------------------------------ lockstep
     def _lockstep_tick(self, t: float, q: FloatArray, qd: FloatArray) -> FloatArray:
         marker = self.inbox.marker()
-        wall = self._publish(t, q, qd)
+        wall = self._publish(t, q, qd, clock=self._ticks == 0)
         self._ticks += 1
         timeout = self.period if self._lost else self.lockstep_timeout_s
         got = self.inbox.wait(marker, timeout)
+        if self._ticks > 1:
+            # /clock off the round trip's path: simulated time is t while the tick's
+            # physics steps run
+            self._publish_clock(t)
         if got is None:
             self._lost_ticks += 1
             if not self._lost:
