@@ -18,7 +18,8 @@ Two clocks:
 - ``wall``: physics steps paced to the wall clock (step i starts at t0 + i·dt); a command is
   applied from the first step that starts after it arrived, so the latency is the real one
   (at least one physics step), measured per tick (``tick_latency``, and the round trip in
-  ``result.json``).
+  ``result.json``); the scenario's ``delay_s``/``jitter_s`` add to it (the command is applied
+  that much later than it arrived).
 
 Watchdog: no complete command within two controller periods of the last one (wall), or none
 within ``--lockstep-timeout`` wall seconds of a state (lockstep) → the safe state, logged:
@@ -34,6 +35,7 @@ and ``result.json`` (wall time, events, messages received/refused/lost, round-tr
 from __future__ import annotations
 
 import argparse
+import bisect
 import json
 import math
 import signal
@@ -329,6 +331,9 @@ class SimulatorNode:
         last_cmd_step: int | None = None
         lost_after = 2 * m              # steps without a command before the safe state
         brake_steps = max(lost_after, int(round(self.brake_after_s / dt)))
+        fixed_extra = None if s.jitter_s > 0 else int(round(s.delay_s / dt))
+        delayed: list[tuple[int, int, FloatArray]] = []
+        seq = applied = 0
         braking = True
         safe = True                     # until the first command arrives
         cur_c = safety.hold_torques(P.robots[int(step_payload[0])], be.q, be.qd, self.damping)
@@ -354,10 +359,13 @@ class SimulatorNode:
             got, marker = self.inbox.take(marker)
             t = i * dt
             if got is not None:
+                # the scenario's own latency, on top of the transport's
+                extra = fixed_extra if fixed_extra is not None else \
+                    int(round(sensors.latency() / dt))
                 if k_last >= 0 and not answered[k_last]:
                     answered[k_last] = True
                     tick_cmd[k_last] = got.tau
-                    tick_lat[k_last] = (i - k_last * m) * dt
+                    tick_lat[k_last] = (i + extra - k_last * m) * dt
                     self._rtt.append(got.wall - pub_wall[k_last])
                 if safe and last_cmd_step is not None:
                     self.events.add(t, time.perf_counter() - t0,
@@ -369,9 +377,8 @@ class SimulatorNode:
                     break
                 safe = braking = False
                 last_cmd_step = i
-                cur_c = got.tau
-                cur_s = self._saturated(cur_c)
-                self._last_cmd = cur_c
+                seq += 1
+                bisect.insort(delayed, (i + extra, seq, got.tau), key=lambda d: d[:2])
             elif not safe and last_cmd_step is not None and i - last_cmd_step >= lost_after:
                 safe = True
                 braking = self.safe_mode == "brake"
@@ -379,6 +386,13 @@ class SimulatorNode:
                 self.events.add(t, time.perf_counter() - t0,
                                 f"no command for {(i - last_cmd_step) * dt * 1e3:.1f} ms "
                                 f"(two controller periods): {what}")
+            while delayed and delayed[0][0] <= i:
+                _, sq, tau = delayed.pop(0)
+                if sq > applied:            # else overtaken by a newer command
+                    applied = sq
+                    cur_c = tau
+                    cur_s = self._saturated(cur_c)
+                    self._last_cmd = cur_c
             if (safe and not braking and last_cmd_step is not None
                     and i - last_cmd_step >= brake_steps):
                 braking = True
