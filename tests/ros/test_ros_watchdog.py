@@ -5,6 +5,7 @@ outside 127.0.0.1."""
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import time
@@ -134,3 +135,34 @@ def test_killed_simulator_leaves_the_controller_holding_and_a_new_one_is_served(
     log2 = SimLog.load(tmp_path / "sim2" / "log.npz")
     assert log2.stable, log2.reason
     assert json.loads((tmp_path / "sim2" / "result.json").read_text())["stats"]["ticks"] == 375
+
+
+def test_lockstep_simulator_goes_safe_at_the_tick_whose_command_is_lost(tmp_path):
+    overrides = {"duration.total_s": 8.0}
+    with RosSession(tmp_path, use_sim_time=True) as ros:
+        ros.start_controller("circle", overrides=overrides, clock="sim")
+        ros.start_simulator("circle", overrides=overrides, clock="sim", result=tmp_path / "sim",
+                            extra=["--lockstep-timeout", "0.2"])
+        wait_for_output(ros, "sim", "running")
+        time.sleep(0.2)
+        os.kill(ros.procs["controller"].pid, signal.SIGKILL)
+        assert ros.wait("sim", 120) == 0, ros.output("sim")
+    result = json.loads((tmp_path / "sim" / "result.json").read_text())
+    log = SimLog.load(tmp_path / "sim" / "log.npz")
+    events = result["events"]
+    assert result["stats"]["lost_ticks"] > 0, "the kill came after the run: make it longer"
+    hold = [e for e in events if "holding the last command" in e["event"]]
+    brake = [e for e in events if e["event"].endswith("braking")]
+    assert len(hold) == 1 and len(brake) == 1, events
+    # simulated time stands still while the tick waits: the safe torque is that tick's
+    # command, and the brake follows at the first tick 50 ms of simulated time later
+    k = int(round(hold[0]["t"] * 250))
+    answered = log.control_times.size - result["stats"]["lost_ticks"]
+    assert k == answered
+    assert brake[0]["t"] - hold[0]["t"] == pytest.approx(math.ceil(0.05 * 250 - 1e-9) / 250,
+                                                         abs=1e-9)
+    np.testing.assert_array_equal(log.tick_command[k], log.tick_command[k - 1])
+    for name in ARRAY_FIELDS:
+        a = np.asarray(getattr(log, name))
+        if a.dtype.kind == "f":
+            assert np.isfinite(a).all(), name

@@ -160,6 +160,8 @@ class SimulatorNode:
         self._lost_ticks = 0
         self._ticks = 0
         self._t_wall0 = 0.0
+        # the lockstep brake: the nominal model on the measured state (the plant itself is
+        # inside armdyn.sim.simulate); the wall-clock loop brakes on the plant's true state
         self._plant_robot = built.robot
         self._n_ticks = -(-self.settings.n_steps // self.settings.steps_per_tick)
         self.warm_up()
