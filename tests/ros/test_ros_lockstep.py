@@ -55,3 +55,29 @@ def test_lockstep_with_delay_and_per_joint_commands_is_the_in_process_run(tmp_pa
     np.testing.assert_array_equal(ros_log.tau, ref_log.tau)
     # the transport adds no latency beyond the scenario's own
     np.testing.assert_array_equal(ros_log.tick_latency, ref_log.tick_latency)
+
+
+def test_any_registered_controller_runs_in_the_controller_node(tmp_path):
+    from armdyn.control import make_controller
+    from armdyn.experiments.build import build
+    from armdyn.experiments.scenario import load_scenario
+    from armdyn.ros.session import RosSession
+    from armdyn.sim import simulate
+
+    overrides = {"duration.total_s": 1.0}
+    options = {"kp_position": 200.0, "kd": 5.0}
+    b = build(load_scenario("circle", overrides))
+    ref_log = simulate(b.robot, make_controller("task_pd_gravity", b.robot, options),
+                       b.reference, b.settings, b.plant, q0=b.q0)
+    with RosSession(tmp_path) as ros:
+        ros.start_controller("circle", overrides=overrides,
+                             extra=["--controller", "task_pd_gravity", "--controller-options",
+                                    json.dumps(options)])
+        ros.start_simulator("circle", overrides=overrides, result=tmp_path / "sim")
+        assert ros.wait("sim", 120, watch=("controller",)) == 0, ros.output("sim")
+    log = SimLog.load(tmp_path / "sim" / "log.npz")
+    np.testing.assert_array_equal(log.tau, ref_log.tau)
+    np.testing.assert_array_equal(log.q, ref_log.q)
+    # and it is not the scenario's own controller
+    assert not np.array_equal(log.tau, simulate(b.robot, b.controller, b.reference,
+                                                b.settings, b.plant, q0=b.q0).tau)
