@@ -25,10 +25,17 @@ if ! dpkg -s "${PKGS[@]}" >/dev/null 2>&1; then
 fi
 
 # the Debian python3-* packages the ROS ones need, and the top-level modules they install
-deps=$(apt-cache depends --recurse --no-recommends --no-suggests --no-conflicts --no-breaks \
-           --no-replaces --no-enhances "${PKGS[@]}" 2>/dev/null \
-       | sed -n 's/^\(  Depends: \)\{0,1\}\(python3-[A-Za-z0-9.+-]*\).*/\2/p' \
-       | sed 's/:.*//' | sort -u)
+python_deps() {
+    apt-cache depends --recurse --no-recommends --no-suggests --no-conflicts --no-breaks \
+        --no-replaces --no-enhances "${PKGS[@]}" 2>/dev/null \
+    | sed -n 's/^\(  Depends: \)\{0,1\}\(python3-[A-Za-z0-9.+-]*\).*/\2/p' \
+    | sed 's/:.*//' | sort -u
+}
+deps=$(python_deps)
+if [ -z "$deps" ]; then            # no package lists (installed earlier, lists cleaned since)
+    apt-get update -qq
+    deps=$(python_deps)
+fi
 mkdir -p "$LINKS"
 for p in $deps; do
     dpkg -s "$p" >/dev/null 2>&1 || continue
