@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib
 import json
 import math
 import os
@@ -35,7 +36,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import NoReturn, TextIO
+from typing import Any, NoReturn, TextIO
 
 __all__ = ["COMMANDS", "Command", "main"]
 
@@ -141,6 +142,16 @@ def _args_info(p: argparse.ArgumentParser) -> None:
 
 def _args_none(p: argparse.ArgumentParser) -> None:
     pass
+
+
+def _lazy(module: str, name: str) -> Callable[..., Any]:
+    """``module.name``, imported when first called (optional parts load only when used)."""
+
+    def call(*args: Any) -> Any:
+        return getattr(importlib.import_module(module), name)(*args)
+
+    call.__name__ = name
+    return call
 
 
 @dataclass(frozen=True)
@@ -375,6 +386,8 @@ COMMANDS: list[Command] = [
             _args_scenarios, _cmd_scenarios),
     Command("robots", "list the bundled robots", _args_none, _cmd_robots),
     Command("info", "print a robot's model and its end-frame pose at q = 0", _args_info, _cmd_info),
+    Command("ros", "run a scenario over ROS 1 topics (controller node and simulator node)",
+            _lazy("armdyn.ros.cli", "add_ros_arguments"), _lazy("armdyn.ros.cli", "cmd_ros")),
 ]
 
 

@@ -1,0 +1,222 @@
+"""``armdyn ros run SCENARIO [run options]``: the scenario over ROS topics.
+
+    armdyn ros run circle --json                 # lockstep on /clock (default --clock sim)
+    armdyn ros run circle --clock wall           # wall-clock loop, real latency and jitter
+    armdyn ros run circle --command-form joint   # one Float64 per joint instead of the array
+
+It starts a rosmaster on 127.0.0.1 at a free port (unless ``ROS_MASTER_URI`` names a running
+master), the simulator node and the controller node (:mod:`armdyn.ros.session`), waits for the
+run, stops every process it started (also on Ctrl-C, SIGTERM or a node crash), and reports the
+run as ``armdyn run`` does: the same table, the same JSON keys plus ``"transport": "ros"`` and
+the ROS figures (clock, command form, messages lost, round-trip times, real-time factor,
+watchdog events), the same ``log.npz``/``log.csv`` and figures in ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import shutil
+import signal
+import tempfile
+from pathlib import Path
+from typing import Any, TextIO
+
+from armdyn.ros import INSTALL_HINT
+
+__all__ = ["add_ros_arguments", "cmd_ros", "run_over_ros", "RosRun", "WALL_NICE"]
+
+#: the nodes' scheduling priority in wall-clock mode (a control loop on a shared machine runs
+#: before batch work where the user may raise priorities; ignored where not allowed)
+WALL_NICE = -10
+
+
+def add_ros_arguments(r: argparse.ArgumentParser) -> None:
+    """Fill the ``armdyn ros`` parser ``r``: its ``run`` subcommand takes every option of
+    ``armdyn run`` and the ROS ones (``--clock``, ``--command-form``, ``--timeout``)."""
+    from armdyn.cli import _args_run, _number
+
+    rsub = r.add_subparsers(dest="ros_command", parser_class=type(r), metavar="ROS_COMMAND")
+    p = rsub.add_parser("run", help="run a scenario with the controller and the simulator as "
+                                    "ROS nodes, report as `armdyn run`")
+    _args_run(p)
+    p.add_argument("--clock", choices=("sim", "wall"), default="sim",
+                   help="sim: lockstep on simulated time (deterministic, default); wall: real "
+                        "time, real latency")
+    p.add_argument("--command-form", choices=("array", "joint"), default="array",
+                   help="array: /<robot>/effort_command (Float64MultiArray, default); joint: "
+                        "/<robot>/<joint>_effort_controller/command (Float64 each)")
+    p.add_argument("--timeout", type=_number("positive"), metavar="S",
+                   help="give up after this many wall seconds (default: 60 + 20 x the "
+                        "simulated time)")
+
+
+class RosRun:
+    """One finished run over ROS: the :class:`armdyn.experiments.run.RunResult`, the
+    simulator's ``result.json`` and the controller's report."""
+
+    def __init__(self, result: Any, sim: dict[str, Any], controller: dict[str, Any],
+                 clock: str, command_form: str) -> None:
+        self.result = result
+        self.sim = sim
+        self.controller = controller
+        self.clock = clock
+        self.command_form = command_form
+
+    def summary(self) -> dict[str, Any]:
+        """``armdyn run``'s summary plus ``transport`` and the ROS figures."""
+        s = self.result.summary()
+        st = self.sim.get("stats", {})
+        med, p99 = st.get("round_trip_median_s"), st.get("round_trip_p99_s")
+        events = list(self.sim.get("events", [])) + list(self.controller.get("events", []))
+        events.sort(key=lambda e: (e.get("t", 0.0), e.get("wall", 0.0)))
+        s.update({
+            "transport": "ros",
+            "clock": self.clock,
+            "command_form": self.command_form,
+            "ticks": st.get("ticks"),
+            "messages_lost": st.get("lost_ticks"),
+            "commands_refused": st.get("refused"),
+            "round_trip_median_ms": None if med is None else round(med * 1e3, 4),
+            "round_trip_p99_ms": None if p99 is None else round(p99 * 1e3, 4),
+            "real_time_factor": round(float(st.get("real_time_factor", 0.0)), 3),
+            "ros_events": events,
+        })
+        return s
+
+
+def _result_from_log(built: Any, log: Any, wall: float) -> Any:
+    from armdyn.experiments.metrics import compute_metrics, error_series
+    from armdyn.experiments.run import RunResult
+
+    sc = built.scenario
+    errors = metrics = None
+    if log.t.size >= 2:
+        errors = error_series(log, sc.metrics_euler_sequence)
+        if log.stable:
+            metrics = compute_metrics(log, sc.metrics_euler_sequence,
+                                      effort_limits=built.robot.model.effort_limit, errors=errors)
+    return RunResult(built=built, log=log, errors=errors, metrics=metrics, wall_time_s=wall)
+
+
+def run_over_ros(scenario: str, overrides: dict[str, object] | None = None, *,
+                 clock: str = "sim", command_form: str = "array",
+                 work_dir: str | Path | None = None, timeout_s: float | None = None,
+                 sim_args: list[str] | None = None,
+                 controller_args: list[str] | None = None,
+                 nice: int | None = None) -> RosRun:
+    """Run ``scenario`` (bundled name or YAML file, with ``overrides`` as ``armdyn run``'s
+    options give them) with both nodes over ROS; every process started is stopped on return.
+
+    Raises:
+        ScenarioError: a scenario that cannot be built (before anything is started).
+        ImportError: ROS is not installed (naming the install script).
+        armdyn.ros.session.NodeFailed / TimeoutError: the simulator failed or did not finish.
+    """
+    from armdyn.experiments.build import build
+    from armdyn.experiments.scenario import load_scenario
+    from armdyn.ros import require_rospy
+    from armdyn.ros.session import NodeFailed, RosSession
+    from armdyn.sim.log import SimLog
+
+    require_rospy()
+    if nice is None:
+        nice = WALL_NICE if clock == "wall" else 0
+    overrides = dict(overrides or {})
+    built = build(load_scenario(scenario, overrides))
+    own_dir = work_dir is None
+    work = Path(tempfile.mkdtemp(prefix="armdyn-ros-") if own_dir else work_dir)
+    res_dir = work / "sim"
+    report = work / "controller.json"
+    limit = timeout_s if timeout_s is not None else 60.0 + 20.0 * built.settings.duration_s
+    with RosSession(work, use_sim_time=(clock == "sim"), nice=nice) as ros:
+        ros.start_controller(scenario, overrides=overrides, clock=clock,
+                             command_form=command_form, report=report,
+                             extra=list(controller_args or []))
+        ros.start_simulator(scenario, overrides=overrides, clock=clock, result=res_dir,
+                            extra=list(sim_args or []))
+        code = ros.wait("sim", limit)
+        if code != 0 or not (res_dir / "result.json").exists():
+            tail = " ".join(ros.output("sim")[-600:].split())
+            raise NodeFailed(f"the simulator node exited with status {code}: {tail}")
+        ros.stop("controller")
+    sim = json.loads((res_dir / "result.json").read_text())
+    ctl = json.loads(report.read_text()) if report.exists() else {}
+    log = SimLog.load(res_dir / "log.npz")
+    result = _result_from_log(built, log, float(sim.get("wall_time_s", 0.0)))
+    if own_dir:
+        shutil.rmtree(work, ignore_errors=True)
+    return RosRun(result, sim, ctl, clock, command_form)
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
+def cmd_ros(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    """``armdyn ros ...``; returns the exit status (2: bad options or no ROS, 1: a node
+    failed)."""
+    from armdyn.cli import _overrides
+
+    if getattr(args, "ros_command", None) != "run":
+        err.write("armdyn: error: usage: armdyn ros run SCENARIO [options]\n")
+        return 2
+    try:
+        from armdyn.ros import require_rospy
+
+        require_rospy()
+    except ImportError:
+        err.write(f"armdyn: error: {INSTALL_HINT}\n")
+        return 2
+    from armdyn.experiments.output import RunFolder, default_out
+    from armdyn.experiments.scenario import load_scenario
+    from armdyn.ros.session import NodeFailed
+
+    overrides = _overrides(args)
+    folder: RunFolder | None = None
+    if not args.no_save:                         # --out is checked before anything starts
+        target = (args.out if args.out is not None
+                  else f"{default_out(load_scenario(args.scenario, overrides))}-ros")
+        folder = RunFolder(target, overwrite=args.overwrite or args.out is None, what="--out")
+    written: list[Path] = []
+    with contextlib.ExitStack() as stack:
+        if folder is not None:
+            stack.enter_context(folder)
+        previous = signal.signal(signal.SIGTERM, _interrupt)
+        try:
+            run = run_over_ros(args.scenario, overrides, clock=args.clock,
+                               command_form=args.command_form, timeout_s=args.timeout)
+        except (NodeFailed, TimeoutError) as exc:
+            err.write(f"armdyn: error: {' '.join(str(exc).split())}\n")
+            return 1
+        finally:
+            signal.signal(signal.SIGTERM, previous)
+        result = run.result
+        summary = run.summary()
+        if folder is not None:
+            result.save_log(folder.staging)
+            folder.write_json("summary.json", summary)
+            if not args.no_plots:
+                from armdyn.experiments.plots import plot_run
+
+                plot_run(result, folder.staging)
+            written = folder.commit()
+    for e in summary["ros_events"]:
+        err.write(f"[{e['node']}] t={e['t']:.3f} s: {e['event']}\n")
+    if args.json:
+        out.write(json.dumps(summary) + "\n")
+        if written:
+            err.write(f"wrote {len(written)} files to {written[0].parent}\n")
+    else:
+        from armdyn.experiments.report import format_report
+
+        out.write(format_report(summary))
+        rt = summary
+        out.write(f"\nROS: clock {rt['clock']}, commands {rt['command_form']}, "
+                  f"{rt['ticks']} ticks, {rt['messages_lost']} lost, round trip median "
+                  f"{rt['round_trip_median_ms']} ms / p99 {rt['round_trip_p99_ms']} ms, "
+                  f"{rt['real_time_factor']:g}x real time\n")
+        if written:
+            out.write(f"\nwrote {', '.join(p.name for p in written)} to {written[0].parent}/\n")
+    return 0
