@@ -226,6 +226,8 @@ def build(scenario: Scenario, robot: Robot | None = None) -> Built:
         plant = PlantSpec(
             payload_kg=s.payload.mass_kg, payload_com_m=s.payload.com_m,
             payload_schedule=payload_schedule(s, reference),
+            payload_placement=s.payload.placement,  # type: ignore[arg-type]
+            payload_inertia=s.payload.inertia,  # type: ignore[arg-type]
             friction=s.plant.friction,  # type: ignore[arg-type]
             viscous=s.plant.viscous, coulomb=s.plant.coulomb,
             mass_scale=s.plant.mass_scale, armature=s.plant.armature,

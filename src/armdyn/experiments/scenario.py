@@ -24,9 +24,10 @@ File layout (all SI: m, rad, s, kg, Hz; see ``scenarios/circle.yaml`` for a comm
     controller: {type: task_space_inverse_dynamics, kp: 1000, kd: 50,
                  inverse: inverse, orientation_error: euler, euler_sequence: ZYZ, saturate: true}
     rates: {physics_hz: 1000, control_hz: 250, integrator: rk4}
-    latency: {delay_s: 0.0, jitter_s: 0.0}
+    latency: {delay_s: 0.0, delay_periods: 0, jitter_s: 0.0}   # delay = delay_s + periods / control_hz
     sensors: {encoder_counts_per_motor_turn: null, position_noise_std: 0, ...}
-    payload: {mass_kg: 0.0, com_m: [0, 0, 0], attached_during: null}
+    payload: {mass_kg: 0.0, com_m: [0, 0, 0], attached_during: null,
+              placement: end_frame, inertia: null}   # placement: end_frame | link_com
     plant: {friction: none, mass_scale: 1.0, armature: true}
     duration: {settle_s: 0.5}         # or {total_s: 6.0}
     metrics: {euler_sequence: ZYZ}
@@ -184,8 +185,12 @@ class SensorSpec:
 
 @dataclass(frozen=True)
 class PayloadSpec:
-    """A point mass at the end frame in the plant, unknown to the controller.
+    """A payload in the plant, unknown to the controller.
 
+    ``placement``: ``"end_frame"`` (its centre of mass at ``com_m`` in the end frame) or
+    ``"link_com"`` (at the last link's centre of mass); ``inertia``: its own inertia about its
+    centre of mass [ixx, iyy, izz, ixy, ixz, iyz], end-frame axes [kg·m²], None for a point
+    mass (see :class:`armdyn.sim.PlantSpec`).
     ``attached_during``: None = attached for the whole run; else the names of the segments
     during which it is carried (contiguous names merge into one attach/release interval).
     """
@@ -193,6 +198,8 @@ class PayloadSpec:
     mass_kg: float = 0.0
     com_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     attached_during: tuple[str, ...] | None = None
+    placement: str = "end_frame"
+    inertia: tuple[float, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -229,6 +236,7 @@ class Scenario:
     integrator: str = "rk4"
     delay_s: float = 0.0
     jitter_s: float = 0.0
+    delay_periods: float = 0.0
     sensors: SensorSpec = field(default_factory=SensorSpec)
     payload: PayloadSpec = field(default_factory=PayloadSpec)
     plant: PlantOptions = field(default_factory=PlantOptions)
@@ -624,8 +632,12 @@ class _Parser:
                             f"(the controller ticks every whole number of physics steps)")
         integrator = self.choice(rates.get("integrator", "rk4"), "rates.integrator", _INTEGRATORS)
 
-        lat = self.mapping(m.get("latency", {}), "latency", ("delay_s", "jitter_s"))
-        delay = self.number(lat.get("delay_s", 0.0), "latency.delay_s", nonnegative=True)
+        lat = self.mapping(m.get("latency", {}), "latency", ("delay_s", "delay_periods", "jitter_s"))
+        # the loop's latency: delay_s plus delay_periods controller periods (a transport delay
+        # that scales with the rate, as in a loop closed over topics)
+        periods = self.number(lat.get("delay_periods", 0.0), "latency.delay_periods", nonnegative=True)
+        delay = self.number(lat.get("delay_s", 0.0), "latency.delay_s", nonnegative=True) \
+            + periods / control_hz
         jitter = self.number(lat.get("jitter_s", 0.0), "latency.jitter_s", nonnegative=True)
 
         sens = self.mapping(m.get("sensors", {}), "sensors",
@@ -644,7 +656,8 @@ class _Parser:
                                       _VELOCITY_FROM),
         )
 
-        pay = self.mapping(m.get("payload", {}), "payload", ("mass_kg", "com_m", "attached_during"))
+        pay = self.mapping(m.get("payload", {}), "payload", ("mass_kg", "com_m", "attached_during",
+                                                            "placement", "inertia"))
         during = pay.get("attached_during")
         attached: tuple[str, ...] | None = None
         if during is not None:
@@ -661,6 +674,9 @@ class _Parser:
             mass_kg=self.number(pay.get("mass_kg", 0.0), "payload.mass_kg", nonnegative=True),
             com_m=self.vector(pay.get("com_m", [0.0, 0.0, 0.0]), "payload.com_m"),  # type: ignore[arg-type]
             attached_during=attached,
+            placement=self.choice(pay.get("placement", "end_frame"), "payload.placement",
+                                  ("end_frame", "link_com")),
+            inertia=None if pay.get("inertia") is None else self.vector(pay["inertia"], "payload.inertia", 6),
         )
 
         pl = self.mapping(m.get("plant", {}), "plant", ("friction", "viscous", "coulomb",
@@ -698,7 +714,7 @@ class _Parser:
         return Scenario(
             name=name, robot=robot, q0=q0, segments=segments, controller=controller,
             physics_hz=physics_hz, control_hz=control_hz, integrator=integrator,
-            delay_s=delay, jitter_s=jitter, sensors=sensors, payload=payload, plant=plant,
+            delay_s=delay, jitter_s=jitter, delay_periods=periods, sensors=sensors, payload=payload, plant=plant,
             backend=backend, seed=seed, total_s=total, settle_s=settle,
             metrics_euler_sequence=metrics_seq, stability=stability, joint_limits=joint_limits,
             description=description, source=self.source,

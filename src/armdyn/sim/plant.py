@@ -17,7 +17,7 @@ in the log's ``info``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -31,7 +31,8 @@ from armdyn.sim.settings import PlantSpec, SimSettings
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["Plant", "build_plant", "scaled_model"]
+__all__ = ["Plant", "build_plant", "payload_com_in_end_frame", "payload_inertia_matrix",
+           "scaled_model"]
 
 _FRICTION_CODES = {"none": ig.FRICTION_NONE, "model": ig.FRICTION_SMOOTH,
                    "smooth": ig.FRICTION_SMOOTH, "stick_slip": ig.FRICTION_KARNOPP}
@@ -52,6 +53,8 @@ class Plant:
         smoothing_velocity: (n,) v_s used by the smooth law [rad/s].
         stick_velocity: Karnopp band [rad/s].
         armature: armature included.
+        payload_com_end_m: (3,) where the payload's centre of mass sits, end frame [m]
+            (``spec.payload_com_m``, or the last link's CoM for ``payload_placement: link_com``).
     """
 
     spec: PlantSpec
@@ -66,6 +69,7 @@ class Plant:
     smoothing_velocity: FloatArray
     stick_velocity: float
     armature: bool
+    payload_com_end_m: FloatArray = field(default_factory=lambda: np.zeros(3))
 
     @property
     def dof(self) -> int:
@@ -86,6 +90,26 @@ def scaled_model(model: Model, mass_scale: float) -> Model:
     if mass_scale == 1.0:
         return model
     return model.with_changes(mass=model.mass * mass_scale, inertia=model.inertia * mass_scale)
+
+
+def payload_com_in_end_frame(model: Model, spec: PlantSpec) -> FloatArray:
+    """(3,) the payload's centre of mass in the end frame [m] for ``spec.payload_placement``:
+    ``spec.payload_com_m`` (``"end_frame"``), or the last link's centre of mass
+    (``"link_com"``: ``model.com[n-1]`` moved from the last joint frame to the end frame)."""
+    if spec.payload_placement == "end_frame":
+        return np.array(spec.payload_com_m, dtype=np.float64)
+    J_T_E = model.link_offset[model.dof - 1] @ model.tool
+    R, p = J_T_E[:3, :3], J_T_E[:3, 3]
+    return R.T @ (np.asarray(model.com[model.dof - 1], dtype=np.float64) - p)
+
+
+def payload_inertia_matrix(spec: PlantSpec) -> FloatArray | None:
+    """(3, 3) the payload's inertia about its centre of mass, end-frame axes [kg·m²], or None
+    for a point mass."""
+    if spec.payload_inertia is None:
+        return None
+    ixx, iyy, izz, ixy, ixz, iyz = spec.payload_inertia
+    return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]], dtype=np.float64)
 
 
 def _per_joint(values: tuple[float, ...] | None, default: FloatArray, n: int,
@@ -118,8 +142,9 @@ def build_plant(robot: Robot, spec: PlantSpec, settings: SimSettings,
     if not (np.array_equal(fv, base.viscous) and np.array_equal(fc, base.coulomb)):
         base = base.with_changes(viscous=fv, coulomb=fc)
     models = [base]
+    com_e = payload_com_in_end_frame(base, spec)
     if spec.payload_kg > 0:
-        models.append(base.with_payload(spec.payload_kg, np.asarray(spec.payload_com_m)))
+        models.append(base.with_payload(spec.payload_kg, com_e, payload_inertia_matrix(spec)))
     # the robot itself when its model is the plant's (no copy to build and pack again)
     robots = tuple(robot if m is robot.model else Robot(m) for m in models)
     packs = np.ascontiguousarray(np.stack(
@@ -150,4 +175,4 @@ def build_plant(robot: Robot, spec: PlantSpec, settings: SimSettings,
     return Plant(spec=spec, model=base, robots=robots, packs=packs, step_payload=step_payload,
                  friction_code=code, viscous=fv, coulomb=fc, static=fs,
                  smoothing_velocity=vs, stick_velocity=float(spec.stick_velocity),
-                 armature=spec.armature)
+                 armature=spec.armature, payload_com_end_m=com_e)

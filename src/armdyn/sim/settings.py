@@ -12,15 +12,19 @@ import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any, Literal
 
+import numpy as np
+
 from armdyn.errors import ScenarioError
 
-__all__ = ["SimSettings", "PlantSpec", "INTEGRATORS", "FRICTION_MODELS", "BACKENDS"]
+__all__ = ["SimSettings", "PlantSpec", "INTEGRATORS", "FRICTION_MODELS", "BACKENDS",
+           "PAYLOAD_PLACEMENTS"]
 
 INTEGRATORS = ("rk4", "semi_implicit")
 FRICTION_MODELS = ("none", "model", "smooth", "stick_slip")
 VELOCITY_SOURCES = ("true", "difference")
 INITIAL_TORQUES = ("first_command", "zero")
 BACKENDS = ("builtin", "mujoco")
+PAYLOAD_PLACEMENTS = ("end_frame", "link_com")
 
 
 def _finite(name: str, value: object, *, positive: bool = False,
@@ -173,8 +177,17 @@ class PlantSpec:
     """What the plant has and the controller's model does not.
 
     Attributes:
-        payload_kg: point mass at the end frame [kg] (>= 0).
-        payload_com_m: (3,) its position in the end frame [m].
+        payload_kg: payload mass [kg] (>= 0), carried by the last link.
+        payload_com_m: (3,) its position in the end frame [m] (``payload_placement``
+            ``"end_frame"``; must stay zero with ``"link_com"``).
+        payload_placement: where the payload's centre of mass sits: ``"end_frame"`` (at
+            ``payload_com_m`` in the end frame, e.g. an object in the gripper) or
+            ``"link_com"`` (at the last link's own centre of mass: the link is heavier by
+            ``payload_kg``, as when a URDF's last-link mass is raised; see
+            :func:`armdyn.sim.plant.payload_com_in_end_frame`).
+        payload_inertia: (6,) the payload's own inertia about its centre of mass
+            [ixx, iyy, izz, ixy, ixz, iyz] in end-frame axes [kg·m²] (a body, not a point mass);
+            None: a point mass.
         payload_schedule: ((t_attach, t_release), ...) [s]: the payload is carried only inside
             these intervals (switched at the nearest physics step; the joint velocities are kept
             at a switch). None: attached the whole run.
@@ -199,6 +212,8 @@ class PlantSpec:
     payload_kg: float = 0.0
     payload_com_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     payload_schedule: tuple[tuple[float, float], ...] | None = None
+    payload_placement: Literal["end_frame", "link_com"] = "end_frame"
+    payload_inertia: tuple[float, float, float, float, float, float] | None = None
     friction: Literal["none", "model", "smooth", "stick_slip"] = "model"
     viscous: tuple[float, ...] | None = None
     coulomb: tuple[float, ...] | None = None
@@ -228,6 +243,24 @@ class PlantSpec:
                     raise ScenarioError(f"payload_schedule[{k}]: release {b} before attach {a}")
                 sched.append((a, b))
             object.__setattr__(self, "payload_schedule", tuple(sched))
+        _choice("payload_placement", self.payload_placement, PAYLOAD_PLACEMENTS)
+        if self.payload_placement == "link_com" and any(c != 0.0 for c in self.payload_com_m):
+            raise ScenarioError("payload_com_m: must be zero with payload_placement link_com "
+                                f"(the payload sits at the last link's centre of mass), got "
+                                f"{self.payload_com_m!r}")
+        if self.payload_inertia is not None:
+            vals = tuple(self.payload_inertia)
+            if len(vals) != 6:
+                raise ScenarioError(f"payload_inertia: expected 6 numbers [ixx, iyy, izz, ixy, "
+                                    f"ixz, iyz], got {self.payload_inertia!r}")
+            I6 = tuple(_finite(f"payload_inertia[{i}]", x) for i, x in enumerate(vals))
+            M = np.array([[I6[0], I6[3], I6[4]], [I6[3], I6[1], I6[5]], [I6[4], I6[5], I6[2]]])
+            ev = np.linalg.eigvalsh(M)
+            if ev[0] < -1e-12 or any(ev[k] > ev[(k + 1) % 3] + ev[(k + 2) % 3] + 1e-12
+                                     for k in range(3)):
+                raise ScenarioError(f"payload_inertia: not a physical inertia (positive "
+                                    f"semi-definite, triangle inequality), got {vals!r}")
+            object.__setattr__(self, "payload_inertia", I6)
         _choice("friction", self.friction, FRICTION_MODELS)
         for name in ("viscous", "coulomb", "static_friction"):
             v = getattr(self, name)
@@ -259,7 +292,7 @@ class PlantSpec:
         if unknown:
             raise ScenarioError(f"plant: unknown field(s) {unknown}; valid: {sorted(known)}")
         d = dict(data)
-        for k in ("payload_com_m", "viscous", "coulomb", "static_friction"):
+        for k in ("payload_com_m", "payload_inertia", "viscous", "coulomb", "static_friction"):
             if d.get(k) is not None:
                 d[k] = tuple(d[k])
         if d.get("payload_schedule") is not None:

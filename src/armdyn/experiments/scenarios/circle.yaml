@@ -86,9 +86,24 @@ rates:
   control_hz: 250.0                   # torques held between ticks (zero-order hold)
   integrator: rk4
 
-latency: {delay_s: 0.0, jitter_s: 0.0}
+# Loop latency. The thesis's controller is a ROS node exchanging topics with Gazebo on a
+# non-real-time system (thesis 3.3.4, 5.2.1, 6), so the torques computed from a joint state act
+# about one controller period later. `armdyn sweep thesis` runs this file with
+# latency.delay_periods: 1: then 26 of the thesis's 27 stability verdicts agree (all three 50 Hz
+# cells it calls Unstable diverge; without the delay none does; with 1.5 or 2 periods stable
+# cells diverge). Single runs keep no delay (delay_periods: 0), so `armdyn run circle` shows the
+# controller alone; --delay S or --set latency.delay_periods=1 adds it.
+latency: {delay_s: 0.0, delay_periods: 0, jitter_s: 0.0}
 sensors: {encoder_counts_per_motor_turn: null, position_noise_std: 0.0, velocity_noise_std: 0.0, velocity_from: "true"}
-payload: {mass_kg: 0.0, com_m: [0.0, 0.0, 0.0], attached_during: null}   # --payload M sets mass_kg
+# The unknown payload "carried by the end effector" (thesis 5.3): placement link_com puts its
+# mass at the last link's own centre of mass (0.154 m back from the end frame along x6, 63 mm
+# from the wrist axis), as raising the last link's mass in the SolidWorks URDF the thesis's
+# Gazebo model came from (3.3.1) does. The thesis's own figures support that reading: at 250 Hz
+# with 2 kg it gives an IAE of position of 322.4 / 247.0 mm*s for KP=900 / 1200 (thesis Table
+# 5.4: 321.5 / 248.7) and max errors of 86.7 / 68.7 mm (thesis: 66.5 / 53.0); a point mass at
+# the end frame (placement end_frame, com_m [0, 0, 0]) gives 848 / 726 mm*s and 293 / 261 mm,
+# four to five times the thesis's. The no-payload figures do not depend on this.
+payload: {mass_kg: 0.0, com_m: [0.0, 0.0, 0.0], attached_during: null, placement: link_com}   # --payload M sets mass_kg
 plant: {friction: none, mass_scale: 1.0, armature: true}
 duration: {settle_s: 0.5}             # run = trajectory + settle_s
 metrics: {euler_sequence: ZYZ}

@@ -35,7 +35,7 @@ from armdyn.errors import ScenarioError
 from armdyn.sim import integrators as ig
 from armdyn.sim.backends import BACKEND_ERROR
 from armdyn.sim.divergence import Bounds
-from armdyn.sim.plant import Plant
+from armdyn.sim.plant import Plant, payload_inertia_matrix
 from armdyn.sim.settings import SimSettings
 
 FloatArray = NDArray[np.float64]
@@ -55,7 +55,7 @@ def build_mujoco_model(plant: Plant, settings: SimSettings):  # type: ignore[no-
     spec = plant.spec
     integrator = "RK4" if settings.integrator == "rk4" else "Euler"
     m = mujoco_model(plant.model, timestep=settings.dt, integrator=integrator,
-                     payload_mass=spec.payload_kg, payload_com=np.asarray(spec.payload_com_m),
+                     payload_mass=spec.payload_kg, payload_com=plant.payload_com_end_m,
                      gravity=True, armature=plant.armature, damping=True, geometry=False)
     n = plant.dof
     if m.nq != n or m.nv != n or m.nu != n:
@@ -80,6 +80,16 @@ def build_mujoco_model(plant: Plant, settings: SimSettings):  # type: ignore[no-
         pid = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "payload"))
         if pid < 0:
             raise ScenarioError("backend mujoco: the exported model has no 'payload' body")
+        I = payload_inertia_matrix(spec)
+        if I is not None:   # a body with its own inertia: principal moments and axes
+            w, V = np.linalg.eigh(I)
+            if np.linalg.det(V) < 0:
+                V[:, 0] = -V[:, 0]
+            quat = np.zeros(4)
+            mujoco.mju_mat2Quat(quat, np.ascontiguousarray(V).ravel())
+            m.body_inertia[pid] = np.maximum(w, 0.0)
+            m.body_iquat[pid] = quat
+            m.body_sameframe[pid] = 0   # the inertia frame is no longer the body frame
     return m, pid
 
 
@@ -96,6 +106,8 @@ class MujocoBackend:
         self.model, self._payload_id = build_mujoco_model(plant, settings)
         self.data = mujoco.MjData(self.model)
         self._payload_mass = float(plant.spec.payload_kg)
+        self._payload_inertia = (self.model.body_inertia[self._payload_id].copy()
+                                 if self._payload_id >= 0 else np.zeros(3))
         self._attached = 1
         self._vbound = np.asarray(bounds.velocity, dtype=np.float64)
         self._warn = mujoco.mjtWarning.mjWARN_BADQACC
@@ -115,6 +127,7 @@ class MujocoBackend:
     def _set_payload(self, on: int) -> None:
         if self._payload_id >= 0 and on != self._attached:
             self.model.body_mass[self._payload_id] = self._payload_mass if on else 0.0
+            self.model.body_inertia[self._payload_id] = self._payload_inertia if on else 0.0
             self._attached = on
 
     def advance(self, taus: FloatArray, plant_index: NDArray[np.int64], out_q: FloatArray,

@@ -1,0 +1,479 @@
+"""Sweeps: one base scenario, many cells, one row per run in ``DIR/results.csv``.
+
+A sweep (:class:`SweepSpec`) is a base scenario and a list of cells; a cell (:class:`Cell`) is a
+run id and the dotted-key overrides of one ``armdyn run`` (the keys of
+:func:`armdyn.experiments.scenario.load_scenario`). Cells come from a grid (the Cartesian
+product of value lists), from an explicit list, or both. Sweep files (YAML)::
+
+    name: my-sweep
+    base: circle                          # bundled scenario name or a path (relative to this file)
+    set: {latency.delay_periods: 1}       # overrides applied to every cell
+    grid:                                 # every combination, in this order
+      rates.control_hz: [250, 100, 50]
+      controller.kp: [600, 900]
+    cells:                                # and/or explicit cells
+      - {id: slow, set: {rates.control_hz: 50, controller.kp: 200, controller.kd: 25}}
+      - {id: pp, base: pick-place}        # a cell may name its own base scenario
+
+:func:`run_sweep` runs the cells that ``DIR/results.csv`` does not hold yet (resume) on an
+executor (:mod:`armdyn.experiments.sweep_exec`: local processes, or Dask distributed), appends
+each row as it arrives and, at the end, rewrites the file in the sweep's cell order — so the
+file is the same bit for bit whichever executor ran the cells and in whatever order they
+finished. A cell that cannot be built or run (a bad option, a missing file) is a row with its
+``error``; a run that diverges is a result (``stable: false``), not an error.
+
+Columns of ``results.csv``: ``run_id``, the ``armdyn run --json`` keys (DESIGN.md's first, then
+the extra figures; not the wall time, which differs between runs), ``overrides`` (the cell's
+overrides as JSON), ``error``. Floats are written with ``repr`` (they read back exactly).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import itertools
+import json
+import math
+import os
+import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from armdyn.errors import ScenarioError
+from armdyn.experiments.run import JSON_KEYS
+
+__all__ = ["COLUMNS", "Cell", "SweepSpec", "SweepSummary", "bundled_sweeps", "grid_cells",
+           "load_sweep", "read_results", "run_cell", "run_cells", "run_sweep"]
+
+#: figures of :meth:`RunResult.summary` written after DESIGN.md's keys
+EXTRA_KEYS = ("iae_geodesic_deg_s", "max_geodesic_error_deg", "rms_position_error_mm",
+              "final_position_error_mm", "peak_tangential_acceleration_m_s2",
+              "reference_peak_speed_m_s", "reference_peak_acceleration_m_s2",
+              "saturation_fraction", "kp_orientation", "kd_orientation", "physics_hz",
+              "jitter_s", "euler_sequence", "simulated_s", "reason", "seed")
+COLUMNS = ("run_id", *JSON_KEYS, *EXTRA_KEYS, "overrides", "error")
+_BOOL = {"stable"}
+_STR = {"run_id", "scenario", "backend", "euler_sequence", "reason", "overrides", "error"}
+_INT = {"seed"}
+
+#: short names of common fields in generated run ids
+_SHORT = {"rates.control_hz": "rate", "controller.kp": "kp", "controller.kd": "kd",
+          "payload.mass_kg": "payload", "latency.delay_s": "delay",
+          "latency.delay_periods": "lag", "backend": "", "seed": "seed",
+          "duration.total_s": "T"}
+
+
+# ---------------------------------------------------------------------------------------------
+# Specification
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One run of a sweep.
+
+    Attributes:
+        run_id: unique name of the run (letters, digits, ``.-_+``).
+        base: scenario it starts from (bundled name or path).
+        overrides: dotted keys -> values (see :func:`~armdyn.experiments.scenario.load_scenario`).
+        meta: free-form data carried for the report (e.g. the thesis's own figures).
+    """
+
+    run_id: str
+    base: str
+    overrides: tuple[tuple[str, Any], ...]
+    meta: Mapping[str, Any] = field(default_factory=dict, compare=False, hash=False)
+
+    def overrides_json(self) -> str:
+        return json.dumps(dict(self.overrides), sort_keys=True)
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A named list of cells (see the module docstring)."""
+
+    name: str
+    cells: tuple[Cell, ...]
+    description: str = ""
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        seen: set[str] = set()
+        for c in self.cells:
+            if c.run_id in seen:
+                raise ScenarioError(f"{self.source or self.name}: run id {c.run_id!r} appears "
+                                    f"twice; give the cells distinct ids")
+            seen.add(c.run_id)
+        if not self.cells:
+            raise ScenarioError(f"{self.source or self.name}: the sweep has no cells")
+
+
+def _fmt_value(v: object) -> str:
+    if isinstance(v, float) and v.is_integer():
+        return str(int(v))
+    if isinstance(v, (list, tuple)):
+        return "x".join(_fmt_value(x) for x in v)
+    return str(v).replace("/", "_").replace(" ", "")
+
+
+def cell_id(overrides: Sequence[tuple[str, Any]], prefix: str = "") -> str:
+    """A readable run id from overrides, e.g. ``rate250-kp600-kd50-payload0``."""
+    parts = [prefix] if prefix else []
+    for key, value in overrides:
+        short = _SHORT.get(key, key.split(".")[-1])
+        parts.append(f"{short}{_fmt_value(value)}")
+    return "-".join(parts) or "base"
+
+
+def grid_cells(base: str, grid: Mapping[str, Sequence[Any]],
+               common: Mapping[str, Any] | None = None, prefix: str = "") -> list[Cell]:
+    """Cells of the Cartesian product of ``grid`` (dotted key -> values; the first key varies
+    slowest), each with ``common`` overrides too."""
+    keys = list(grid)
+    for k in keys:
+        vals = grid[k]
+        if not isinstance(vals, (list, tuple)) or not vals:
+            raise ScenarioError(f"grid.{k}: expected a non-empty list of values, got {vals!r}")
+    cells = []
+    for combo in itertools.product(*(grid[k] for k in keys)):
+        varied = list(zip(keys, combo))
+        ov = dict(common or {})
+        ov.update(varied)
+        cells.append(Cell(cell_id(varied, prefix), base, tuple(ov.items())))
+    return cells
+
+
+def _sweep_dir() -> Path:
+    return Path(str(resources.files("armdyn.experiments") / "sweeps"))
+
+
+def bundled_sweeps() -> list[str]:
+    """Names of the bundled sweeps (``thesis``, ...)."""
+    return sorted(p.stem for p in _sweep_dir().glob("*.yaml"))
+
+
+def _is_sweep_file(path: Path) -> bool:
+    try:
+        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError, UnicodeDecodeError):
+        return False
+    return isinstance(raw, dict) and "base" in raw and ("grid" in raw or "cells" in raw)
+
+
+def is_sweep_source(source: str) -> bool:
+    """True if ``source`` names a bundled sweep or a sweep file (one with ``base`` and
+    ``grid``/``cells``); otherwise it is taken as a scenario."""
+    if source in bundled_sweeps():
+        return True
+    p = Path(source)
+    return p.suffix.lower() in (".yaml", ".yml") and p.is_file() and _is_sweep_file(p)
+
+
+def _resolve_base(base: str, here: Path | None) -> str:
+    p = Path(base)
+    if here is not None and (p.suffix.lower() in (".yaml", ".yml") or "/" in base) and not p.is_absolute():
+        return str((here / p).resolve())
+    return base
+
+
+def load_sweep(source: str | Path) -> SweepSpec:
+    """Read a sweep: a bundled name (``thesis``) or a sweep YAML file.
+
+    Raises:
+        ScenarioError: unreadable file, unknown fields, bad grid or cells (naming the field).
+    """
+    text = str(source)
+    path = Path(text)
+    if not (path.is_file() or path.suffix.lower() in (".yaml", ".yml")):
+        if text not in bundled_sweeps():
+            raise ScenarioError(f"unknown sweep {text!r}: not a file and not a bundled sweep "
+                                f"({', '.join(bundled_sweeps())})")
+        path = _sweep_dir() / f"{text}.yaml"
+    if not path.is_file():
+        raise ScenarioError(f"{text}: no such sweep file")
+    try:
+        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise ScenarioError(f"{path}: cannot read the sweep file ({' '.join(str(exc).split())})") from exc
+    return parse_sweep(raw, source=str(path), here=path.parent, default_name=path.stem)
+
+
+def parse_sweep(raw: object, *, source: str = "<sweep>", here: Path | None = None,
+                default_name: str = "sweep") -> SweepSpec:
+    """Check a sweep given as a mapping (see the module docstring)."""
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{source}: a sweep file must be a mapping, got {type(raw).__name__}")
+    allowed = ("name", "description", "base", "set", "grid", "cells")
+    for k in raw:
+        if k not in allowed:
+            raise ScenarioError(f"{source}: {k}: unknown field; valid fields are {', '.join(allowed)}")
+    if "base" not in raw:
+        raise ScenarioError(f"{source}: base: missing field (the scenario the cells start from)")
+    base = _resolve_base(str(raw["base"]), here)
+    common = raw.get("set") or {}
+    if not isinstance(common, dict):
+        raise ScenarioError(f"{source}: set: expected a mapping of dotted keys to values")
+    cells: list[Cell] = []
+    grid = raw.get("grid")
+    if grid is not None:
+        if not isinstance(grid, dict) or not grid:
+            raise ScenarioError(f"{source}: grid: expected a mapping of dotted keys to value lists")
+        cells += grid_cells(base, grid, common)
+    explicit = raw.get("cells")
+    if explicit is not None:
+        if not isinstance(explicit, list):
+            raise ScenarioError(f"{source}: cells: expected a list of cells")
+        for i, c in enumerate(explicit):
+            where = f"{source}: cells[{i}]"
+            if not isinstance(c, dict):
+                raise ScenarioError(f"{where}: expected a mapping with id and set")
+            for k in c:
+                if k not in ("id", "base", "set", "meta"):
+                    raise ScenarioError(f"{where}.{k}: unknown field; valid fields are id, base, set, meta")
+            ov = c.get("set") or {}
+            if not isinstance(ov, dict):
+                raise ScenarioError(f"{where}.set: expected a mapping of dotted keys to values")
+            merged = dict(common)
+            merged.update(ov)
+            rid = str(c.get("id") or cell_id(list(ov.items())))
+            meta = c.get("meta") or {}
+            if not isinstance(meta, dict):
+                raise ScenarioError(f"{where}.meta: expected a mapping")
+            cells.append(Cell(rid, _resolve_base(str(c.get("base", base)), here) if "base" in c else base,
+                              tuple(merged.items()), meta))
+    if grid is None and explicit is None:
+        raise ScenarioError(f"{source}: give a grid, a list of cells, or both")
+    desc = raw.get("description", "")
+    return SweepSpec(name=str(raw.get("name", default_name)), cells=tuple(cells),
+                     description=" ".join(str(desc).split()), source=source)
+
+
+# ---------------------------------------------------------------------------------------------
+# Running one cell (in whatever process the executor chose)
+# ---------------------------------------------------------------------------------------------
+
+_ROBOTS: dict[str, Any] = {}
+
+
+def _robot_for(name: str):  # type: ignore[no-untyped-def]
+    """A bundled robot loaded once per process (its compiled kernels and packed model reused)."""
+    import armdyn
+
+    if name not in _ROBOTS:
+        _ROBOTS[name] = armdyn.load_robot(name)
+    return _ROBOTS[name]
+
+
+def run_cell(cell: Cell) -> dict[str, Any]:
+    """Run one cell; its row (see :data:`COLUMNS`). Never raises for a bad cell: the row's
+    ``error`` says why it could not be run."""
+    import armdyn
+    from armdyn.experiments.build import build
+    from armdyn.experiments.run import run_scenario
+    from armdyn.experiments.scenario import load_scenario
+
+    row: dict[str, Any] = {k: None for k in COLUMNS}
+    row["run_id"] = cell.run_id
+    row["overrides"] = cell.overrides_json()
+    try:
+        scenario = load_scenario(cell.base, dict(cell.overrides))
+        robot = _robot_for(scenario.robot) if scenario.robot in armdyn.bundled_robots() else None
+        result = run_scenario(scenario, built=build(scenario, robot=robot))
+        summary = result.summary()
+        for k in COLUMNS[1:-2]:
+            row[k] = summary.get(k)
+    except Exception as exc:  # a bad cell is a row with its error, never the end of the sweep
+        msg = str(exc) if isinstance(exc, ValueError) else f"{type(exc).__name__}: {exc}"
+        row["error"] = " ".join(msg.split()) or type(exc).__name__
+    return row
+
+
+def run_cells(cells: Sequence[Cell]) -> list[dict[str, Any]]:
+    """:func:`run_cell` over a batch (one executor task)."""
+    return [run_cell(c) for c in cells]
+
+
+# ---------------------------------------------------------------------------------------------
+# results.csv
+# ---------------------------------------------------------------------------------------------
+
+
+def _cell_text(key: str, v: Any) -> str:
+    if v is None:
+        return ""
+    if key in _BOOL:
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def format_row(row: Mapping[str, Any]) -> str:
+    """One CSV line (with newline) for ``row`` in :data:`COLUMNS` order."""
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow([_cell_text(k, row.get(k)) for k in COLUMNS])
+    return buf.getvalue()
+
+
+def _parse(key: str, text: str) -> Any:
+    if text == "":
+        return None
+    if key in _BOOL:
+        return text == "true"
+    if key in _STR:
+        return text
+    if key in _INT:
+        return int(text)
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def read_results(path: str | Path) -> list[dict[str, Any]]:
+    """Rows of a ``results.csv`` (typed: floats, bools, None for empty cells)."""
+    p = Path(path)
+    with p.open(newline="", encoding="utf-8") as f:
+        reader = csv.reader(f)
+        header = next(reader, None)
+        if header is None:
+            return []
+        rows = []
+        for rec in reader:
+            if len(rec) != len(header):   # a line cut short by an interrupted write
+                continue
+            rows.append({k: _parse(k, v) for k, v in zip(header, rec)})
+    return rows
+
+
+# ---------------------------------------------------------------------------------------------
+# The sweep
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SweepSummary:
+    """What :func:`run_sweep` did; :meth:`as_dict` is ``armdyn sweep --json``."""
+
+    runs: int
+    stable: int
+    unstable: int
+    failed: int
+    wall_s: float
+    results: Path
+    ran: int
+    skipped: int
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"runs": self.runs, "stable": self.stable, "unstable": self.unstable,
+                "failed": self.failed, "wall_s": round(self.wall_s, 3),
+                "results": str(self.results)}
+
+
+def _write_spec(out: Path, spec: SweepSpec) -> None:
+    doc = {"name": spec.name, "description": spec.description, "source": spec.source,
+           "cells": [{"run_id": c.run_id, "base": c.base, "overrides": dict(c.overrides),
+                      "meta": dict(c.meta)} for c in spec.cells]}
+    tmp = out / ".sweep.json.tmp"
+    tmp.write_text(json.dumps(doc, indent=1, default=str) + "\n", encoding="utf-8")
+    os.replace(tmp, out / "sweep.json")
+
+
+def read_spec(out_dir: str | Path) -> dict[str, Any]:
+    """The ``sweep.json`` a sweep wrote into its directory (name, cells, meta)."""
+    return json.loads((Path(out_dir) / "sweep.json").read_text(encoding="utf-8"))
+
+
+def _rewrite(path: Path, rows: Iterable[Mapping[str, Any]]) -> None:
+    tmp = path.with_name(".results.csv.tmp")
+    with tmp.open("w", encoding="utf-8", newline="") as f:
+        f.write(",".join(COLUMNS) + "\n")
+        for r in rows:
+            f.write(format_row(r))
+    os.replace(tmp, path)
+
+
+def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int | None = None,
+              scheduler: str | None = None, retry_failed: bool = False,
+              progress: Callable[[int, int], None] | None = None) -> SweepSummary:
+    """Run the cells of ``spec`` that ``out_dir/results.csv`` does not hold yet.
+
+    Args:
+        spec: the sweep.
+        out_dir: its directory (created): ``results.csv`` and ``sweep.json``.
+        workers: local worker processes (default: the machine's cores; 1 runs in this process).
+        scheduler: ``tcp://HOST:PORT`` of a Dask distributed scheduler: run the cells there.
+        retry_failed: run again the cells whose earlier row has an ``error``.
+        progress: called with (done, total) as rows arrive.
+
+    Raises:
+        ScenarioError: ``out_dir`` holds rows of another sweep (same run id, other overrides).
+    """
+    from armdyn.experiments.sweep_exec import executor_for
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "results.csv"
+    t0 = time.perf_counter()
+    done: dict[str, dict[str, Any]] = {}
+    if path.is_file():
+        for r in read_results(path):
+            done[str(r["run_id"])] = r
+    wanted = {c.run_id: c for c in spec.cells}
+    for rid, r in done.items():
+        c = wanted.get(rid)
+        if c is not None and r.get("overrides") not in (None, c.overrides_json()):
+            raise ScenarioError(f"{path}: run {rid} was made with other settings "
+                                f"({r.get('overrides')}); use another --out directory")
+    todo = [c for c in spec.cells
+            if c.run_id not in done or (retry_failed and done[c.run_id].get("error"))]
+    _write_spec(out, spec)
+    if not path.is_file():
+        _rewrite(path, [])
+    total = len(spec.cells)
+    n_done = total - len(todo)
+    if progress is not None:
+        progress(n_done, total)
+    if todo:
+        ex = executor_for(workers=workers, scheduler=scheduler)
+        with path.open("a", encoding="utf-8", newline="") as f:
+            for row in ex.run(todo):
+                rid = row["run_id"]
+                if rid in done and not (retry_failed and done[rid].get("error")):
+                    continue          # every row exactly once
+                done[rid] = row
+                f.write(format_row(row))
+                f.flush()
+                n_done += 1
+                if progress is not None:
+                    progress(n_done, total)
+    others = [r for rid, r in done.items() if rid not in wanted]
+    ordered = [done[c.run_id] for c in spec.cells if c.run_id in done] + others
+    _rewrite(path, ordered)
+    mine = [done[c.run_id] for c in spec.cells if c.run_id in done]
+    failed = sum(1 for r in mine if r.get("error"))
+    stable = sum(1 for r in mine if not r.get("error") and r.get("stable"))
+    return SweepSummary(runs=len(mine), stable=stable, unstable=len(mine) - failed - stable,
+                        failed=failed, wall_s=time.perf_counter() - t0, results=path,
+                        ran=len(todo), skipped=total - len(todo))
+
+
+def default_workers() -> int:
+    """The machine's cores (those this process may use)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def batch(cells: Sequence[Cell], workers: int, per_worker: int = 8, max_size: int = 16) -> list[list[Cell]]:
+    """Split ``cells`` into batches: about ``per_worker`` batches per worker (for load balance
+    and progress), at most ``max_size`` cells each (what a lost worker can cost)."""
+    n = len(cells)
+    size = max(1, min(max_size, math.ceil(n / max(1, workers * per_worker))))
+    return [list(cells[i:i + size]) for i in range(0, n, size)]

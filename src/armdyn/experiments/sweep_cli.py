@@ -1,0 +1,260 @@
+"""The ``armdyn sweep``, ``armdyn report`` and ``armdyn tune`` commands (argument parsers and
+their commands; :mod:`armdyn.cli` only attaches them).
+
+    armdyn sweep thesis                                   # every cell of Tables 5.1-5.7
+    armdyn sweep circle --rate 250,100,50 --kp 600,900 --kd 25,50 --payload 0,2
+    armdyn sweep my_sweep.yaml --workers 2 --out results/sweep1
+    armdyn sweep thesis --scheduler tcp://127.0.0.1:8786
+    armdyn report results/sweep1                          # report.md + report.html
+    armdyn tune circle --criterion iae_position_mm_s --trials 40
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any, TextIO
+
+__all__ = ["add_parsers", "cmd_report", "cmd_sweep", "cmd_tune"]
+
+#: grid options of `armdyn sweep` -> the scenario field they sweep
+GRID_OPTIONS = (("rate", "rates.control_hz"), ("kp", "controller.kp"), ("kd", "controller.kd"),
+                ("payload", "payload.mass_kg"), ("delay", "latency.delay_s"),
+                ("backend", "backend"), ("seed", "seed"))
+
+
+def _values(text: str) -> list[Any]:
+    out: list[Any] = []
+    for part in text.split(","):
+        part = part.strip()
+        if not part:
+            raise argparse.ArgumentTypeError(f"empty value in {text!r}")
+        out.append(_scalar(part))
+    return out
+
+
+def _scalar(text: str) -> Any:
+    import yaml
+
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
+def _assignment(text: str) -> tuple[str, Any]:
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip():
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
+    return key.strip(), _scalar(value.strip())
+
+
+def _grid_assignment(text: str) -> tuple[str, list[Any]]:
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip():
+        raise argparse.ArgumentTypeError(f"expected KEY=V1,V2,..., got {text!r}")
+    return key.strip(), _values(value)
+
+
+def add_parsers(sub: Any) -> None:
+    """Add the ``sweep``, ``report`` and ``tune`` subcommands to an argparse subparsers object."""
+    s = sub.add_parser("sweep", help="run a grid or list of scenario runs (e.g. the thesis's "
+                                     "Tables 5.1-5.7) into DIR/results.csv")
+    s.add_argument("source", help="bundled sweep (thesis), a sweep YAML file, or a scenario "
+                                  "(bundled name or file) to grid over")
+    for opt, field in GRID_OPTIONS:
+        s.add_argument(f"--{opt}", type=_values, metavar="V1,V2", help=f"values of {field}")
+    s.add_argument("--grid", type=_grid_assignment, action="append", default=[],
+                   metavar="KEY=V1,V2", help="values of any dotted scenario field")
+    s.add_argument("--set", type=_assignment, action="append", default=[], metavar="KEY=VALUE",
+                   help="override a dotted scenario field in every cell")
+    s.add_argument("--duration", type=float, metavar="S", help="simulated time of every run [s]")
+    s.add_argument("--out", metavar="DIR", help="sweep directory (default results/sweep-<name>)")
+    s.add_argument("--workers", type=int, metavar="N", help="local worker processes "
+                                                            "(default: the cores)")
+    s.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run the cells on this Dask distributed scheduler (armdyn[cluster])")
+    s.add_argument("--retry-failed", action="store_true",
+                   help="run again the cells whose rows hold an error")
+    s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    s.add_argument("--progress", action="store_true",
+                   help="show the progress bar even when stderr is not a terminal")
+
+    r = sub.add_parser("report", help="write DIR/report.md and DIR/report.html from a sweep")
+    r.add_argument("dir", help="a sweep directory (with results.csv)")
+    r.add_argument("--runs", metavar="ID,ID", help="runs whose figure sets the report shows "
+                                                 "(default: the thesis's featured runs, if there)")
+    r.add_argument("--no-figures", action="store_true", help="no figure sets of single runs")
+    r.add_argument("--json", action="store_true", help="print the written paths as JSON")
+
+    t = sub.add_parser("tune", help="gains minimising a criterion subject to stability and "
+                                    "torque limits (Optuna, armdyn[tune])")
+    t.add_argument("scenario", help="bundled scenario name or YAML file")
+    t.add_argument("--criterion", default="iae_position_mm_s",
+                   help="results column to minimise (default iae_position_mm_s)")
+    t.add_argument("--kp", default="100,3000", metavar="LO,HI", help="KP search range [1/s²]")
+    t.add_argument("--kd", default="5,150", metavar="LO,HI", help="KD search range [1/s]")
+    t.add_argument("--trials", type=int, default=40, help="number of trials (default 40)")
+    t.add_argument("--batch", type=int, default=None,
+                   help="trials run at once (default: the workers)")
+    t.add_argument("--max-torque-ratio", type=float, default=1.0,
+                   help="reject gains whose peak |tau|/tau_max exceeds this (default 1.0)")
+    t.add_argument("--seed", type=int, default=0, help="sampler seed (default 0)")
+    t.add_argument("--set", type=_assignment, action="append", default=[], metavar="KEY=VALUE",
+                   help="override a dotted scenario field in every trial")
+    t.add_argument("--out", metavar="DIR", help="directory for trials.csv (default "
+                                               "results/tune-<scenario>)")
+    t.add_argument("--workers", type=int, metavar="N", help="local worker processes")
+    t.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="Dask scheduler for the trials")
+    t.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+
+# ---------------------------------------------------------------------------------------------
+# Progress bar
+# ---------------------------------------------------------------------------------------------
+
+
+class ProgressBar:
+    """``label [#####.....] 12/27  44 %  ETA 0:05`` on one line of ``stream``."""
+
+    def __init__(self, label: str, stream: TextIO, enabled: bool, width: int = 30) -> None:
+        self.label, self.stream, self.enabled, self.width = label, stream, enabled, width
+        self.t0 = time.monotonic()
+        self.start: int | None = None
+        self.shown = False
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self.enabled:
+            return
+        if self.start is None:
+            self.start = done
+            self.t0 = time.monotonic()
+        frac = done / total if total else 1.0
+        fill = int(round(self.width * frac))
+        ran = done - self.start
+        left = total - done
+        el = time.monotonic() - self.t0
+        eta = "--:--" if ran <= 0 else _clock(el / ran * left)
+        self.stream.write(f"\r{self.label} [{'#' * fill}{'.' * (self.width - fill)}] "
+                          f"{done}/{total} {100 * frac:3.0f} %  ETA {eta} ")
+        self.stream.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        if self.shown:
+            self.stream.write(f"  {_clock(time.monotonic() - self.t0)}\n")
+            self.stream.flush()
+
+
+def _clock(s: float) -> str:
+    s = int(round(s))
+    h, rem = divmod(s, 3600)
+    m, sec = divmod(rem, 60)
+    return f"{h}:{m:02d}:{sec:02d}" if h else f"{m}:{sec:02d}"
+
+
+# ---------------------------------------------------------------------------------------------
+# Commands
+# ---------------------------------------------------------------------------------------------
+
+
+def build_spec(args: argparse.Namespace):  # type: ignore[no-untyped-def]
+    """The :class:`~armdyn.experiments.sweep.SweepSpec` that ``armdyn sweep`` options describe."""
+    from armdyn.experiments.scenario import load_scenario
+    from armdyn.experiments.sweep import Cell, SweepSpec, grid_cells, is_sweep_source, load_sweep
+
+    grid: dict[str, list[Any]] = {}
+    for opt, field in GRID_OPTIONS:
+        v = getattr(args, opt)
+        if v is not None:
+            grid[field] = v
+    for key, vals in args.grid:
+        grid[key] = vals
+    common: dict[str, Any] = dict(args.set)
+    if args.duration is not None:
+        common["duration.total_s"] = args.duration
+    if is_sweep_source(args.source):
+        spec = load_sweep(args.source)
+        cells = []
+        if grid:   # every cell of the file times the CLI's grid
+            for c in spec.cells:
+                for g in grid_cells(c.base, grid, {**dict(c.overrides), **common}, prefix=c.run_id):
+                    cells.append(Cell(g.run_id, c.base, g.overrides, c.meta))
+        else:
+            cells = [Cell(c.run_id, c.base, tuple({**dict(c.overrides), **common}.items()), c.meta)
+                     for c in spec.cells]
+        return SweepSpec(spec.name, tuple(cells), spec.description, spec.source)
+    name = load_scenario(args.source).name    # checks the scenario before any cell runs
+    if not grid:
+        return SweepSpec(name, (Cell("base", args.source, tuple(common.items())),))
+    return SweepSpec(name, tuple(grid_cells(args.source, grid, common)))
+
+
+def cmd_sweep(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    from armdyn.experiments.sweep import run_sweep
+
+    spec = build_spec(args)
+    out_dir = Path(args.out) if args.out else Path("results") / f"sweep-{spec.name}"
+    show = bool(args.progress) or bool(getattr(err, "isatty", lambda: False)())
+    bar = ProgressBar(f"armdyn sweep {spec.name}", err, show)
+    try:
+        summary = run_sweep(spec, out_dir, workers=args.workers, scheduler=args.scheduler,
+                            retry_failed=args.retry_failed, progress=bar)
+    finally:
+        bar.close()
+    d = summary.as_dict()
+    if args.json:
+        out.write(json.dumps(d) + "\n")
+    else:
+        out.write(f"sweep {spec.name}: {d['runs']} runs ({summary.ran} run now, {summary.skipped} "
+                  f"already there): {d['stable']} stable, {d['unstable']} unstable, "
+                  f"{d['failed']} failed, {d['wall_s']:.1f} s\nresults: {d['results']}\n"
+                  f"report: armdyn report {out_dir}\n")
+    return 0
+
+
+def cmd_report(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    from armdyn.experiments.report_html import write_report
+
+    runs = None if args.runs is None else [r.strip() for r in args.runs.split(",") if r.strip()]
+    paths = write_report(args.dir, runs=runs, figures=not args.no_figures)
+    if args.json:
+        out.write(json.dumps({k: str(v) for k, v in paths.items()}) + "\n")
+    else:
+        out.write(f"wrote {paths['markdown']} and {paths['html']}\n")
+    return 0
+
+
+def cmd_tune(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    from armdyn.experiments.tune import format_tune, tune
+
+    def rng(text: str, name: str) -> tuple[float, float]:
+        try:
+            lo, hi = (float(x) for x in text.split(","))
+        except ValueError:
+            raise ValueError(f"--{name}: expected LO,HI, got {text!r}") from None
+        if not (0 <= lo < hi):
+            raise ValueError(f"--{name}: expected 0 <= LO < HI, got {text!r}")
+        return lo, hi
+
+    out_dir = Path(args.out) if args.out else None
+    res = tune(args.scenario, criterion=args.criterion, kp_range=rng(args.kp, "kp"),
+               kd_range=rng(args.kd, "kd"), trials=args.trials, batch=args.batch,
+               max_torque_ratio=args.max_torque_ratio, seed=args.seed,
+               overrides=dict(args.set), out_dir=out_dir, workers=args.workers,
+               scheduler=args.scheduler)
+    if args.json:
+        out.write(json.dumps(res.as_dict()) + "\n")
+    else:
+        out.write(format_tune(res))
+    return 0
+
+
+def dispatch(args: argparse.Namespace, out: TextIO | None = None, err: TextIO | None = None) -> int:
+    """Run the ``sweep``/``report``/``tune`` command in ``args``."""
+    o = sys.stdout if out is None else out
+    e = sys.stderr if err is None else err
+    return {"sweep": cmd_sweep, "report": cmd_report, "tune": cmd_tune}[args.command](args, o, e)
