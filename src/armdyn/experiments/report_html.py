@@ -1,0 +1,400 @@
+"""``armdyn report DIR``: a sweep's results as ``DIR/report.md`` and a self-contained
+``DIR/report.html`` (every figure embedded as a base64 PNG).
+
+Contents:
+- for a sweep with thesis cells (the ``thesis`` sweep): the thesis's Tables 5.1–5.7 in the
+  thesis's layout (one row per gain set, the four criteria as columns), each criterion with
+  armdyn's figure beside the thesis's own (labelled "thesis"), and one table of every cell
+  (``DIR/thesis_cells.md``, the table the README shows);
+- every row of ``results.csv`` (run id, settings, stability, the four criteria, error);
+- stability maps: KP × KD for each controller rate (one figure per payload), stable cells
+  coloured by their max position error, unstable cells marked ✕, failed cells ?;
+- max position error against the controller rate and against the payload, one line per
+  gain set that the sweep has at several rates / payloads;
+- the figure sets (the thesis's Figures 5.1–5.9) of chosen runs, re-run from ``sweep.json``
+  (runs are repeatable: the same figures as in the sweep) into ``DIR/runs/<run id>/``.
+
+Figures go to ``DIR/report_files/*.png`` (the Markdown links them; the HTML embeds them).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+import os
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+from armdyn.errors import ScenarioError
+from armdyn.experiments.sweep import read_results, read_spec
+from armdyn.experiments.thesis import CRITERIA, TABLES, ThesisCell, thesis_cells
+
+__all__ = ["FEATURED_RUNS", "thesis_markdown", "write_report"]
+
+#: the runs whose figure sets the thesis shows (Figs. 5.1–5.9, 5.12–5.20, 5.22–5.30)
+FEATURED_RUNS = ("t5.1-kp1000-kd50", "t5.4-kp1200-kd50-payload2", "t5.7-kp1000-kd50")
+
+_LABELS = {"kp": "KP={:g}", "kd": "KD={:g}", "payload_kg": "{:g} kg", "rate_hz": "{:g} Hz"}
+_SHORT = ("IAE position [mm·s]", "max position [mm]", "IAE orientation [deg·s]",
+          "max orientation [deg]")
+
+
+def _num(v: Any, digits: int = 4) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "–"
+    x = float(v)
+    if abs(x) >= 100:
+        return f"{x:.1f}"
+    if abs(x) >= 10:
+        return f"{x:.2f}"
+    return f"{x:.{digits - 1}f}" if abs(x) < 1 else f"{x:.3f}"
+
+
+def _md_table(head: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def _armdyn_values(row: dict[str, Any] | None) -> list[str]:
+    if row is None:
+        return ["not run"] * 4
+    if row.get("error"):
+        return ["failed"] * 4
+    if not row.get("stable"):
+        return ["Unstable", "–", "–", "–"]
+    return [_num(row.get(k)) for k, _, _ in CRITERIA]
+
+
+def _thesis_values(c: ThesisCell) -> list[str]:
+    if c.values is None:
+        return ["Unstable", "–", "–", "–"]
+    return [f"{v:g}" for v in c.values]
+
+
+def thesis_tables(cells: list[ThesisCell], rows: dict[str, dict[str, Any]]) -> list[tuple[str, list[str], list[list[str]]]]:
+    """(title, header, rows) of each thesis table: gains, then per criterion armdyn | thesis."""
+    out = []
+    head = ["gains"]
+    for _, _, unit in CRITERIA:
+        pass
+    for name in _SHORT:
+        head += [f"{name} armdyn", f"{name} thesis"]
+    for t in TABLES:
+        mine = [c for c in cells if c.table == t.id]
+        if not mine:
+            continue
+        body = []
+        for c in mine:
+            a, th = _armdyn_values(rows.get(c.run_id)), _thesis_values(c)
+            r = [c.label]
+            for k in range(4):
+                r += [a[k], th[k]]
+            body.append(r)
+        out.append((f"Table {t.id}: {t.caption}", head, body))
+    return out
+
+
+def thesis_markdown(cells: list[ThesisCell], rows: dict[str, dict[str, Any]]) -> str:
+    """One Markdown table of every thesis cell: armdyn's four criteria and the thesis's."""
+    head = ["table", "rate [Hz]", "KP", "KD", "payload [kg]", "stable"]
+    for name in _SHORT:
+        head += [f"{name}", "thesis"]
+    body = []
+    for c in cells:
+        r = rows.get(c.run_id)
+        a = _armdyn_values(r)
+        stable = "–" if r is None or r.get("error") else ("yes" if r.get("stable") else "no")
+        th_stable = "Unstable" if c.values is None else "stable"
+        line = [c.table, f"{c.rate_hz:g}", f"{c.kp:g}", f"{c.kd:g}", f"{c.payload_kg:g}",
+                f"{stable} (thesis: {th_stable})"]
+        th = _thesis_values(c)
+        for k in range(4):
+            line += [a[k] if a[k] != "Unstable" else "–", th[k] if th[k] != "Unstable" else "–"]
+        body.append(line)
+    return _md_table(head, body)
+
+
+# ---------------------------------------------------------------------------------------------
+# Figures
+# ---------------------------------------------------------------------------------------------
+
+
+def _ok(r: dict[str, Any]) -> bool:
+    return not r.get("error") and r.get("rate_hz") is not None
+
+
+def _stability_maps(rows: list[dict[str, Any]], out: Path) -> list[tuple[str, Path]]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import LogNorm
+
+    good = [r for r in rows if _ok(r)]
+    figs: list[tuple[str, Path]] = []
+    by_payload: dict[tuple[str, float], list[dict[str, Any]]] = defaultdict(list)
+    for r in good:
+        by_payload[(str(r["scenario"]), float(r["payload_kg"]))].append(r)
+    errs = [r["max_position_error_mm"] for r in good if r.get("stable") and r.get("max_position_error_mm")]
+    if not errs:
+        errs = [1.0]
+    norm = LogNorm(vmin=max(min(errs), 1e-3), vmax=max(max(errs), min(errs) * 1.01 + 1e-9))
+    for scen, pay in sorted(by_payload):
+        rs = by_payload[(scen, pay)]
+        rates = sorted({float(r["rate_hz"]) for r in rs}, reverse=True)
+        fig, axes = plt.subplots(1, len(rates), figsize=(4.4 * len(rates), 3.8), squeeze=False,
+                                 layout="constrained")
+        sc = None
+        for ax, rate in zip(axes[0], rates):
+            sub = [r for r in rs if float(r["rate_hz"]) == rate]
+            st = [r for r in sub if r.get("stable")]
+            un = [r for r in sub if not r.get("stable")]
+            if st:
+                sc = ax.scatter([r["kp"] for r in st], [r["kd"] for r in st],
+                                c=[r["max_position_error_mm"] for r in st], cmap="viridis",
+                                norm=norm, s=120, edgecolors="k", linewidths=0.5, zorder=3)
+            if un:
+                ax.scatter([r["kp"] for r in un], [r["kd"] for r in un], marker="X", s=140,
+                           color="tab:red", zorder=4, label="unstable")
+                ax.legend(loc="best", fontsize=7)
+            ax.set_title(f"{scen}: {rate:g} Hz, payload {pay:g} kg", fontsize=10)
+            ax.set_xlabel("KP [1/s²]")
+            ax.set_ylabel("KD [1/s]")
+            ax.grid(alpha=0.3)
+            ax.margins(0.15)
+        if sc is not None:
+            fig.colorbar(sc, ax=axes[0].tolist(), label="max position error [mm]")
+        fig.suptitle("Stability map: gains × controller rate (✕ unstable)", fontsize=11)
+        p = out / f"stability_{scen}_payload{pay:g}.png"
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        figs.append((f"Stability map of {scen}, payload {pay:g} kg: KP x KD per controller rate", p))
+    return figs
+
+
+def _trend(rows: list[dict[str, Any]], out: Path, x_key: str, group_keys: tuple[str, ...],
+           xlabel: str, name: str) -> tuple[str, Path] | None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups: dict[tuple, list[dict[str, Any]]] = defaultdict(list)
+    for r in rows:
+        if _ok(r):
+            groups[(r["scenario"], *(r[k] for k in group_keys))].append(r)
+    groups = {g: v for g, v in groups.items() if len({float(r[x_key]) for r in v}) >= 2}
+    if not groups:
+        return None
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    for g, v in sorted(groups.items()):
+        v = sorted(v, key=lambda r: float(r[x_key]))
+        xs = [float(r[x_key]) for r in v]
+        ys = [r["max_position_error_mm"] if r.get("stable") else math.nan for r in v]
+        label = ", ".join([str(g[0])] + [_LABELS[k].format(val) for k, val in zip(group_keys, g[1:])])
+        line, = ax.plot(xs, ys, "o-", label=label)
+        bad = [x for x, r in zip(xs, v) if not r.get("stable")]
+        if bad:
+            top = max([y for y in ys if not math.isnan(y)] or [1.0])
+            ax.scatter(bad, [top] * len(bad), marker="X", color=line.get_color(), s=90)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("max position error [mm]")
+    ax.set_yscale("log")
+    ax.grid(alpha=0.3, which="both")
+    ax.set_title(f"Max position error against {xlabel.split(' [')[0]} (✕ unstable, drawn at the top)",
+                 fontsize=10)
+    if len(groups) <= 12:
+        ax.legend(fontsize=7)
+    p = out / f"{name}.png"
+    fig.savefig(p, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return (f"Max position error against {xlabel}", p)
+
+
+def _run_figures(out_dir: Path, spec: dict[str, Any], run_ids: list[str]) -> list[tuple[str, list[Path]]]:
+    from armdyn.experiments.plots import plot_run
+    from armdyn.experiments.run import run_scenario
+    from armdyn.experiments.scenario import load_scenario
+
+    cells = {c["run_id"]: c for c in spec["cells"]}
+    out = []
+    for rid in run_ids:
+        c = cells.get(rid)
+        if c is None:
+            raise ScenarioError(f"--runs: no run {rid!r} in {out_dir}/sweep.json")
+        try:
+            result = run_scenario(load_scenario(c["base"], c["overrides"]))
+        except ValueError:
+            continue          # a cell that failed in the sweep has no figures
+        d = out_dir / "runs" / rid
+        out.append((rid, plot_run(result, d)))
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# The report
+# ---------------------------------------------------------------------------------------------
+
+
+def _results_rows(rows: list[dict[str, Any]]) -> tuple[list[str], list[list[str]]]:
+    head = ["run id", "rate [Hz]", "KP", "KD", "payload [kg]", "delay [s]", "stable", *_SHORT, "error"]
+    body = []
+    for r in rows:
+        err = r.get("error")
+        stable = "–" if err else ("yes" if r.get("stable") else "no")
+        body.append([str(r["run_id"]), _num(r.get("rate_hz")), _num(r.get("kp")), _num(r.get("kd")),
+                     _num(r.get("payload_kg")), _num(r.get("delay_s")), stable,
+                     *[_num(r.get(k)) if r.get("stable") else "–" for k, _, _ in CRITERIA],
+                     (err or "").replace("|", "/")])
+    return head, body
+
+
+def write_report(out_dir: str | Path, *, runs: list[str] | None = None,
+                 figures: bool = True) -> dict[str, Path]:
+    """Write ``report.md``, ``report.html`` (and ``thesis_cells.md`` for a sweep with thesis
+    cells) into the sweep directory ``out_dir``; returns their paths.
+
+    Args:
+        runs: run ids whose figure sets to show (default: :data:`FEATURED_RUNS` that the sweep
+            has, else its first run).
+        figures: False: no figure sets of single runs.
+
+    Raises:
+        ScenarioError: ``out_dir`` has no ``results.csv`` / ``sweep.json``, or an unknown run id.
+    """
+    d = Path(out_dir)
+    if not (d / "results.csv").is_file() or not (d / "sweep.json").is_file():
+        raise ScenarioError(f"{d}: not a sweep directory (no results.csv and sweep.json); "
+                            f"run armdyn sweep ... --out {d} first")
+    spec = read_spec(d)
+    rows = read_results(d / "results.csv")
+    by_id = {str(r["run_id"]): r for r in rows}
+    files = d / "report_files"
+    files.mkdir(exist_ok=True)
+    cells = thesis_cells(spec["cells"])
+
+    md: list[str] = [f"# Sweep `{spec['name']}`\n"]
+    if spec.get("description"):
+        md.append(spec["description"] + "\n")
+    n_fail = sum(1 for r in rows if r.get("error"))
+    n_stable = sum(1 for r in rows if not r.get("error") and r.get("stable"))
+    md.append(f"{len(rows)} runs: {n_stable} stable, {len(rows) - n_stable - n_fail} unstable, "
+              f"{n_fail} failed. Position errors in mm (integrals in mm·s), orientation errors in "
+              f"degrees (integrals in deg·s); criteria of thesis eq. 5.1–5.3.\n")
+    blocks: list[tuple[str, str, Any]] = []   # (kind, title, payload) for the HTML
+    if cells:
+        md.append("## The thesis's tables, armdyn beside the thesis\n")
+        md.append("Each criterion has two columns: **armdyn** (this sweep) and **thesis** (the "
+                  "figure printed in the thesis, Cebe 2017, Tables 5.1–5.7).\n")
+        for title, head, body in thesis_tables(cells, by_id):
+            md.append(f"### {title}\n")
+            md.append(_md_table(head, body))
+            blocks.append(("table", title, (head, body)))
+        all_md = thesis_markdown(cells, by_id)
+        (d / "thesis_cells.md").write_text(all_md, encoding="utf-8")
+        md.append("### Every thesis cell in one table\n")
+        md.append(all_md)
+    figs: list[tuple[str, Path]] = []
+    figs += _stability_maps(rows, files)
+    for t in (_trend(rows, files, "rate_hz", ("kp", "kd", "payload_kg"), "controller rate [Hz]", "error_vs_rate"),
+              _trend(rows, files, "payload_kg", ("kp", "kd", "rate_hz"), "payload [kg]", "error_vs_payload")):
+        if t is not None:
+            figs.append(t)
+    if figs:
+        md.append("## Stability and trends\n")
+        for title, p in figs:
+            md.append(f"![{title}](report_files/{p.name})\n")
+    head, body = _results_rows(rows)
+    md.append("## Every run\n")
+    md.append(_md_table(head, body))
+    run_figs: list[tuple[str, list[Path]]] = []
+    if figures:
+        chosen = runs if runs is not None else (
+            [r for r in FEATURED_RUNS if r in by_id] or [str(rows[0]["run_id"])] if rows else [])
+        run_figs = _run_figures(d, spec, chosen)
+        if run_figs:
+            md.append("## Figure sets of chosen runs\n")
+            for rid, paths in run_figs:
+                md.append(f"### `{rid}`\n")
+                md += [f"![{p.stem}](runs/{rid}/{p.name})\n" for p in paths]
+    md_path = d / "report.md"
+    md_path.write_text("\n".join(md), encoding="utf-8")
+    html_path = d / "report.html"
+    _write_html(html_path, spec, rows, blocks, figs, run_figs, md[2])
+    out = {"markdown": md_path, "html": html_path}
+    if cells:
+        out["thesis_table"] = d / "thesis_cells.md"
+    return out
+
+
+_CSS = """
+body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:2em auto;max-width:1250px;
+color:#222;padding:0 1em}
+h1{font-size:1.6em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:1.6em}
+table{border-collapse:collapse;margin:.6em 0 1.2em;font-size:.85em}
+th,td{border:1px solid #ccc;padding:.25em .5em;text-align:right}
+th{background:#f3f3f3}td:first-child,th:first-child{text-align:left}
+th.thesis,td.thesis{background:#fff6e0;color:#6a4a00}
+td.unstable{color:#b00;font-weight:600}
+img{max-width:100%;border:1px solid #eee;margin:.3em 0}
+.grid{display:grid;grid-template-columns:repeat(auto-fill,minmax(380px,1fr));gap:.6em}
+.note{color:#555;font-size:.9em}
+"""
+
+
+def _img(p: Path) -> str:
+    data = base64.b64encode(p.read_bytes()).decode("ascii")
+    return f'<img alt="{html.escape(p.stem)}" src="data:image/png;base64,{data}">'
+
+
+def _html_table(head: list[str], body: list[list[str]]) -> str:
+    def cls(h: str) -> str:
+        return ' class="thesis"' if h.endswith("thesis") else ""
+    out = ["<table><tr>" + "".join(f"<th{cls(h)}>{html.escape(h)}</th>" for h in head) + "</tr>"]
+    for r in body:
+        tds = []
+        for h, v in zip(head, r):
+            c = []
+            if h.endswith("thesis"):
+                c.append("thesis")
+            if v in ("Unstable", "no"):
+                c.append("unstable")
+            attr = f' class="{" ".join(c)}"' if c else ""
+            tds.append(f"<td{attr}>{html.escape(v)}</td>")
+        out.append("<tr>" + "".join(tds) + "</tr>")
+    return "".join(out) + "</table>"
+
+
+def _write_html(path: Path, spec: dict[str, Any], rows: list[dict[str, Any]],
+                blocks: list[tuple[str, str, Any]], figs: list[tuple[str, Path]],
+                run_figs: list[tuple[str, list[Path]]], summary_line: str) -> None:
+    parts = [f"<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\">"
+             f"<title>armdyn sweep {html.escape(spec['name'])}</title><style>{_CSS}</style></head><body>",
+             f"<h1>armdyn sweep <code>{html.escape(spec['name'])}</code></h1>"]
+    if spec.get("description"):
+        parts.append(f"<p>{html.escape(spec['description'])}</p>")
+    parts.append(f"<p>{html.escape(summary_line)}</p>")
+    if blocks:
+        parts.append("<h2>The thesis's tables, armdyn beside the thesis</h2>"
+                     "<p class=\"note\">Each criterion has two columns: <b>armdyn</b> (this sweep) "
+                     "and <span style=\"background:#fff6e0\">thesis</span> (the figure printed in "
+                     "the thesis, Cebe 2017, Tables 5.1–5.7).</p>")
+        for _, title, (head, body) in blocks:
+            parts.append(f"<h3>{html.escape(title)}</h3>" + _html_table(head, body))
+    if figs:
+        parts.append("<h2>Stability and trends</h2>")
+        parts += [f"<figure>{_img(p)}<figcaption>{html.escape(t)}</figcaption></figure>" for t, p in figs]
+    head, body = _results_rows(rows)
+    parts.append("<h2>Every run</h2>" + _html_table(head, body))
+    if run_figs:
+        parts.append("<h2>Figure sets of chosen runs</h2>")
+        for rid, paths in run_figs:
+            parts.append(f"<h3><code>{html.escape(rid)}</code></h3><div class=\"grid\">"
+                         + "".join(_img(p) for p in paths) + "</div>")
+    parts.append("</body></html>")
+    tmp = path.with_name("." + path.name + ".tmp")
+    tmp.write_text("\n".join(parts), encoding="utf-8")
+    os.replace(tmp, path)
