@@ -6,7 +6,8 @@ runs it, whichever process it is in), in the order the rows arrive. Cells go out
 workers live for the whole sweep, so imports and compiled kernels are paid once per worker.
 
 - :class:`InProcess`: ``workers=1``.
-- :class:`LocalPool`: ``workers`` processes (fork on Linux); if a worker process dies, the
+- :class:`LocalPool`: ``workers`` processes (forked from a fork server that has imported the
+  run path); if a worker process dies, the
   pool is restarted and the batches that had not come back are run again.
 - :class:`DaskExecutor`: ``scheduler="tcp://HOST:PORT"`` (the ``armdyn[cluster]`` extra:
   ``dask[distributed]``, imported only here). Batches are submitted as impure tasks; when a
@@ -20,7 +21,6 @@ workers live for the whole sweep, so imports and compiled kernels are paid once 
 from __future__ import annotations
 
 import multiprocessing as mp
-import sys
 from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -53,6 +53,10 @@ class InProcess:
             yield from run_cells([c])
 
 
+_PRELOAD = ("armdyn.experiments.build", "armdyn.experiments.run", "armdyn.experiments.sweep",
+            "armdyn.sim")
+
+
 def _warm() -> None:
     """Worker initialiser: import the run path once, before the first cell."""
     import armdyn.experiments.build  # noqa: F401
@@ -68,7 +72,13 @@ class LocalPool:
         self.restarts = restarts
 
     def _context(self):  # type: ignore[no-untyped-def]
-        return mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+        # not fork: this process may already run OpenMP threads (numba, BLAS), which a forked
+        # child cannot use. The fork server imports the run path once; workers fork from it.
+        if "forkserver" in mp.get_all_start_methods():
+            ctx = mp.get_context("forkserver")
+            ctx.set_forkserver_preload(list(_PRELOAD))
+            return ctx
+        return mp.get_context("spawn")
 
     def run(self, cells: Sequence[Cell]) -> Iterator[Row]:
         pending = batch(cells, self.workers)
@@ -106,13 +116,13 @@ class LocalPool:
 class DaskExecutor:
     """Runs the cells on the Dask distributed scheduler at ``address``."""
 
-    def __init__(self, address: str, resubmits: int = 3, timeout_s: float = 30.0) -> None:
+    def __init__(self, address: str, resubmits: int = 3, timeout_s: float = 10.0) -> None:
         try:
             from distributed import Client
         except ImportError as exc:
             raise ScenarioError("--scheduler needs Dask distributed: pip install 'armdyn[cluster]'") from exc
         try:
-            self.client = Client(address, timeout=timeout_s, set_as_default=False)
+            self.client = Client(address, timeout=timeout_s)
         except (OSError, TimeoutError) as exc:
             raise ScenarioError(f"--scheduler {address}: cannot reach a Dask scheduler "
                                 f"({' '.join(str(exc).split())})") from exc
