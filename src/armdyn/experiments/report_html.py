@@ -71,7 +71,7 @@ def _armdyn_values(row: dict[str, Any] | None) -> list[str]:
 def _thesis_values(c: ThesisCell) -> list[str]:
     if c.values is None:
         return ["Unstable", "–", "–", "–"]
-    return [f"{v:g}" for v in c.values]
+    return [repr(float(v)) for v in c.values]     # as printed (the YAML keeps the digits)
 
 
 def thesis_tables(cells: list[ThesisCell], rows: dict[str, dict[str, Any]]) -> list[tuple[str, list[str], list[list[str]]]]:

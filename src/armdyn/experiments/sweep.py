@@ -400,7 +400,8 @@ def _rewrite(path: Path, rows: Iterable[Mapping[str, Any]]) -> None:
 
 def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int | None = None,
               scheduler: str | None = None, retry_failed: bool = False,
-              progress: Callable[[int, int], None] | None = None) -> SweepSummary:
+              progress: Callable[[int, int], None] | None = None,
+              executor: Any = None) -> SweepSummary:
     """Run the cells of ``spec`` that ``out_dir/results.csv`` does not hold yet.
 
     Args:
@@ -410,6 +411,8 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int | None = Non
         scheduler: ``tcp://HOST:PORT`` of a Dask distributed scheduler: run the cells there.
         retry_failed: run again the cells whose earlier row has an ``error``.
         progress: called with (done, total) as rows arrive.
+        executor: an executor of :mod:`armdyn.experiments.sweep_exec` to use (and leave open)
+            instead of one made from ``workers`` / ``scheduler``.
 
     Raises:
         ScenarioError: ``out_dir`` holds rows of another sweep (same run id, other overrides).
@@ -440,18 +443,12 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int | None = Non
     if progress is not None:
         progress(n_done, total)
     if todo:
-        ex = executor_for(workers=workers, scheduler=scheduler)
-        with path.open("a", encoding="utf-8", newline="") as f:
-            for row in ex.run(todo):
-                rid = row["run_id"]
-                if rid in done and not (retry_failed and done[rid].get("error")):
-                    continue          # every row exactly once
-                done[rid] = row
-                f.write(format_row(row))
-                f.flush()
-                n_done += 1
-                if progress is not None:
-                    progress(n_done, total)
+        ex = executor if executor is not None else executor_for(workers=workers, scheduler=scheduler)
+        try:
+            _collect(ex, todo, path, done, retry_failed, progress, n_done, total)
+        finally:
+            if executor is None:
+                ex.close()
     others = [r for rid, r in done.items() if rid not in wanted]
     ordered = [done[c.run_id] for c in spec.cells if c.run_id in done] + others
     _rewrite(path, ordered)
@@ -461,6 +458,23 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int | None = Non
     return SweepSummary(runs=len(mine), stable=stable, unstable=len(mine) - failed - stable,
                         failed=failed, wall_s=time.perf_counter() - t0, results=path,
                         ran=len(todo), skipped=total - len(todo))
+
+
+def _collect(ex: Any, todo: Sequence[Cell], path: Path, done: dict[str, dict[str, Any]],
+             retry_failed: bool, progress: Callable[[int, int], None] | None, n_done: int,
+             total: int) -> None:
+    """Append each row that ``ex`` yields to ``path`` (once per run id) as it arrives."""
+    with path.open("a", encoding="utf-8", newline="") as f:
+        for row in ex.run(todo):
+            rid = row["run_id"]
+            if rid in done and not (retry_failed and done[rid].get("error")):
+                continue          # every row exactly once
+            done[rid] = row
+            f.write(format_row(row))
+            f.flush()
+            n_done += 1
+            if progress is not None:
+                progress(n_done, total)
 
 
 def default_workers() -> int:

@@ -100,8 +100,9 @@ def add_parsers(sub: Any) -> None:
     t.add_argument("--trials", type=int, default=40, help="number of trials (default 40)")
     t.add_argument("--batch", type=int, default=None,
                    help="trials run at once (default: the workers)")
-    t.add_argument("--max-torque-ratio", type=float, default=1.0,
-                   help="reject gains whose peak |tau|/tau_max exceeds this (default 1.0)")
+    t.add_argument("--max-saturation", type=float, default=0.0, metavar="FRACTION",
+                   help="reject gains whose torques reach the effort limits in more than this "
+                        "fraction of the samples (default 0: never)")
     t.add_argument("--seed", type=int, default=0, help="sampler seed (default 0)")
     t.add_argument("--set", type=_assignment, action="append", default=[], metavar="KEY=VALUE",
                    help="override a dotted scenario field in every trial")
@@ -243,7 +244,7 @@ def cmd_tune(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     out_dir = Path(args.out) if args.out else None
     res = tune(args.scenario, criterion=args.criterion, kp_range=rng(args.kp, "kp"),
                kd_range=rng(args.kd, "kd"), trials=args.trials, batch=args.batch,
-               max_torque_ratio=args.max_torque_ratio, seed=args.seed,
+               max_saturation=args.max_saturation, seed=args.seed,
                overrides=dict(args.set), out_dir=out_dir, workers=args.workers,
                scheduler=args.scheduler)
     if args.json:

@@ -48,6 +48,9 @@ class InProcess:
 
     workers = 1
 
+    def close(self) -> None:
+        pass
+
     def run(self, cells: Sequence[Cell]) -> Iterator[Row]:
         for c in cells:
             yield from run_cells([c])
@@ -70,6 +73,7 @@ class LocalPool:
     def __init__(self, workers: int, restarts: int = 3) -> None:
         self.workers = workers
         self.restarts = restarts
+        self._pool: ProcessPoolExecutor | None = None
 
     def _context(self):  # type: ignore[no-untyped-def]
         # not fork: this process may already run OpenMP threads (numba, BLAS), which a forked
@@ -80,29 +84,39 @@ class LocalPool:
             return ctx
         return mp.get_context("spawn")
 
+    def _get_pool(self) -> ProcessPoolExecutor:
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=self._context(),
+                                             initializer=_warm)
+        return self._pool
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
     def run(self, cells: Sequence[Cell]) -> Iterator[Row]:
         pending = batch(cells, self.workers)
         restarts = 0
         while pending:
-            pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=self._context(),
-                                       initializer=_warm)
+            pool = self._get_pool()
             futures = {pool.submit(run_cells, b): i for i, b in enumerate(pending)}
             finished: set[int] = set()
             broken = False
-            try:
-                live = set(futures)
-                while live:
-                    done, live = wait(live, return_when=FIRST_COMPLETED)
-                    for f in done:
-                        try:
-                            rows = f.result()
-                        except BrokenProcessPool:
-                            broken = True
-                            continue
-                        finished.add(futures[f])
-                        yield from rows
-            finally:
-                pool.shutdown(wait=not broken, cancel_futures=True)
+            live = set(futures)
+            while live:
+                done, live = wait(live, return_when=FIRST_COMPLETED)
+                for f in done:
+                    try:
+                        rows = f.result()
+                    except BrokenProcessPool:
+                        broken = True
+                        continue
+                    finished.add(futures[f])
+                    yield from rows
+            if broken:
+                pool.shutdown(wait=False, cancel_futures=True)
+                self._pool = None
             pending = [b for i, b in enumerate(pending) if i not in finished]
             if pending:
                 restarts += 1
@@ -167,7 +181,6 @@ class DaskExecutor:
         finally:
             for f in futures:
                 f.cancel()
-            self.close()
 
 
 def executor_for(*, workers: int | None = None, scheduler: str | None = None):  # type: ignore[no-untyped-def]

@@ -1,0 +1,149 @@
+"""``armdyn tune SCENARIO``: the gains (KP, KD) that minimise a criterion, subject to stability
+and the torque limits, searched with Optuna (the ``armdyn[tune]`` extra).
+
+Trials are asked from a seeded TPE sampler in batches; each batch is a sweep
+(:func:`armdyn.experiments.sweep.run_sweep`) into ``DIR/results.csv`` through the same executors
+(local processes, or Dask with ``scheduler``). A trial's value is its ``criterion``; a trial
+that diverges, fails, or whose torques reach the effort limits in more than
+``max_saturation`` of the samples is infeasible (Optuna's constraint, > 0 when violated) and
+is never the answer. The same seed gives the same trials and the same answer; a rerun on the
+same directory reuses the rows already there.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from armdyn.errors import ScenarioError
+
+__all__ = ["TuneResult", "format_tune", "tune"]
+
+
+@dataclass(frozen=True)
+class TuneResult:
+    """What :func:`tune` found.
+
+    Attributes:
+        scenario: the scenario tuned.
+        criterion: the results column minimised.
+        kp, kd: the best feasible gains (None if no trial was feasible).
+        value: their criterion value.
+        row: their results row.
+        trials, feasible: number of trials, and of feasible ones.
+        results: the trials' ``results.csv``.
+    """
+
+    scenario: str
+    criterion: str
+    kp: float | None
+    kd: float | None
+    value: float | None
+    trials: int
+    feasible: int
+    results: Path
+    row: dict[str, Any] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"scenario": self.scenario, "criterion": self.criterion, "kp": self.kp,
+                "kd": self.kd, "value": self.value, "trials": self.trials,
+                "feasible": self.feasible, "results": str(self.results),
+                "stable": self.row.get("stable"),
+                "max_position_error_mm": self.row.get("max_position_error_mm"),
+                "saturation_fraction": self.row.get("saturation_fraction")}
+
+
+def _feasible(row: dict[str, Any], criterion: str, max_saturation: float) -> bool:
+    if row.get("error") or not row.get("stable"):
+        return False
+    v = row.get(criterion)
+    if v is None or not math.isfinite(float(v)):
+        return False
+    return float(row.get("saturation_fraction") or 0.0) <= max_saturation
+
+
+def tune(scenario: str, *, criterion: str = "iae_position_mm_s",
+         kp_range: tuple[float, float] = (100.0, 3000.0),
+         kd_range: tuple[float, float] = (5.0, 150.0), trials: int = 40, batch: int | None = None,
+         max_saturation: float = 0.0, seed: int = 0, overrides: dict[str, Any] | None = None,
+         out_dir: str | Path | None = None, workers: int | None = None,
+         scheduler: str | None = None, log_scale: bool = True) -> TuneResult:
+    """Search KP ∈ ``kp_range`` [1/s²] and KD ∈ ``kd_range`` [1/s] (position and orientation
+    alike, as the thesis's tables) minimising ``criterion`` (a numeric results column, e.g.
+    ``iae_position_mm_s``, ``max_position_error_mm``).
+
+    Raises:
+        ScenarioError: Optuna missing, an unknown criterion, bad ranges, a bad scenario.
+    """
+    try:
+        import optuna
+    except ImportError as exc:
+        raise ScenarioError("armdyn tune needs Optuna: pip install 'armdyn[tune]'") from exc
+    from armdyn.experiments.scenario import load_scenario
+    from armdyn.experiments.sweep import COLUMNS, Cell, SweepSpec, read_results, run_sweep
+    from armdyn.experiments.sweep_exec import executor_for
+
+    numeric = [c for c in COLUMNS if c.endswith(("_mm", "_mm_s", "_deg", "_deg_s", "_m_s",
+                                                "_m_s2", "fraction"))]
+    if criterion not in numeric:
+        raise ScenarioError(f"--criterion: unknown criterion {criterion!r}; valid: {', '.join(numeric)}")
+    if trials < 1:
+        raise ScenarioError(f"--trials: must be >= 1, got {trials}")
+    base = load_scenario(scenario, overrides or {})   # checks the scenario and overrides
+    common = dict(overrides or {})
+    out = Path(out_dir) if out_dir is not None else Path("results") / f"tune-{base.name}"
+    ex = executor_for(workers=workers, scheduler=scheduler)
+    size = max(1, batch if batch is not None else ex.workers)
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    new_api = hasattr(optuna.trial.Trial, "set_constraint")   # Optuna >= 5
+    kw: dict[str, Any] = {} if new_api else {
+        "constraints_func": lambda t: (t.user_attrs["violation"],)}
+    sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(10, trials), **kw)
+    study = optuna.create_study(direction="minimize", sampler=sampler)
+    best: tuple[float, dict[str, Any]] | None = None
+    n_feasible = 0
+    done = 0
+    try:
+        while done < trials:
+            asked = [study.ask() for _ in range(min(size, trials - done))]
+            cells = []
+            for t in asked:
+                kp = t.suggest_float("kp", *kp_range, log=log_scale)
+                kd = t.suggest_float("kd", *kd_range, log=log_scale)
+                rid = f"trial{t.number:04d}-kp{kp:.6g}-kd{kd:.6g}"
+                cells.append(Cell(rid, scenario, tuple({**common, "controller.kp": kp,
+                                                        "controller.kd": kd}.items())))
+            run_sweep(SweepSpec(f"tune-{base.name}", tuple(cells)), out, executor=ex)
+            rows = {r["run_id"]: r for r in read_results(out / "results.csv")}
+            for t, c in zip(asked, cells):
+                r = rows[c.run_id]
+                ok = _feasible(r, criterion, max_saturation)
+                value = float(r[criterion]) if ok else 1e12
+                t.set_user_attr("violation", 0.0 if ok else 1.0)
+                if new_api:
+                    t.set_constraint("feasible", 0.0 if ok else 1.0)
+                study.tell(t, value)
+                if ok:
+                    n_feasible += 1
+                    if best is None or value < best[0]:
+                        best = (value, r)
+            done += len(asked)
+    finally:
+        ex.close()
+    if best is None:
+        return TuneResult(base.name, criterion, None, None, None, trials, 0, out / "results.csv")
+    v, r = best
+    return TuneResult(base.name, criterion, float(r["kp"]), float(r["kd"]), v, trials,
+                      n_feasible, out / "results.csv", r)
+
+
+def format_tune(res: TuneResult) -> str:
+    """A few lines for the terminal."""
+    if res.kp is None:
+        return (f"tune {res.scenario}: no feasible gains in {res.trials} trials (every trial "
+                f"diverged, failed or reached the torque limits); results: {res.results}\n")
+    return (f"tune {res.scenario}: best of {res.trials} trials ({res.feasible} feasible) by "
+            f"{res.criterion}: KP={res.kp:.6g}, KD={res.kd:.6g} -> {res.value:.6g}\n"
+            f"results: {res.results}\n")
