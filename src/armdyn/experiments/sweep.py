@@ -258,6 +258,36 @@ def parse_sweep(raw: object, *, source: str = "<sweep>", here: Path | None = Non
 # ---------------------------------------------------------------------------------------------
 
 _ROBOTS: dict[str, Any] = {}
+_FILES: dict[tuple[str, int, int], Any] = {}
+
+
+def load_cell_scenario(base: str, overrides: Mapping[str, Any]):  # type: ignore[no-untyped-def]
+    """:func:`~armdyn.experiments.scenario.load_scenario` of a cell, with the scenario file
+    parsed once per process (keyed on its path, size and modification time): parsing the
+    commented YAML costs more than a short run's bookkeeping. The same Scenario as
+    ``load_scenario(base, overrides)``."""
+    import copy
+
+    from armdyn.experiments.scenario import bundled_scenario_path, load_scenario, parse_scenario
+
+    path = Path(base)
+    if not (path.suffix.lower() in (".yaml", ".yml") or path.is_file() or "/" in base):
+        path = bundled_scenario_path(base)
+    try:
+        st = path.stat()
+    except OSError:
+        return load_scenario(base, overrides)        # its error names the file
+    key = (str(path), st.st_size, st.st_mtime_ns)
+    raw = _FILES.get(key)
+    if raw is None:
+        try:
+            loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+            raw = yaml.load(path.read_text(encoding="utf-8"), Loader=loader)  # noqa: S506 - a safe loader
+        except (OSError, UnicodeDecodeError, yaml.YAMLError):
+            return load_scenario(base, overrides)    # its error names the line
+        _FILES[key] = raw
+    return parse_scenario(copy.deepcopy(raw), source=str(path), overrides=overrides,
+                          default_name=path.stem)
 
 
 def _robot_for(name: str):  # type: ignore[no-untyped-def]
@@ -275,13 +305,11 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     import armdyn
     from armdyn.experiments.build import build
     from armdyn.experiments.run import run_scenario
-    from armdyn.experiments.scenario import load_scenario
-
     row: dict[str, Any] = {k: None for k in COLUMNS}
     row["run_id"] = cell.run_id
     row["overrides"] = cell.overrides_json()
     try:
-        scenario = load_scenario(cell.base, dict(cell.overrides))
+        scenario = load_cell_scenario(cell.base, dict(cell.overrides))
         robot = _robot_for(scenario.robot) if scenario.robot in armdyn.bundled_robots() else None
         result = run_scenario(scenario, built=build(scenario, robot=robot))
         summary = result.summary()
