@@ -10,6 +10,9 @@
     armdyn scenarios                                    # the bundled scenarios
     armdyn robots                                       # the bundled robots
     armdyn info itech                                   # a robot's model and its pose at q = 0
+    armdyn sweep thesis                                 # Tables 5.1-5.7 (armdyn.experiments.sweep_cli)
+    armdyn report results/sweep-thesis                  # report.md + report.html
+    armdyn tune circle --criterion iae_position_mm_s    # gains by Optuna
 
 Exit status: 0 on success (a run that diverges is a result: ``"stable": false``), 2 for bad
 options or files, with one line on stderr.
@@ -263,6 +266,9 @@ def _overview(out: TextIO) -> int:
               "commands:\n"
               "  armdyn run SCENARIO [--rate HZ] [--kp KP] [--kd KD] [--payload KG]\n"
               "             [--backend builtin|mujoco] [--delay S] [--out DIR] [--json]\n"
+              "  armdyn sweep thesis|SCENARIO|FILE [--rate 250,100 ...] [--scheduler tcp://H:P]\n"
+              "  armdyn report DIR     report.md + report.html of a sweep\n"
+              "  armdyn tune SCENARIO  gains minimising a criterion (Optuna)\n"
               "  armdyn scenarios      bundled scenarios\n"
               "  armdyn robots         bundled robots\n"
               "  armdyn info [ROBOT]   a robot's model and its pose at q = 0\n\n"

@@ -21,10 +21,12 @@ singular configurations. This module searches for a placement:
 5. check the best few with inverse dynamics along the timed reference (torques against the
    effort limits);
 6. (:func:`search_with_payload`) simulate the thesis's payload case on each survivor — 2 kg
-   the controller does not know, 250 Hz, KP=1000, KD=50 — and keep only placements where it
-   stays stable: the thesis reports that the arm handles 2 kg in this motion (Table 5.4), and
-   in many otherwise good placements of this model the payload's sag drives the arm into a
-   singular configuration. The best remaining by σ_min is the bundled circle.
+   the controller does not know, 250 Hz, KP=1200, KD=50 (thesis Table 5.4), the payload at the
+   last link's centre of mass (``payload.placement: link_com``, the reading of the thesis's
+   setup in ``scenarios/circle.yaml``) — and keep only placements where it stays stable: the
+   thesis reports that the arm handles 2 kg in this motion. The best remaining by σ_min is
+   the bundled circle. ``--placement end_frame`` repeats the older search (a point mass at the
+   end frame, KP=1000), which excluded the five best-ranked placements.
 
 σ_min mixes units (rows of J are [m/s; rad/s] per rad/s): it is the worst-case end-frame speed
 per unit joint speed, and a small value means some task direction needs large joint speeds.
@@ -247,18 +249,23 @@ def scenario_with_placement(p: Placement, overrides: dict[str, object] | None = 
     return parse_scenario(raw, source="<placement>", overrides=overrides)
 
 
-def payload_run_stable(p: Placement, payload_kg: float = 2.0) -> tuple[bool, float]:
-    """Run the circle at placement ``p`` with an unknown ``payload_kg`` (250 Hz, KP=1000,
-    KD=50, builtin backend); (stable, max position error [mm])."""
+def payload_run_stable(p: Placement, payload_kg: float = 2.0, placement: str = "link_com",
+                       kp: float = 1200.0) -> tuple[bool, float]:
+    """Run the circle at placement ``p`` with an unknown ``payload_kg`` at ``placement``
+    (``link_com`` or ``end_frame``; 250 Hz, KP=``kp``, KD=50, builtin backend); (stable, max
+    position error [mm])."""
     from armdyn.experiments.build import build
     from armdyn.sim import simulate
 
-    b = build(scenario_with_placement(p, {"payload.mass_kg": payload_kg}))
+    b = build(scenario_with_placement(p, {"payload.mass_kg": payload_kg,
+                                          "payload.placement": placement,
+                                          "controller.kp": kp, "controller.kd": 50.0}))
     log = simulate(b.robot, b.controller, b.reference, b.settings, b.plant, q0=b.q0)
     return bool(log.stable), float(1e3 * np.max(log.position_error))
 
 
 def search_with_payload(robot: Robot | None = None, *, payload_kg: float = 2.0, best: int = 60,
+                        placement: str = "link_com", kp: float = 1200.0,
                         verbose: bool = False, **kw: object) -> list[tuple[Placement, float]]:
     """:func:`search_placement`, then keep the placements where the thesis's payload case
     (``payload_kg`` unknown to the controller, 250 Hz, KP=1000, KD=50) stays stable — the thesis
@@ -267,7 +274,7 @@ def search_with_payload(robot: Robot | None = None, *, payload_kg: float = 2.0, 
     cands = search_placement(robot, best=best, verbose=verbose, **kw)  # type: ignore[arg-type]
     out = []
     for p in cands:
-        ok, emax = payload_run_stable(p, payload_kg)
+        ok, emax = payload_run_stable(p, payload_kg, placement, kp)
         if verbose:
             print(f"sigma_min {p.sigma_min:.4f} plane {p.normal_name} centre {np.round(p.center, 3)}: "
                   f"{payload_kg:g} kg run {'stable, max error %.1f mm' % emax if ok else 'unstable'}")
@@ -298,18 +305,26 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--radius", type=float, default=0.1)
     ap.add_argument("--payload", type=float, default=2.0,
                     help="unknown payload [kg] the placement must handle (0: skip that check)")
+    ap.add_argument("--placement", choices=("link_com", "end_frame"), default="link_com",
+                    help="where the payload sits (default link_com, the bundled reading)")
+    ap.add_argument("--kp", type=float, default=1200.0, help="KP of the payload run")
+    ap.add_argument("--normals", default="x0,y0,z0",
+                    help="circle planes to try, by normal (the thesis's Fig. 5.1: x-z, normal y0)")
     args = ap.parse_args(argv)
+    normals = tuple(n.strip() for n in args.normals.split(",") if n.strip())
     if args.payload > 0:
         res = search_with_payload(samples=args.samples, keep=args.keep, seed=args.seed,
-                                  radius=args.radius, payload_kg=args.payload, verbose=True)
+                                  radius=args.radius, payload_kg=args.payload,
+                                  placement=args.placement, kp=args.kp, normals=normals,
+                                  verbose=True)
     else:
         res = [(p, float("nan")) for p in search_placement(samples=args.samples, keep=args.keep,
                                                           seed=args.seed, radius=args.radius,
-                                                          verbose=True)]
+                                                          normals=normals, verbose=True)]
     if not res:
         print("no placement passed the checks")
         return 1
-    for k, (p, emax) in enumerate(res[:5]):
+    for k, (p, emax) in enumerate(res[:8]):
         print(f"--- candidate {k} (payload run max position error {emax:.1f} mm)")
         print(_yaml_block(p))
     return 0
