@@ -46,25 +46,25 @@ def grid_spec(n: int) -> SweepSpec:
 
 
 def per_run(spec: SweepSpec, k: int) -> dict:
+    """Serial, warm: the whole cell path and the simulation inside it, timed in the same runs."""
     from armdyn.experiments.build import build
     from armdyn.experiments.run import run_scenario
-    from armdyn.experiments.scenario import load_scenario
+    from armdyn.experiments.sweep import _robot_for, load_cell_scenario
 
     cells = spec.cells[:: max(1, len(spec.cells) // k)][:k]
-    run_cell(cells[0])                               # warm: kernels, robot cache
-    t0 = time.perf_counter()
-    sim = 0.0
+    run_cell(cells[0])                               # warm: kernels, robot, parsed file
+    whole, sim = [], []
     for c in cells:
-        sc = load_scenario(c.base, dict(c.overrides))
-        r = run_scenario(sc, built=build(sc))
-        sim += r.wall_time_s
-    plain = (time.perf_counter() - t0) / len(cells)
-    t0 = time.perf_counter()
-    for c in cells:
-        run_cell(c)
-    whole = (time.perf_counter() - t0) / len(cells)
-    return {"cells": len(cells), "run_cell_s": whole, "simulate_s": sim / len(cells),
-            "overhead_s": whole - sim / len(cells), "run_scenario_s": plain}
+        t0 = time.perf_counter()
+        sc = load_cell_scenario(c.base, dict(c.overrides))
+        r = run_scenario(sc, built=build(sc, robot=_robot_for(sc.robot)))
+        r.summary()
+        whole.append(time.perf_counter() - t0)
+        sim.append(r.wall_time_s)
+    w, s_ = statistics.median(whole), statistics.median(sim)
+    return {"cells": len(cells), "run_cell_s": sum(whole) / len(cells), "median_cell_s": w,
+            "median_simulate_s": s_, "overhead_s": statistics.median(
+                [a - b for a, b in zip(whole, sim)])}
 
 
 def start_cluster(workers: int, tmp: Path) -> tuple[str, list[subprocess.Popen]]:
@@ -128,8 +128,8 @@ def main() -> int:
     spec = grid_spec(args.runs)
     pr = per_run(spec, 40)
     out["per_run"] = pr
-    print(f"per run (serial, warm): {pr['run_cell_s'] * 1e3:.1f} ms, of which simulate "
-          f"{pr['simulate_s'] * 1e3:.1f} ms: overhead {pr['overhead_s'] * 1e3:.1f} ms", flush=True)
+    print(f"per run (serial, warm, median): {pr['median_cell_s'] * 1e3:.1f} ms, of which simulate "
+          f"{pr['median_simulate_s'] * 1e3:.1f} ms: overhead {pr['overhead_s'] * 1e3:.1f} ms", flush=True)
     t0 = time.perf_counter()
     run_sweep(spec, tmp / "grid_local", workers=args.workers)
     local = time.perf_counter() - t0

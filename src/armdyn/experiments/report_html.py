@@ -78,8 +78,6 @@ def thesis_tables(cells: list[ThesisCell], rows: dict[str, dict[str, Any]]) -> l
     """(title, header, rows) of each thesis table: gains, then per criterion armdyn | thesis."""
     out = []
     head = ["gains"]
-    for _, _, unit in CRITERIA:
-        pass
     for name in _SHORT:
         head += [f"{name} armdyn", f"{name} thesis"]
     for t in TABLES:

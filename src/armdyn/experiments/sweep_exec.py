@@ -142,7 +142,11 @@ class DaskExecutor:
                                 f"({' '.join(str(exc).split())})") from exc
         self.address = address
         self.resubmits = resubmits
-        n = sum(w.get("nthreads", 1) for w in self.client.scheduler_info(n_workers=-1)["workers"].values())
+        try:
+            info = self.client.scheduler_info(n_workers=-1)   # newer distributed lists them all
+        except TypeError:
+            info = self.client.scheduler_info()
+        n = sum(w.get("nthreads", 1) for w in info["workers"].values())
         self.workers = max(1, n)
 
     def close(self) -> None:

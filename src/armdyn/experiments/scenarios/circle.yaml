@@ -18,31 +18,39 @@ seed: 0
 # the centre -> start line and the circle with warm-started IK in the three base planes, and
 # kept paths whose joints stay >= 0.35 rad from their limits and whose reference torques stay
 # < 80 % of the limits; it ranks them by the smallest singular value of J along the path.
-# Last, it simulated the thesis's payload case on the best 60 (2 kg unknown to the controller,
-# 250 Hz, KP=1000, KD=50) and kept only placements where that run stays stable, as the thesis
-# reports it does (Table 5.4): in the 5 best-ranked placements (sigma_min 0.0955-0.0992) the
-# payload's sag drives the arm into a singular configuration and the run diverges.
-# Chosen: the best that passes, 6th by sigma_min (95 % of the best score):
-#   circle centre [m]: [-0.021951, 0.014290, 0.240909] = FK(q0) (the run starts at the centre)
-#   plane normal x0 = [1, 0, 0]: the circle lies in the y0-z0 plane, horizontal (x0 points
-#     down), at shoulder height, 0.24 m out along z0
-#   orientation (ZYZ, deg): [-30.9958, 105.3510, 64.4560], held constant
-#   score: sigma_min(J) along the path = 0.0940, joint-limit margin 0.512 rad (29.4 deg),
-#     peak |qd|/qd_max = 1.04 (no 10 cm circle at 0.86 m/s found keeps every joint under its
+# Last, it simulates the thesis's payload case on the best 60 (2 kg unknown to the controller
+# at the last link's centre of mass -- the reading of the payload below --, 250 Hz, KP=1200,
+# KD=50, thesis Table 5.4) and keeps the placements where that run stays stable, as the thesis
+# reports it does: under this reading all 60 do (max errors 39-90 mm; the older search put the
+# mass at the end frame, where the 5 best-ranked placements diverged).
+# Chosen: the best in the thesis's own plane. Fig. 5.1 plots the circle as "End effector x-z
+# position": the plane with normal y0. The best placement in it is 7th by sigma_min overall and
+# serves as well as the best: sigma_min 0.0940 (95 % of the best, 0.0992, which is in the y0-z0
+# plane), a wider joint-limit margin than any of the six above it but one, and in
+# `armdyn sweep thesis` 26 of the 27 stability verdicts of the thesis (the best-ranked
+# placement: 23) and payload IAEs within 5 % of Table 5.4's.
+#   circle centre [m]: [-0.172034, 0.018219, 0.372478] = FK(q0) (the run starts at the centre)
+#   plane normal y0 = [0, 1, 0]: the circle lies in the x0-z0 plane, vertical (x0 points down),
+#     0.17 m above the shoulder along -x0 and 0.37 m out along z0
+#   orientation (ZYZ, deg): [136.5771, 111.1944, 91.0119], held constant
+#   score: sigma_min(J) along the path = 0.0940, joint-limit margin 0.984 rad (56.4 deg),
+#     peak |qd|/qd_max = 1.03 (no 10 cm circle at 0.86 m/s found keeps every joint under its
 #     rated speed: the best needs 1.03 times; armdyn's plant, like the thesis's Gazebo model,
-#     does not limit joint speed), peak |tau|/tau_max = 0.20 on the reference; the 2 kg run's
-#     max position error was 282.6 mm.
+#     does not limit joint speed), peak |tau|/tau_max = 0.19 on the reference; the 2 kg run's
+#     max position error (KP=1200, no latency) was 71.4 mm.
+# The previous placement (centre [-0.021951, 0.014290, 0.240909], normal x0, q0 [-2.382643,
+# 0.178019, -0.252621, -1.871798, 0.218550, -1.957085]) was 6th by sigma_min (0.0940).
 placement:
-  center_m: [-0.021951, 0.014290, 0.240909]
-  normal: x0
-  euler_zyz_deg: [-30.9958, 105.3510, 64.4560]
+  center_m: [-0.172034, 0.018219, 0.372478]
+  normal: y0
+  euler_zyz_deg: [136.5771, 111.1944, 91.0119]
   sigma_min: 0.0940
-  joint_limit_margin_rad: 0.512
-  peak_joint_speed_ratio: 1.04
-  peak_torque_ratio: 0.20
+  joint_limit_margin_rad: 0.984
+  peak_joint_speed_ratio: 1.03
+  peak_torque_ratio: 0.19
 
 initial:
-  q: [-2.382643, 0.178019, -0.252621, -1.871798, 0.218550, -1.957085]   # rad, at rest
+  q: [1.126668, -0.119273, -0.474129, -1.793946, -0.251497, -1.092390]   # rad, at rest
 
 trajectory:
   segments:
@@ -59,9 +67,9 @@ trajectory:
     # peak_tangential_acceleration_m_s2).
     - type: circle
       name: circle
-      center: [-0.021951, 0.014290, 0.240909]
+      center: [-0.172034, 0.018219, 0.372478]
       radius: 0.1
-      normal: [1.0, 0.0, 0.0]
+      normal: [0.0, 1.0, 0.0]
       start_angle: 0.0
       direction: ccw
       law: trapezoidal
