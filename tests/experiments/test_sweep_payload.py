@@ -71,3 +71,16 @@ def test_delay_periods_scale_with_the_controller_rate():
 def test_bundled_circle_carries_the_payload_at_the_last_links_centre_of_mass():
     s = load_scenario("circle", {"payload.mass_kg": 2.0})
     assert s.payload.placement == "link_com" and s.delay_s == 0.0
+
+
+def test_the_link_com_reading_reproduces_table_5_4_and_the_end_frame_one_does_not():
+    from armdyn.experiments.run import run_scenario
+
+    base = {"payload.mass_kg": 2.0, "controller.kp": 1200.0, "controller.kd": 50.0,
+            "latency.delay_periods": 1}
+    link = run_scenario(load_scenario("circle", {**base, "payload.placement": "link_com"})).summary()
+    assert link["stable"]
+    assert link["iae_position_mm_s"] == pytest.approx(236.18, rel=0.01)       # thesis: 248.72
+    assert link["max_position_error_mm"] == pytest.approx(73.67, rel=0.01)    # thesis: 53.00
+    end = run_scenario(load_scenario("circle", {**base, "payload.placement": "end_frame"})).summary()
+    assert not end["stable"]                                                  # thesis: stable

@@ -107,10 +107,11 @@ sensors: {encoder_counts_per_motor_turn: null, position_noise_std: 0.0, velocity
 # mass at the last link's own centre of mass (0.154 m back from the end frame along x6, 63 mm
 # from the wrist axis), as raising the last link's mass in the SolidWorks URDF the thesis's
 # Gazebo model came from (3.3.1) does. The thesis's own figures support that reading: at 250 Hz
-# with 2 kg it gives an IAE of position of 322.4 / 247.0 mm*s for KP=900 / 1200 (thesis Table
-# 5.4: 321.5 / 248.7) and max errors of 86.7 / 68.7 mm (thesis: 66.5 / 53.0); a point mass at
-# the end frame (placement end_frame, com_m [0, 0, 0]) gives 848 / 726 mm*s and 293 / 261 mm,
-# four to five times the thesis's. The no-payload figures do not depend on this.
+# with 2 kg and one period of latency it gives an IAE of position of 319.7 / 236.2 mm*s for
+# KP=900 / 1200 (thesis Table 5.4: 321.5 / 248.7) and max errors of 91.6 / 73.7 mm (thesis:
+# 66.5 / 53.0); a point mass at the end frame (placement end_frame, com_m [0, 0, 0]) tips the
+# wrist until joint 5 runs away: both runs diverge, where the thesis reports the arm handles
+# 2 kg. The no-payload figures do not depend on this.
 payload: {mass_kg: 0.0, com_m: [0.0, 0.0, 0.0], attached_during: null, placement: link_com}   # --payload M sets mass_kg
 plant: {friction: none, mass_scale: 1.0, armature: true}
 duration: {settle_s: 0.5}             # run = trajectory + settle_s

@@ -8,13 +8,14 @@
 # and the numbers are in docs/sweeps.md, "Faithful to the thesis"):
 # - latency.delay_periods: 1 -- the thesis's controller is a ROS node exchanging topics with
 #   Gazebo on a non-real-time system (3.3.4, 5.2.1, 6): the torques computed from a joint
-#   state act one controller period later. Without it none of the three 50 Hz cells the thesis
-#   reports unstable diverges (Table 5.3, 5.6); with it all three do.
+#   state act one controller period later. Without it two of the three 50 Hz cells the thesis
+#   reports unstable stay stable (Table 5.3); with it all three diverge, and 26 of the 27
+#   stability verdicts are the thesis's (0 periods: 24, 1.5: 25, 2: 18).
 # - payload.placement: link_com -- the "unknown payload carried by the end effector" (5.3) is
 #   2 kg added to the last link at its own centre of mass, as raising the mass of the last link
 #   of the SolidWorks URDF (3.3.1) does. A point mass at the end frame (0.217 m out along a6)
-#   gives 4-5x the thesis's errors; at the link's centre of mass the IAE of position is within
-#   1 % of Table 5.4's.
+#   makes the 2 kg runs diverge (the thesis: stable); at the link's centre of mass the IAE of
+#   position is within 5 % of Table 5.4's.
 # Typos and oddities in the tables (transcribed as printed):
 # - Table 5.1: the IAE of position is 4.89-5.08 for every gain set while the maximum error
 #   varies 3x (0.68-1.81): the integral is dominated by something the gains do not change.
