@@ -99,7 +99,7 @@ def thesis_markdown(cells: list[ThesisCell], rows: dict[str, dict[str, Any]]) ->
     """One Markdown table of every thesis cell: armdyn's four criteria and the thesis's."""
     head = ["table", "rate [Hz]", "KP", "KD", "payload [kg]", "stable"]
     for name in _SHORT:
-        head += [f"{name}", "thesis"]
+        head += [f"{name} armdyn", "thesis"]
     body = []
     for c in cells:
         r = rows.get(c.run_id)
