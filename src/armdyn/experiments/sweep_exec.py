@@ -7,7 +7,8 @@ workers live for the whole sweep, so imports and compiled kernels are paid once 
 
 - :class:`InProcess`: ``workers=1``.
 - :class:`LocalPool`: ``workers`` processes (forked from a fork server that has imported the
-  run path); if a worker process dies, the
+  run path; as with any non-fork start method, a script that calls :func:`run_sweep` runs its
+  top level under ``if __name__ == "__main__":``); if a worker process dies, the
   pool is restarted and the batches that had not come back are run again.
 - :class:`DaskExecutor`: ``scheduler="tcp://HOST:PORT"`` (the ``armdyn[cluster]`` extra:
   ``dask[distributed]``, imported only here). Batches are submitted as impure tasks; when a
