@@ -14,6 +14,10 @@
     armdyn robots                                       # the bundled robots
     armdyn info itech                                   # a robot's model and its pose at q = 0
     armdyn info arm.urdf --tip-link tool0
+    armdyn sweep thesis                                 # Tables 5.1-5.7 (armdyn.experiments.sweep_cli)
+    armdyn report results/sweep-thesis                  # report.md + report.html
+    armdyn tune circle --criterion iae_position_mm_s    # gains by Optuna
+    armdyn ros run circle                               # over ROS 1 topics (armdyn.ros)
 
 Subcommands are rows of :data:`COMMANDS` (name, help, arguments, handler): a new one is one
 more row. Each run writes its own folder (``results/<scenario>/<run-id>``, or ``--out DIR``
@@ -364,14 +368,9 @@ def _overview(out: TextIO) -> int:
     import armdyn
     from armdyn.experiments.scenario import bundled_scenarios
 
+    rows = "".join(f"  armdyn {c.name:<10} {c.help}\n" for c in COMMANDS)
     out.write(f"armdyn {armdyn.__version__}: model, control and simulate serial robot arms.\n\n"
-              "commands:\n"
-              "  armdyn run SCENARIO [--rate HZ] [--kp KP] [--kd KD] [--payload KG]\n"
-              "             [--backend NAME] [--delay S] [--robot NAME|FILE] [--set KEY=VALUE]\n"
-              "             [--out DIR] [--json]\n"
-              "  armdyn scenarios [--show NAME]   bundled scenarios\n"
-              "  armdyn robots         bundled robots\n"
-              "  armdyn info [ROBOT]   a robot's model and its pose at q = 0\n\n"
+              f"commands (armdyn COMMAND --help for the options):\n{rows}\n"
               f"bundled scenarios: {', '.join(bundled_scenarios())}\n"
               f"bundled robots: {', '.join(armdyn.bundled_robots())}\n"
               "try: armdyn run circle\n")
@@ -379,6 +378,8 @@ def _overview(out: TextIO) -> int:
 
 
 #: the subcommands, in the order ``--help`` lists them
+_SWEEPS = "armdyn.experiments.sweep_cli"
+
 COMMANDS: list[Command] = [
     Command("run", "run a scenario (bundled name or YAML file) and report the thesis's criteria",
             _args_run, _cmd_run),
@@ -388,6 +389,14 @@ COMMANDS: list[Command] = [
     Command("info", "print a robot's model and its end-frame pose at q = 0", _args_info, _cmd_info),
     Command("ros", "run a scenario over ROS 1 topics (controller node and simulator node)",
             _lazy("armdyn.ros.cli", "add_ros_arguments"), _lazy("armdyn.ros.cli", "cmd_ros")),
+    Command("sweep", "run a grid or list of scenario runs (e.g. the thesis's Tables 5.1-5.7) "
+                     "into DIR/results.csv",
+            _lazy(_SWEEPS, "add_sweep_arguments"), _lazy(_SWEEPS, "cmd_sweep")),
+    Command("report", "write DIR/report.md and DIR/report.html from a sweep",
+            _lazy(_SWEEPS, "add_report_arguments"), _lazy(_SWEEPS, "cmd_report")),
+    Command("tune", "gains minimising a criterion subject to stability and torque limits "
+                    "(Optuna, armdyn[tune])",
+            _lazy(_SWEEPS, "add_tune_arguments"), _lazy(_SWEEPS, "cmd_tune")),
 ]
 
 
