@@ -48,6 +48,9 @@ def _scalar(text: str) -> Any:
 def _assignment(text: str) -> tuple[str, Any]:
     from armdyn.experiments.scenario import parse_set
 
+    key, sep, _ = text.partition("=")
+    if not sep or not key.strip():
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
     try:
         return parse_set(text)
     except ValueError as exc:
