@@ -31,6 +31,8 @@ ARRAY_FIELDS = (
     "q_ref", "qd_ref", "payload_attached",
     "control_times", "q_measured", "qd_measured", "tick_command", "tick_latency",
 )
+#: arrays saved only when the run has them (older files lack them)
+OPTIONAL_FIELDS = ("external_wrench", "sensed_wrench", "ft_times", "ft_wrench")
 
 
 @dataclass
@@ -94,6 +96,14 @@ class SimLog:
     settings: SimSettings
     plant: PlantSpec
     info: dict[str, Any] = field(default_factory=dict)
+    #: optional series (empty when the run had no such part): the external wrench on the end
+    #: effector at every physics step (N, 6) [N; N·m] (base frame, :mod:`armdyn.sim.wrench`),
+    #: the wrist sensor's true wrench at every step (N, 6) and its samples (K,), (K, 6)
+    #: (end frame, :mod:`armdyn.sim.ft_sensor`)
+    external_wrench: FloatArray = field(default_factory=lambda: np.zeros((0, 6)))
+    sensed_wrench: FloatArray = field(default_factory=lambda: np.zeros((0, 6)))
+    ft_times: FloatArray = field(default_factory=lambda: np.zeros(0))
+    ft_wrench: FloatArray = field(default_factory=lambda: np.zeros((0, 6)))
 
     # ------------------------------------------------------------------ helpers
     @property
@@ -129,6 +139,8 @@ class SimLog:
         backend, info) to ``path`` with ``numpy.savez_compressed`` (".npz" is appended by
         numpy if missing)."""
         arrays = {name: np.asarray(getattr(self, name)) for name in ARRAY_FIELDS}
+        arrays.update({name: np.asarray(getattr(self, name)) for name in OPTIONAL_FIELDS
+                       if np.asarray(getattr(self, name)).size})
         np.savez_compressed(Path(path), meta=np.array(self._meta()), **arrays)
 
     @classmethod
@@ -151,6 +163,7 @@ class SimLog:
             if missing:
                 raise ValueError(f"{p}: SimLog file lacks arrays {missing}")
             arrays = {k: data[k] for k in ARRAY_FIELDS}
+            arrays.update({k: data[k] for k in OPTIONAL_FIELDS if k in data.files})
         return cls(**arrays, stable=bool(meta["stable"]), reason=str(meta["reason"]),
                    backend=str(meta["backend"]),
                    settings=SimSettings.from_dict(meta["settings"]),

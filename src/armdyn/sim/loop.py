@@ -33,10 +33,12 @@ from armdyn.robot import Robot
 from armdyn.sim import divergence as dv
 from armdyn.sim import integrators as ig
 from armdyn.sim.backends import BACKEND_ERROR, make_backend
+from armdyn.sim.ft_sensor import FTSensor
 from armdyn.sim.log import SimLog
 from armdyn.sim.plant import Plant, build_plant
 from armdyn.sim.sensors import Sensors
 from armdyn.sim.settings import BACKENDS, PlantSpec, SimSettings
+from armdyn.sim.wrench import wrap_backend
 from armdyn.trajectory.base import JointSample, JointTrajectory, TaskSample, TaskTrajectory
 from armdyn.trajectory.sampling import JointSamples, TaskSamples
 
@@ -123,6 +125,10 @@ def simulate(robot: Robot, controller: Controller,
     P = build_plant(robot, plant, settings, q_start)
     bounds = dv.bounds_for(robot.model, settings)
     be = make_backend(backend, P, settings, bounds)
+    # the external wrench and the wrist F/T sensor (armdyn.sim.wrench, armdyn.sim.ft_sensor)
+    be = wrap_backend(be, P, plant.external_wrench, settings)
+    applied = getattr(be, "applied", None)
+    ft = FTSensor(P, settings) if settings.ft_sensor is not None else None
     be.reset(q_start, qd_start)
     sensors = Sensors(P.model, settings)
     controller.reset()
@@ -186,6 +192,8 @@ def simulate(robot: Robot, controller: Controller,
         i1 = min(i0 + m, N)
         t = i0 * dt
         qm, qdm = sensors.measure(be.q, be.qd)
+        if ft is not None:
+            ft.deliver(i0, t, controller)
         if k == 0:
             ref = first
         elif tick_iter is not None:
@@ -266,6 +274,11 @@ def simulate(robot: Robot, controller: Controller,
         TAUC[s:i1] = cur_c
         done, status, joint = be.advance(TAU[i0:i1], step_payload[i0:i1], Q[i0:i1], QD[i0:i1],
                                          QDD[i0:i1])
+        if ft is not None:
+            ft.record(i0, Q[i0:i0 + done], QD[i0:i0 + done],
+                      QDD[i0:i0 + done] if be.fills_qdd else None, TAU[i0:i0 + done],
+                      step_payload[i0:i0 + done],
+                      None if applied is None else applied[i0:i0 + done])
         if status != ig.OK:
             end, ticks = i0 + done, k + 1
             tf = (end + 1) * dt
@@ -293,6 +306,15 @@ def simulate(robot: Robot, controller: Controller,
                   np.array(tick_qm, dtype=np.float64).reshape(-1, n),
                   np.array(tick_qdm, dtype=np.float64).reshape(-1, n), tick_cmd,
                   np.array(tick_lat, dtype=np.float64), ticks, reason, bounds, tick_refs, full)
+    if applied is not None or ft is not None:
+        rows = log.t.size
+        if applied is not None:
+            log.external_wrench = applied[:rows].copy()
+        if ft is not None:
+            for key, arr in ft.arrays(rows).items():
+                setattr(log, key, arr)
+            keep = log.ft_times <= log.t[-1] + 1e-12
+            log.ft_times, log.ft_wrench = log.ft_times[keep], log.ft_wrench[keep]
     if progress is not None:
         progress(1.0)
     return log

@@ -106,8 +106,13 @@ class SimSettings:
     max_joint_velocity_abs: float = 100.0
     max_torque_abs: float = 1.0e6
     initial_torque: Literal["first_command", "zero"] = "first_command"
+    #: wrist force/torque sensor (:mod:`armdyn.sim.ft_sensor`); None = none
+    ft_sensor: Any = None
 
     def __post_init__(self) -> None:
+        from armdyn.sim.ft_sensor import FTSensorSettings
+
+        object.__setattr__(self, "ft_sensor", FTSensorSettings.from_dict(self.ft_sensor))
         _finite("duration_s", self.duration_s, positive=True)
         _finite("physics_rate_hz", self.physics_rate_hz, positive=True)
         _finite("control_rate_hz", self.control_rate_hz, positive=True)
@@ -207,8 +212,14 @@ class PlantSpec:
     stick_velocity: float = 1.0e-3
     mass_scale: float = 1.0
     armature: bool = True
+    #: a wrench on the end effector (:mod:`armdyn.sim.wrench`); None = none
+    external_wrench: Any = None
 
     def __post_init__(self) -> None:
+        from armdyn.sim.wrench import ExternalWrench
+
+        object.__setattr__(self, "external_wrench",
+                           ExternalWrench.from_dict(self.external_wrench))
         _finite("payload_kg", self.payload_kg, nonnegative=True)
         com = tuple(self.payload_com_m)
         if len(com) != 3:
