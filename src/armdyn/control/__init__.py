@@ -27,6 +27,7 @@ from armdyn.control._task import ORIENTATION_ERRORS, TASK_DIRECTIONS
 from armdyn.control.base import Controller, TickInfo
 from armdyn.control.computed_torque import ComputedTorque, ComputedTorqueConfig
 from armdyn.control.gains import GainLike, gain_diagonal, gain_matrix
+from armdyn.control.impedance import ImpedanceConfig, TaskImpedance
 from armdyn.control.inverse import INVERSE_METHODS, JacobianInverse, dls_damping
 from armdyn.control.pd_gravity import (JointPDGravity, JointPDGravityConfig, TaskPDGravity,
                                        TaskPDGravityConfig)
@@ -42,6 +43,7 @@ CONTROLLERS: Final[dict[str, type]] = {
     "computed_torque": ComputedTorque,
     "joint_pd_gravity": JointPDGravity,
     "task_pd_gravity": TaskPDGravity,
+    "impedance": TaskImpedance,
 }
 
 
@@ -74,6 +76,8 @@ __all__ = [
     "Controller",
     "GainLike",
     "INVERSE_METHODS",
+    "ImpedanceConfig",
+    "TaskImpedance",
     "JacobianInverse",
     "JointPDGravity",
     "JointPDGravityConfig",

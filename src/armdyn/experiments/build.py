@@ -151,6 +151,20 @@ def build_reference(segments: tuple[SegmentSpec, ...], T_start: FloatArray) -> T
 def build_controller(robot: Robot, scenario: Scenario) -> TaskSpaceInverseDynamics:
     """The scenario's controller over the robot's own model (no payload)."""
     c = scenario.controller
+    if c.type != "task_space_inverse_dynamics":
+        # a controller of the registry (armdyn.control.CONTROLLERS) from its own options
+        from armdyn.control import CONTROLLERS
+        from armdyn.errors import ControlError
+        opts = dict(c.options)
+        if c.type == "adaptive_task_space_id":
+            opts = {"kp_position": c.kp_position, "kd_position": c.kd_position,
+                    "kp_orientation": c.kp_orientation, "kd_orientation": c.kd_orientation,
+                    "inverse": c.inverse, "orientation_error": c.orientation_error,
+                    "euler_sequence": c.euler_sequence, "saturate": c.saturate, **opts}
+        try:
+            return CONTROLLERS[c.type].from_options(robot, opts)  # type: ignore[no-any-return]
+        except ControlError as exc:
+            raise ScenarioError(f"{scenario.source}: controller: {exc}") from exc
     cfg = TaskSpaceIDConfig(
         kp_position=c.kp_position, kd_position=c.kd_position,
         kp_orientation=c.kp_orientation, kd_orientation=c.kd_orientation,
@@ -222,6 +236,7 @@ def build(scenario: Scenario, robot: Robot | None = None) -> Built:
             max_position_error_m=s.stability.max_position_error_m,
             max_joint_velocity_factor=s.stability.max_joint_velocity_factor,
             max_torque_factor=s.stability.max_torque_factor,
+            ft_sensor=s.ft_sensor,
         )
         plant = PlantSpec(
             payload_kg=s.payload.mass_kg, payload_com_m=s.payload.com_m,
@@ -229,6 +244,7 @@ def build(scenario: Scenario, robot: Robot | None = None) -> Built:
             friction=s.plant.friction,  # type: ignore[arg-type]
             viscous=s.plant.viscous, coulomb=s.plant.coulomb,
             mass_scale=s.plant.mass_scale, armature=s.plant.armature,
+            external_wrench=s.external_wrench,
         )
     except ScenarioError as exc:
         raise ScenarioError(f"{scenario.source}: {exc}") from exc

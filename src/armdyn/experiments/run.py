@@ -98,6 +98,9 @@ class RunResult:
             "seed": int(s.seed),
             "wall_time_s": round(self.wall_time_s, 3),
         })
+        # keys of the scenarios beyond the thesis (push, payload estimate); none for the others
+        from armdyn.experiments.future_metrics import future_summary
+        out.update(future_summary(self))
         return out
 
     def save_log(self, out_dir: str | Path) -> list[Path]:

@@ -70,7 +70,7 @@ __all__ = [
 
 Backend = Literal["builtin", "mujoco"]
 _BACKENDS = ("builtin", "mujoco")
-_CONTROLLERS = ("task_space_inverse_dynamics",)
+_CONTROLLERS = ("task_space_inverse_dynamics", "adaptive_task_space_id", "impedance")
 _INVERSES = ("inverse", "pinv", "dls")
 _ORIENTATION_ERRORS = ("euler", "quaternion", "axis_angle")
 _EULER_SEQUENCES = ("ZYZ", "XYZ", "ZYX")
@@ -170,6 +170,9 @@ class ControllerSpec:
     orientation_error: str = "euler"
     euler_sequence: str = "ZYZ"
     saturate: bool = True
+    #: the controller's own options beyond the gains (``controller.options``), parsed by the
+    #: controller's config (armdyn.control: adaptive_task_space_id, impedance)
+    options: Mapping[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -241,6 +244,10 @@ class Scenario:
     joint_limits: bool = True
     description: str = ""
     source: str = ""
+    #: armdyn.sim.wrench.ExternalWrench of the ``external_wrench:`` block (None: none)
+    external_wrench: Any = None
+    #: armdyn.sim.ft_sensor.FTSensorSettings of the ``ft_sensor:`` block (None: none)
+    ft_sensor: Any = None
 
     @property
     def kp(self) -> float:
@@ -556,7 +563,10 @@ class _Parser:
     def controller(self, value: object) -> ControllerSpec:
         m = self.mapping(value, "controller", ("type", "kp", "kd", "inverse", "dls_epsilon",
                                                "dls_lambda_max", "orientation_error",
-                                               "euler_sequence", "saturate"))
+                                               "euler_sequence", "saturate", "options"))
+        options = m.get("options", {}) or {}
+        if not isinstance(options, dict):
+            raise self.fail("controller.options", "expected a mapping of the controller's options")
         kp = self.gains(m.get("kp", 1000.0), "controller.kp")
         kd = self.gains(m.get("kd", 50.0), "controller.kd")
         return ControllerSpec(
@@ -571,12 +581,14 @@ class _Parser:
             euler_sequence=self.choice(m.get("euler_sequence", "ZYZ"), "controller.euler_sequence",
                                        _EULER_SEQUENCES, upper=True),
             saturate=self.boolean(m.get("saturate", True), "controller.saturate"),
+            options=dict(options),
         )
 
     def scenario(self, raw: dict[str, Any], default_name: str) -> Scenario:
         top = ("name", "description", "robot", "backend", "seed", "initial", "trajectory",
                "controller", "rates", "latency", "sensors", "payload", "plant", "duration",
-               "metrics", "stability", "joint_limits", "placement")
+               "metrics", "stability", "joint_limits", "placement", "external_wrench",
+               "ft_sensor")
         m = self.mapping(raw, "", top, ("initial", "trajectory"))
         name = self.string(m.get("name", default_name), "name")
         description = m.get("description", "")
@@ -695,7 +707,16 @@ class _Parser:
         if "placement" in m and not isinstance(m["placement"], dict):
             raise self.fail("placement", "expected a mapping (a record of the placement search)")
 
+        from armdyn.sim.ft_sensor import FTSensorSettings
+        from armdyn.sim.wrench import ExternalWrench
+        try:
+            wrench = ExternalWrench.from_dict(m.get("external_wrench"))
+            ft = FTSensorSettings.from_dict(m.get("ft_sensor"))
+        except ScenarioError as exc:
+            raise ScenarioError(f"{self.source}: {exc}") from exc
+
         return Scenario(
+            external_wrench=wrench, ft_sensor=ft,
             name=name, robot=robot, q0=q0, segments=segments, controller=controller,
             physics_hz=physics_hz, control_hz=control_hz, integrator=integrator,
             delay_s=delay, jitter_s=jitter, sensors=sensors, payload=payload, plant=plant,
