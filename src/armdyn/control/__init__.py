@@ -23,6 +23,7 @@ from __future__ import annotations
 from typing import Any, Final, Mapping
 
 from armdyn.control._common import check_controller
+from armdyn.control.adaptive_tsid import AdaptiveTaskSpaceID, AdaptiveTSIDConfig
 from armdyn.control._task import ORIENTATION_ERRORS, TASK_DIRECTIONS
 from armdyn.control.base import Controller, TickInfo
 from armdyn.control.computed_torque import ComputedTorque, ComputedTorqueConfig
@@ -44,6 +45,7 @@ CONTROLLERS: Final[dict[str, type]] = {
     "joint_pd_gravity": JointPDGravity,
     "task_pd_gravity": TaskPDGravity,
     "impedance": TaskImpedance,
+    "adaptive_task_space_id": AdaptiveTaskSpaceID,
 }
 
 
@@ -70,6 +72,8 @@ def make_controller(kind: str, robot: Robot, options: Mapping[str, Any] | None =
 
 
 __all__ = [
+    "AdaptiveTSIDConfig",
+    "AdaptiveTaskSpaceID",
     "CONTROLLERS",
     "ComputedTorque",
     "ComputedTorqueConfig",

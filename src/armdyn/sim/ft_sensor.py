@@ -103,7 +103,17 @@ def end_frame_motion(robot: Any, q: FloatArray, qd: FloatArray, qdd: FloatArray
     """(R, ω, ω̇, a − g) of the end frame for states (N, n): R (N, 3, 3) its orientation in the
     base frame and the rest (N, 3) in end-frame axes; a is the classical acceleration of its
     origin [m/s²], g the robot's gravity."""
-    T, J, jd = robot.task_terms(q, qd)
+    if q.shape[0] <= 64:
+        # one state at a time: the batched kernel's threads cost more than a few states
+        N, n = q.shape
+        T = np.empty((N, 4, 4))
+        J = np.empty((N, 6, n))
+        jd = np.empty((N, 6))
+        for b in range(N):
+            T[b], J[b], jd[b] = robot.task_terms(np.ascontiguousarray(q[b]),
+                                                 np.ascontiguousarray(qd[b]))
+    else:
+        T, J, jd = robot.task_terms(q, qd)
     R = T[:, :3, :3]
     twist = np.einsum("bki,bi->bk", J, qd)
     acc = np.einsum("bki,bi->bk", J, qdd) + jd
@@ -163,11 +173,16 @@ class FTSensor:
                 continue
             ext = None if f_ext is None else f_ext[mask]
             if qdd is None:
-                t_net = tau[mask] - P.friction_torques(qd[mask])
-                if ext is not None:
-                    J = rob.jacobian(q[mask])
-                    t_net = t_net + np.einsum("bki,bk->bi", J, ext)
-                acc = rob.forward_dynamics(q[mask], qd[mask], t_net, armature=P.armature)
+                # one state at a time (the batched kernels' threads cost more than a few rows)
+                acc = np.empty((int(mask.sum()), q.shape[1]))
+                for r, b in enumerate(np.flatnonzero(mask)):
+                    qb = np.ascontiguousarray(q[b])
+                    qdb = np.ascontiguousarray(qd[b])
+                    t_net = tau[b] - P.friction_torques(qdb)
+                    if f_ext is not None:
+                        t_net = t_net + rob.jacobian(qb).T @ f_ext[b]
+                    acc[r] = rob.forward_dynamics(qb, qdb, np.ascontiguousarray(t_net),
+                                                  armature=P.armature)
             else:
                 acc = qdd[mask]
             rows = np.flatnonzero(mask) + i0
