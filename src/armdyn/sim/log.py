@@ -99,7 +99,8 @@ class SimLog:
     #: optional series (empty when the run had no such part): the external wrench on the end
     #: effector at every physics step (N, 6) [N; N·m] (base frame, :mod:`armdyn.sim.wrench`),
     #: the wrist sensor's true wrench at every step (N, 6) and its samples (K,), (K, 6)
-    #: (end frame, :mod:`armdyn.sim.ft_sensor`)
+    #: (end frame, :mod:`armdyn.sim.ft_sensor`); the final row of the per-step series (a state
+    #: that was not stepped) holds the last step's values
     external_wrench: FloatArray = field(default_factory=lambda: np.zeros((0, 6)))
     sensed_wrench: FloatArray = field(default_factory=lambda: np.zeros((0, 6)))
     ft_times: FloatArray = field(default_factory=lambda: np.zeros(0))

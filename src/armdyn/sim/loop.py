@@ -315,6 +315,11 @@ def simulate(robot: Robot, controller: Controller,
                 setattr(log, key, arr)
             keep = log.ft_times <= log.t[-1] + 1e-12
             log.ft_times, log.ft_wrench = log.ft_times[keep], log.ft_wrench[keep]
+        # the final row is a state that was not stepped: it holds the last step's values
+        for key in ("external_wrench", "sensed_wrench"):
+            arr = getattr(log, key)
+            if arr.shape[0] >= 2:
+                arr[-1] = arr[-2]
     if progress is not None:
         progress(1.0)
     return log
