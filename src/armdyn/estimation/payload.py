@@ -40,7 +40,6 @@ from armdyn.estimation.rls import RecursiveLeastSquares
 from armdyn.model.model import Model
 from armdyn.model.packed import end_offset, pack_extended
 from armdyn.robot import Robot
-from armdyn.sim.ft_sensor import end_frame_motion
 
 FloatArray = NDArray[np.float64]
 
@@ -158,6 +157,8 @@ class PayloadEstimator:
                       wrench: ArrayLike, dt: float) -> None:
         """One interval of the F/T route: measured states at its ends, the sensor's sample
         (6,) over it [N; N·m] (end frame), its length dt [s]."""
+        from armdyn.sim.ft_sensor import end_frame_motion  # sim imports the controllers
+
         qm, qdm, qdd = self._midpoint(q0, qd0, q1, qd1, dt)
         _, w, wd, a = end_frame_motion(self._robot, qm[None], qdm[None], qdd[None])
         H = body_regressor(w[0], wd[0], a[0])
