@@ -107,6 +107,9 @@ def _build_parser() -> _Parser:
     sub.add_parser("robots", help="list the bundled robots")
     i = sub.add_parser("info", help="print a robot's model and its end-frame pose at q = 0")
     i.add_argument("robot", nargs="?", default="itech", help="bundled name or robot file")
+    from armdyn.estimation.identify import add_arguments as _identify_arguments
+    _identify_arguments(sub.add_parser("identify", help="identify a robot's base inertial "
+                                       "parameters from a simulated exciting trajectory"))
     return p
 
 
@@ -295,6 +298,9 @@ def main(argv: Sequence[str] | None = None, *, stdout: TextIO | None = None,
             return _cmd_robots(out)
         if args.command == "info":
             return _cmd_info(args, out)
+        if args.command == "identify":
+            from armdyn.estimation.identify import run_command
+            return run_command(args, out)
         raise UsageError(f"unknown command {args.command!r}")
     except UsageError as exc:
         err.write(f"{_PROG}: error: {_one_line(str(exc))}\n")

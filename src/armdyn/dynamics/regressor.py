@@ -401,7 +401,8 @@ class BaseParameters:
 
 
 def base_parameters(Y_stacked: ArrayLike, *, rtol: float = 1e-8,
-                    link_names: tuple[str, ...] | None = None) -> BaseParameters:
+                    link_names: tuple[str, ...] | None = None,
+                    extra_names: tuple[str, ...] = ()) -> BaseParameters:
     """Base parameters from a stack of regressors (rows of many random states, (M, 10 n)).
 
     Args:
@@ -409,12 +410,15 @@ def base_parameters(Y_stacked: ArrayLike, *, rtol: float = 1e-8,
             many (M ≫ 10 n) so that only the structural dependencies remain.
         rtol: a column is dependent when its |R_kk| is below rtol · |R_00|.
         link_names: names for the parameter labels (default link1..).
+        extra_names: names of columns after the 10 n inertial ones (e.g. one armature per
+            joint), if the stack has such columns.
     """
     import scipy.linalg
 
     Y = np.asarray(Y_stacked, dtype=float)
-    if Y.ndim != 2 or Y.shape[1] % N_PARAMS:
-        raise ValueError(f"Y_stacked: expected shape (M, 10 n), got {Y.shape}")
+    ne = len(extra_names)
+    if Y.ndim != 2 or (Y.shape[1] - ne) % N_PARAMS or Y.shape[1] <= ne:
+        raise ValueError(f"Y_stacked: expected shape (M, 10 n + {ne}), got {Y.shape}")
     _, R, piv = scipy.linalg.qr(Y, mode="economic", pivoting=True)
     d = np.abs(np.diag(R))
     r = int(np.sum(d > rtol * d[0])) if d.size and d[0] > 0 else 0
@@ -422,9 +426,10 @@ def base_parameters(Y_stacked: ArrayLike, *, rtol: float = 1e-8,
     dep = np.sort(piv[r:])
     # Y_dep = Y_ind K, by least squares on the stack (exact up to rounding)
     K = np.linalg.lstsq(Y[:, ind], Y[:, dep], rcond=None)[0] if dep.size else np.zeros((r, 0))
-    n = Y.shape[1] // N_PARAMS
+    n = (Y.shape[1] - ne) // N_PARAMS
     ln = link_names or tuple(f"link{i + 1}" for i in range(n))
-    names = tuple(f"{ln[k // N_PARAMS]}.{PARAMS[k % N_PARAMS]}" for k in ind)
+    names = tuple(f"{ln[k // N_PARAMS]}.{PARAMS[k % N_PARAMS]}" if k < N_PARAMS * n
+                  else extra_names[k - N_PARAMS * n] for k in ind)
     K[np.abs(K) < 1e-10 * max(1.0, float(np.abs(K).max(initial=0.0)))] = 0.0
     return BaseParameters(independent=ind.astype(np.int64), dependent=dep.astype(np.int64),
                           K=K, names=names)

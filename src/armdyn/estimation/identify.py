@@ -1,0 +1,299 @@
+"""Offline identification of an arm's base parameters (``armdyn identify``): an exciting
+trajectory, simulated in closed loop, then least squares on the base regressor.
+
+1. Trajectory: a finite Fourier series per joint (Swevers, Ganseman et al. 1997),
+   q_i(t) = q0_i + Σ_{l=1..L} [a_il sin(l ω_f t) + b_il (cos(l ω_f t) − 1)] / (l ω_f),
+   which starts at q0, is periodic with period 2π/ω_f and has closed-form q̇, q̈; the random
+   coefficients (seeded) are scaled so every joint stays inside ``limit_fraction`` of its range
+   around q0 and under its velocity limit.
+2. Simulation: the plant (builtin or MuJoCo) under computed-torque control over the exact model
+   tracks it; the log holds q, q̇ and the applied torques at the physics rate.
+3. Data: each physics step gives one equation set at the step's midpoint,
+   τ_k = Y(q_m, q̇_m, (q̇_{k+1} − q̇_k)/Δt) π + armature · q̈ (the torque is held over the step),
+   so q̈ comes from differentiated velocities, not from the simulator. Optional Gaussian noise
+   on the torques.
+4. Base parameters: QR with column pivoting on regressors of random states
+   (:func:`armdyn.dynamics.regressor.base_parameters`), the armature as one more column per
+   joint; least squares on the stacked base regressor; errors against the true base parameters
+   of the model and the torque residual on a second trajectory (validation).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from armdyn.dynamics.regressor import base_parameters, inertial_parameters, regressor_packed
+from armdyn.model.packed import pack_extended
+from armdyn.errors import ScenarioError
+from armdyn.robot import Robot
+from armdyn.trajectory.base import JointSample
+from armdyn.trajectory.sampling import JointSamples
+
+FloatArray = NDArray[np.float64]
+
+__all__ = ["FourierTrajectory", "IdentificationResult", "identify"]
+
+
+class FourierTrajectory:
+    """A finite Fourier series joint trajectory (see the module docstring).
+
+    Args:
+        q0: (n,) start (and mean offset) [rad or m].
+        a, b: (n, L) coefficients [rad/s].
+        omega: fundamental ω_f [rad/s].
+        duration: length [s].
+    """
+
+    def __init__(self, q0: FloatArray, a: FloatArray, b: FloatArray, omega: float,
+                 duration: float) -> None:
+        self.q0 = np.asarray(q0, dtype=float)
+        self.a = np.asarray(a, dtype=float)
+        self.b = np.asarray(b, dtype=float)
+        self.omega = float(omega)
+        self._duration = float(duration)
+        self._l = np.arange(1, self.a.shape[1] + 1) * self.omega
+
+    @property
+    def duration(self) -> float:
+        return self._duration
+
+    def evaluate(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(q, q̇, q̈), each (N, n), at times t (N,)."""
+        w = self._l
+        ph = np.outer(np.atleast_1d(t), w)            # (N, L)
+        s, c = np.sin(ph), np.cos(ph)
+        q = self.q0 + (s @ (self.a / w).T) + ((c - 1.0) @ (self.b / w).T)
+        qd = c @ self.a.T - s @ self.b.T
+        qdd = -(s * w) @ self.a.T - (c * w) @ self.b.T
+        return q, qd, qdd
+
+    def sample_many(self, t: FloatArray) -> JointSamples:
+        """The samples at times t (N,) in one vectorised call."""
+        ta = np.asarray(t, dtype=float)
+        q, qd, qdd = self.evaluate(ta)
+        return JointSamples(ta, q, qd, qdd)
+
+    def sample(self, t: float) -> JointSample:
+        q, qd, qdd = self.evaluate(np.array([float(t)]))
+        return JointSample(t=float(t), q=q[0], qd=qd[0], qdd=qdd[0])
+
+    @classmethod
+    def random(cls, robot: Robot, q0: FloatArray, rng: np.random.Generator, *,
+               harmonics: int = 5, period_s: float = 4.0, duration_s: float = 8.0,
+               limit_fraction: float = 0.6, speed_fraction: float = 0.5) -> "FourierTrajectory":
+        """Random coefficients scaled into the joint limits around q0 (see the module
+        docstring)."""
+        n = robot.dof
+        m = robot.model
+        a = rng.uniform(-1, 1, (n, harmonics))
+        b = rng.uniform(-1, 1, (n, harmonics))
+        omega = 2.0 * math.pi / period_s
+        traj = cls(q0, a, b, omega, duration_s)
+        q, qd, _ = traj.evaluate(np.linspace(0.0, period_s, 800))
+        lo = np.where(np.isfinite(m.lower), m.lower, q0 - math.pi)
+        hi = np.where(np.isfinite(m.upper), m.upper, q0 + math.pi)
+        room = limit_fraction * np.minimum(q0 - lo, hi - q0)
+        excursion = np.abs(q - q0).max(axis=0)
+        scale = np.minimum(room / np.maximum(excursion, 1e-12), 1.0)
+        vmax = np.where(np.isfinite(m.velocity_limit), m.velocity_limit, 3.0) * speed_fraction
+        scale = np.minimum(scale, vmax / np.maximum(np.abs(qd).max(axis=0) * scale, 1e-12) * scale)
+        return cls(q0, a * scale[:, None], b * scale[:, None], omega, duration_s)
+
+
+@dataclass
+class IdentificationResult:
+    """What ``armdyn identify`` found.
+
+    Attributes:
+        names: (r,) base parameter names.
+        estimated, true: (r,) base parameters, identified and of the model.
+        rank: number of base parameters.
+        condition: condition number of the (column-scaled) stacked base regressor.
+        samples: number of equation sets used.
+        residual_rms_nm: torque residual on the validation trajectory [N·m] (RMS over joints).
+        torque_rms_nm: RMS of the validation torques [N·m].
+    """
+
+    names: tuple[str, ...]
+    estimated: FloatArray
+    true: FloatArray
+    rank: int
+    condition: float
+    samples: int
+    residual_rms_nm: float
+    torque_rms_nm: float
+
+    @property
+    def relative_errors(self) -> FloatArray:
+        """|π̂_b − π_b| / max(|π_b|, 1e-3 max |π_b|), per base parameter."""
+        floor = 1e-3 * float(np.abs(self.true).max())
+        return np.abs(self.estimated - self.true) / np.maximum(np.abs(self.true), floor)
+
+    def summary(self) -> dict[str, Any]:
+        """A JSON-able summary."""
+        rel = self.relative_errors
+        return {"base_parameters": self.rank, "samples": self.samples,
+                "condition_number": self.condition,
+                "max_relative_error": float(rel.max()),
+                "median_relative_error": float(np.median(rel)),
+                "validation_residual_rms_nm": self.residual_rms_nm,
+                "validation_torque_rms_nm": self.torque_rms_nm,
+                "parameters": [{"name": k, "estimated": float(e), "true": float(t)}
+                               for k, e, t in zip(self.names, self.estimated, self.true)]}
+
+
+def _stack(robot: Robot, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
+    """(N n, 10 n + n) regressor rows with the armature columns."""
+    N, n = q.shape
+    # state by state: the batched kernel's worker threads would compete with LAPACK's after it
+    pk = pack_extended(robot.model, gravity=True, armature=False)
+    Y = np.empty((N, n, 10 * n))
+    for k in range(N):
+        regressor_packed(pk, np.ascontiguousarray(q[k]), np.ascontiguousarray(qd[k]),
+                         np.ascontiguousarray(qdd[k]), Y[k])
+    A = np.zeros((N, n, n))
+    A[:, np.arange(n), np.arange(n)] = qdd
+    return np.concatenate((Y, A), axis=2).reshape(N * n, -1)
+
+
+def _simulate(robot: Robot, traj: FourierTrajectory, backend: str, seed: int
+              ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    from armdyn.control import ComputedTorque, ComputedTorqueConfig
+    from armdyn.sim import PlantSpec, SimSettings, simulate
+
+    settings = SimSettings(duration_s=traj.duration, physics_rate_hz=1000.0,
+                           control_rate_hz=250.0, seed=seed, saturate=False)
+    ctrl = ComputedTorque(robot, ComputedTorqueConfig(kp=400.0, kd=40.0, saturate=False))
+    log = simulate(robot, ctrl, traj, settings, PlantSpec(friction="none"),
+                   backend=backend, q0=traj.q0)  # type: ignore[arg-type]
+    if not log.stable:
+        raise ScenarioError(f"identify: the exciting trajectory's run diverged: {log.reason}")
+    dt = settings.dt
+    q, qd, tau = log.q, log.qd, log.tau
+    qm = 0.5 * (q[1:] + q[:-1])
+    qdm = 0.5 * (qd[1:] + qd[:-1])
+    qdd = (qd[1:] - qd[:-1]) / dt
+    return qm, qdm, qdd, tau[:-1]
+
+
+def identify(robot: Robot, *, q0: FloatArray | None = None, duration_s: float = 8.0,
+             harmonics: int = 5, period_s: float = 4.0, seed: int = 0,
+             torque_noise_std: float = 0.0, backend: str = "builtin",
+             every: int = 5) -> IdentificationResult:
+    """Identify ``robot``'s base parameters from a simulated exciting trajectory.
+
+    Args:
+        robot: the arm (its model is the truth the estimate is compared with).
+        q0: (n,) centre of the motion; default the middle of the joint ranges (0 where
+            unbounded).
+        duration_s, harmonics, period_s: the Fourier trajectory.
+        seed: seed of the coefficients and the noise (the validation trajectory uses seed + 1).
+        torque_noise_std: std of Gaussian noise on the measured torques [N·m].
+        backend: ``"builtin"`` or ``"mujoco"``.
+        every: use every k-th physics step (the rows of neighbouring steps are nearly equal).
+
+    Raises:
+        ScenarioError: bad options, or a run that diverges.
+    """
+    n = robot.dof
+    for name, v in (("duration_s", duration_s), ("period_s", period_s)):
+        if not (math.isfinite(v) and v > 0):
+            raise ScenarioError(f"identify: {name} must be > 0, got {v!r}")
+    if not (isinstance(harmonics, int) and harmonics >= 1):
+        raise ScenarioError(f"identify: harmonics must be an integer >= 1, got {harmonics!r}")
+    if not (math.isfinite(torque_noise_std) and torque_noise_std >= 0):
+        raise ScenarioError(f"identify: torque noise must be >= 0, got {torque_noise_std!r}")
+    m = robot.model
+    if q0 is None:
+        q0 = np.where(np.isfinite(m.lower) & np.isfinite(m.upper), 0.5 * (m.lower + m.upper), 0.0)
+    q0 = np.asarray(q0, dtype=float)
+    rng = np.random.default_rng(seed)
+
+    # base parameters from random states (structural, not the trajectory's own rank)
+    lo = np.where(np.isfinite(m.lower), m.lower, -math.pi)
+    hi = np.where(np.isfinite(m.upper), m.upper, math.pi)
+    R = np.random.default_rng(12345)
+    K = 40 * n
+    rows = _stack(robot, R.uniform(lo, hi, (K, n)), R.uniform(-2, 2, (K, n)),
+                  R.uniform(-5, 5, (K, n)))
+    bp = base_parameters(rows, rtol=1e-7, link_names=tuple(m.link_names),
+                         extra_names=tuple(f"{j}.armature" for j in m.joint_names))
+    labels = list(bp.names)
+    truth_full = np.concatenate((inertial_parameters(m), m.armature))
+    truth = bp.of(truth_full)
+
+    traj = FourierTrajectory.random(robot, q0, rng, harmonics=harmonics, period_s=period_s,
+                                    duration_s=duration_s)
+    qm, qdm, qdd, tau = _simulate(robot, traj, backend, seed)
+    sel = slice(0, None, max(1, int(every)))
+    Yb = bp.regressor(_stack(robot, qm[sel], qdm[sel], qdd[sel]))
+    y = tau[sel].reshape(-1)
+    if torque_noise_std > 0:
+        y = y + rng.normal(0.0, torque_noise_std, y.shape)
+    scale = np.maximum(np.linalg.norm(Yb, axis=0), 1e-300)
+    est = np.linalg.lstsq(Yb / scale, y, rcond=None)[0] / scale
+    cond = float(np.linalg.cond(Yb / scale))
+
+    val = FourierTrajectory.random(robot, q0, np.random.default_rng(seed + 1),
+                                   harmonics=harmonics, period_s=period_s, duration_s=period_s)
+    vq, vqd, vqdd, vtau = _simulate(robot, val, backend, seed + 1)
+    pred = (bp.regressor(_stack(robot, vq, vqd, vqdd)) @ est).reshape(vtau.shape)
+    return IdentificationResult(
+        names=tuple(labels), estimated=est, true=truth, rank=bp.rank, condition=cond,
+        samples=int(Yb.shape[0] // n),
+        residual_rms_nm=float(np.sqrt(np.mean((pred - vtau) ** 2))),
+        torque_rms_nm=float(np.sqrt(np.mean(vtau ** 2))))
+
+
+def format_table(result: IdentificationResult) -> str:
+    """The base parameters as a text table (SI units: kg, kg·m, kg·m²)."""
+    lines = [f"{'base parameter':<28} {'true':>14} {'identified':>14} {'rel. error':>11}"]
+    for name, t, e, r in zip(result.names, result.true, result.estimated,
+                             result.relative_errors):
+        lines.append(f"{name:<28} {t:>14.6g} {e:>14.6g} {r:>11.2e}")
+    s = result.summary()
+    lines.append(f"{result.rank} base parameters from {result.samples} samples; condition "
+                 f"number {s['condition_number']:.3g}; max relative error "
+                 f"{s['max_relative_error']:.3g}, median {s['median_relative_error']:.3g}")
+    lines.append(f"validation: torque residual {s['validation_residual_rms_nm']:.3g} N·m RMS "
+                 f"(torques {s['validation_torque_rms_nm']:.3g} N·m RMS)")
+    return "\n".join(lines) + "\n"
+
+
+def add_arguments(parser: Any) -> None:
+    """The ``armdyn identify`` options on an argparse (sub)parser."""
+    parser.add_argument("robot", nargs="?", default="itech", help="bundled name or robot file")
+    parser.add_argument("--duration", type=float, default=8.0, metavar="S",
+                        help="length of the exciting trajectory [s]")
+    parser.add_argument("--period", type=float, default=4.0, metavar="S",
+                        help="period of its Fourier series [s]")
+    parser.add_argument("--harmonics", type=int, default=5, metavar="L",
+                        help="harmonics per joint")
+    parser.add_argument("--noise", type=float, default=0.0, metavar="NM",
+                        help="std of the noise on the measured torques [N·m]")
+    parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed")
+    parser.add_argument("--backend", choices=("builtin", "mujoco"), default="builtin",
+                        help="physics backend")
+    parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+
+def run_command(args: Any, out: Any) -> int:
+    """Run ``armdyn identify`` with parsed ``args``; print the table or the JSON object."""
+    import json
+
+    import armdyn
+
+    robot = armdyn.load_robot(args.robot)
+    res = identify(robot, duration_s=args.duration, harmonics=args.harmonics,
+                   period_s=args.period, seed=args.seed, torque_noise_std=args.noise,
+                   backend=args.backend)
+    if args.json:
+        out.write(json.dumps({"robot": robot.name, **res.summary()}) + "\n")
+    else:
+        out.write(format_table(res))
+    return 0
