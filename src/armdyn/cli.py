@@ -194,6 +194,8 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
                 progress.note("writing the figures")
                 written += plot_run(result, out_dir)
+                from armdyn.experiments.plots_future import plot_future
+                written += plot_future(result, out_dir)
     finally:
         progress.close()
     summary = result.summary()

@@ -122,3 +122,23 @@ def test_bad_blocks_exit_2_with_one_line(tmp_path: Path) -> None:
     bad.write_text(text.replace("damping_ratio: 1.0", "damping_ratio: -1.0"))
     p = _cli("run", str(bad), "--json", "--no-save")
     assert p.returncode == 2 and p.stderr.count("\n") == 1 and "damping_ratio" in p.stderr
+
+
+def test_figures_join_the_figure_sets(tmp_path: Path) -> None:
+    from armdyn.experiments.plots_future import plot_future
+
+    ca = run_scenario(load_scenario("circle-adaptive"))
+    push = run_scenario(load_scenario("push"))
+    plain = run_scenario(load_scenario("circle"))
+    a = plot_future(ca, tmp_path / "ca")
+    b = plot_future(push, tmp_path / "push")
+    assert [p.name for p in a] == ["payload_estimate.png"]
+    assert [p.name for p in b] == ["push_deflection.png"]
+    assert plot_future(plain, tmp_path / "circle") == []
+    for p in a + b:
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 20_000
+    # through the CLI they are written with the thesis's figure set
+    out = tmp_path / "cli"
+    p = _cli("run", "push", "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    assert (out / "push_deflection.png").exists() and (out / "fig_5_1_path.png").exists()

@@ -14,7 +14,8 @@ the actuator torques are):
 Kinds (:class:`ExternalWrench`):
 
 - ``push``: ``force_n`` (3,) and ``torque_nm`` (3,), base frame, from ``start_s`` for
-  ``duration_s`` (null: to the end of the run);
+  ``duration_s`` (null: to the end of the run), rising linearly over the first ``ramp_s``
+  (0: a step) and let go at once at the end (a hand that lets go);
 - ``spring``: f = −k (p − anchor) − c ṗ while active (``start_s``, ``duration_s``), with
   ``stiffness_n_m`` k, ``damping_n_s_m`` c and ``anchor_m`` (base frame; null: the end frame's
   position when the spring engages); no torque. A two-sided spring (a hand holding the end
@@ -73,6 +74,7 @@ class ExternalWrench:
         damping_n_s_m: spring damping c [N·s/m].
         anchor_m: (3,) spring anchor, base frame [m]; None = where the end frame is when the
             spring engages.
+        ramp_s: rise time of a push [s] (0: a step).
     """
 
     kind: Literal["push", "spring"] = "push"
@@ -83,6 +85,7 @@ class ExternalWrench:
     stiffness_n_m: float = 0.0
     damping_n_s_m: float = 0.0
     anchor_m: tuple[float, float, float] | None = None
+    ramp_s: float = 0.0
 
     def __post_init__(self) -> None:
         if self.kind not in WRENCH_KINDS:
@@ -100,6 +103,7 @@ class ExternalWrench:
                            _num("external_wrench.damping_n_s_m", self.damping_n_s_m))
         if self.anchor_m is not None:
             object.__setattr__(self, "anchor_m", _vec3("external_wrench.anchor_m", self.anchor_m))
+        object.__setattr__(self, "ramp_s", _num("external_wrench.ramp_s", self.ramp_s))
 
     @classmethod
     def from_dict(cls, data: dict[str, Any] | "ExternalWrench" | None) -> "ExternalWrench | None":
@@ -132,9 +136,10 @@ class ExternalWrench:
         if not self.active(t):
             return w
         if self.kind == "push":
+            r = 1.0 if self.ramp_s <= 0 else min(1.0, (t - self.start_s) / self.ramp_s)
             w[:3] = self.force_n
             w[3:] = self.torque_nm
-            return w
+            return w * r if r < 1.0 else w
         a = anchor if anchor is not None else np.asarray(self.anchor_m, dtype=float)
         w[:3] = -self.stiffness_n_m * (p - a) - self.damping_n_s_m * v
         return w

@@ -1,7 +1,8 @@
 # Impedance control on the ITECH arm (beyond the thesis: its §6 asks for impedance control for
 # human-robot interaction). The arm holds the circle scenario's start pose as a spring-damper in
-# task space; a hand pushes the end effector with 10 N along y0 (horizontal: x0 points down) for
-# 2 s; the arm yields by F / K = 10 N / 500 N/m = 20 mm, then returns when the push ends.
+# task space; a hand pushes the end effector along y0 (horizontal: x0 points down), the force
+# rising to 10 N over 1 s (so the run traces the force-deflection line slowly), held, then let go
+# at once at 3 s; the arm yields by F / K = 10 N / 500 N/m = 20 mm, then returns.
 # Damping: ratio 1 on every task-space mode (critically damped, D = 2 Λ^½ (Λ^-½ K Λ^-½)^½ Λ^½),
 # so the return has no overshoot; a smaller damping_ratio overshoots as a second-order system
 # with that ratio does (at most exp(-pi ζ / sqrt(1 - ζ²)) of the deflection).
@@ -9,7 +10,8 @@
 name: push
 description: >-
   Impedance control: hold a pose with K = 500 N/m (position) and 50 N·m/rad (orientation),
-  critically damped; a 10 N push along y0 from 0.5 s to 2.5 s; the arm yields 20 mm and returns.
+  critically damped; a push along y0 rising to 10 N from 0.5 s to 1.5 s, let go at 3 s; the arm
+  yields 20 mm and returns.
 robot: itech
 backend: builtin
 seed: 0
@@ -19,7 +21,7 @@ initial:
 
 trajectory:
   segments:
-    - {type: hold, name: hold, duration: 4.0}
+    - {type: hold, name: hold, duration: 5.0}
 
 controller:
   type: impedance
@@ -34,7 +36,8 @@ external_wrench:
   force_n: [0.0, 10.0, 0.0]           # base frame, at the end frame's origin
   torque_nm: [0.0, 0.0, 0.0]
   start_s: 0.5
-  duration_s: 2.0
+  duration_s: 2.5                     # let go at 3.0 s
+  ramp_s: 1.0                         # rises linearly to the full force over 1 s
 
 rates:
   physics_hz: 1000.0
