@@ -145,6 +145,9 @@ class AdaptiveTaskSpaceID(ControllerBase):
         self._hist_p: list[FloatArray] = []
         self._hist_ok: list[bool] = []
         self._pi = np.zeros(10)
+        # wrench route: the time of the last sensor sample and the tick states since then
+        self._sample_t = 0.0
+        self._states: dict[float, tuple[FloatArray, FloatArray]] = {}
 
     @classmethod
     def from_options(cls, robot: Robot, options: Mapping[str, Any] | None = None, *,
@@ -192,6 +195,8 @@ class AdaptiveTaskSpaceID(ControllerBase):
         if self._prev is None:
             return
         t0, q0, qd0, tau0 = self._prev
+        if not self._states:
+            self._states[round(t0, 9)] = (q0, qd0)
         dt = t - t0
         if not dt > 0:
             return
@@ -199,9 +204,17 @@ class AdaptiveTaskSpaceID(ControllerBase):
         if self.config.source == "torque":
             est.update_torque(q0, qd0, q, qd, tau0, dt)
         else:
+            self._states[round(t, 9)] = (q, qd)
             if self._wrench is None or abs(self._wrench[0] - t) > 1e-9 * max(1.0, t):
-                return          # no sample for this interval (sensor slower than the loop)
-            est.update_wrench(q0, qd0, q, qd, self._wrench[1], dt)
+                return          # no new sample at this tick (a sensor slower than the loop)
+            # the sample covers [previous sample, t): the states at both ends
+            start = self._states.get(round(self._sample_t, 9))
+            t_start = self._sample_t
+            self._sample_t = t
+            self._states = {round(t, 9): (q, qd)}
+            if start is None or not t > t_start:
+                return
+            est.update_wrench(start[0], start[1], q, qd, self._wrench[1], t - t_start)
         pi = est.model_parameters()
         ok = est.estimate().identifiable["m"]
         self._hist_t.append(t)
