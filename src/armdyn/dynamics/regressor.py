@@ -367,6 +367,30 @@ def body_regressor(w: ArrayLike, wd: ArrayLike, a: ArrayLike) -> FloatArray:
 # base parameters
 # ---------------------------------------------------------------------------------------------
 
+def _pivoted_qr_order(Y: FloatArray) -> tuple[NDArray[np.int64], FloatArray]:
+    """Column order and |R_kk| of QR with column pivoting (Businger & Golub 1965), by modified
+    Gram–Schmidt: at each step the remaining column of largest norm is taken and the others are
+    orthogonalised against it."""
+    Q = np.array(Y, dtype=float, copy=True)
+    p = Q.shape[1]
+    order = np.arange(p)
+    diag = np.zeros(p)
+    for k in range(p):
+        norms = np.einsum("ij,ij->j", Q[:, k:], Q[:, k:])
+        j = k + int(np.argmax(norms))
+        if j != k:
+            Q[:, [k, j]] = Q[:, [j, k]]
+            order[[k, j]] = order[[j, k]]
+        nk = float(np.sqrt(norms[j - k]))
+        diag[k] = nk
+        if nk == 0.0:
+            break
+        qk = Q[:, k] / nk
+        Q[:, k] = qk
+        Q[:, k + 1:] -= np.outer(qk, qk @ Q[:, k + 1:])
+    return order, diag
+
+
 @dataclass(frozen=True)
 class BaseParameters:
     """The identifiable combinations of the standard parameters (Gautier 1991's numerical form).
@@ -413,14 +437,11 @@ def base_parameters(Y_stacked: ArrayLike, *, rtol: float = 1e-8,
         extra_names: names of columns after the 10 n inertial ones (e.g. one armature per
             joint), if the stack has such columns.
     """
-    import scipy.linalg
-
     Y = np.asarray(Y_stacked, dtype=float)
     ne = len(extra_names)
     if Y.ndim != 2 or (Y.shape[1] - ne) % N_PARAMS or Y.shape[1] <= ne:
         raise ValueError(f"Y_stacked: expected shape (M, 10 n + {ne}), got {Y.shape}")
-    _, R, piv = scipy.linalg.qr(Y, mode="economic", pivoting=True)
-    d = np.abs(np.diag(R))
+    piv, d = _pivoted_qr_order(Y)
     r = int(np.sum(d > rtol * d[0])) if d.size and d[0] > 0 else 0
     ind = np.sort(piv[:r])
     dep = np.sort(piv[r:])
