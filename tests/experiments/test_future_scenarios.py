@@ -142,3 +142,16 @@ def test_figures_join_the_figure_sets(tmp_path: Path) -> None:
     p = _cli("run", "push", "--out", str(out))
     assert p.returncode == 0, p.stderr
     assert (out / "push_deflection.png").exists() and (out / "fig_5_1_path.png").exists()
+
+
+def test_circle_adaptive_with_a_loop_latency() -> None:
+    """One controller period of latency: the torque route takes the torque that acted (sent a
+    tick earlier), so the estimate stays right; without that it diverges."""
+    base = run_scenario(load_scenario("circle", {"latency.delay_s": 0.004})).summary()
+    s = run_scenario(load_scenario("circle-adaptive", {"latency.delay_s": 0.004})).summary()
+    assert s["stable"]
+    assert s["payload_estimate_kg"] == pytest.approx(2.0, rel=0.02)
+    assert s["max_position_error_mm"] <= 3.0 * base["max_position_error_mm"]
+    wrong = run_scenario(load_scenario("circle-adaptive", {"latency.delay_s": 0.004,
+                                                          "controller.options.latency_s": 0.0}))
+    assert not wrong.summary()["stable"]

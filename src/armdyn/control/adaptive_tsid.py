@@ -56,6 +56,9 @@ class AdaptiveTSIDConfig:
         rcond: identifiability threshold of the RLS.
         warmup_ticks: updates before the estimate enters the model (0: from the first).
         adapt: feed the estimate into the model (False: estimate only).
+        latency_s: the sensor-to-actuator latency [s] the torque route assumes: a command sent
+            at t acts from t + latency_s (the torque over an interval is then the time-weighted
+            mean of the commands acting in it; before the first one arrives, the first).
     """
 
     kp_position: GainLike = 1000.0
@@ -75,6 +78,7 @@ class AdaptiveTSIDConfig:
     rcond: float = 1e-4
     warmup_ticks: int = 0
     adapt: bool = True
+    latency_s: float = 0.0
 
     def __post_init__(self) -> None:
         if self.source not in SOURCES:
@@ -93,6 +97,10 @@ class AdaptiveTSIDConfig:
         if isinstance(w, bool) or not isinstance(w, int) or w < 0:
             raise ControlError(f"warmup_ticks: must be an integer >= 0, got {w!r}")
         check_flag("adapt", self.adapt)
+        lat = self.latency_s
+        if isinstance(lat, bool) or not isinstance(lat, (int, float)) or not (
+                math.isfinite(lat) and lat >= 0):
+            raise ControlError(f"latency_s: must be a number >= 0, got {lat!r}")
         check_flag("saturate", self.saturate)
 
     @classmethod
@@ -145,6 +153,8 @@ class AdaptiveTaskSpaceID(ControllerBase):
         self._hist_p: list[FloatArray] = []
         self._hist_ok: list[bool] = []
         self._pi = np.zeros(10)
+        # torque route: the commands sent, (time, torque), while they may still act
+        self._sent: list[tuple[float, FloatArray]] = []
         # wrench route: the time of the last sensor sample and the tick states since then
         self._sample_t = 0.0
         self._states: dict[float, tuple[FloatArray, FloatArray]] = {}
@@ -202,7 +212,7 @@ class AdaptiveTaskSpaceID(ControllerBase):
             return
         est = self.estimator
         if self.config.source == "torque":
-            est.update_torque(q0, qd0, q, qd, tau0, dt)
+            est.update_torque(q0, qd0, q, qd, self._applied(t0, t), dt)
         else:
             self._states[round(t, 9)] = (q, qd)
             if self._wrench is None or abs(self._wrench[0] - t) > 1e-9 * max(1.0, t):
@@ -223,6 +233,29 @@ class AdaptiveTaskSpaceID(ControllerBase):
         if self.config.adapt and est.rls.count > self.config.warmup_ticks:
             self._pi = pi
 
+    def _applied(self, a: float, b: float) -> FloatArray:
+        """The mean torque the actuators applied over [a, b) (commands acting latency_s after
+        they were sent; the first command before that)."""
+        lat = float(self.config.latency_s)
+        sent = self._sent
+        if lat == 0.0:
+            return sent[-1][1]
+        total = np.zeros(self._n)
+        # command j acts over [t_j + lat, t_{j+1} + lat); the first also before its arrival
+        for j, (tj, tau) in enumerate(sent):
+            lo = -math.inf if j == 0 else tj + lat
+            hi = sent[j + 1][0] + lat if j + 1 < len(sent) else math.inf
+            w = min(hi, b) - max(lo, a)
+            if w > 0:
+                total += w * tau
+        # forget the commands that can no longer act
+        keep = 0
+        for j in range(len(sent) - 1):
+            if sent[j + 1][0] + lat <= b:
+                keep = j + 1
+        del sent[:keep]
+        return total / (b - a)
+
     # ------------------------------------------------------------------ tick
     def torques(self, t: float, q: FloatArray, qd: FloatArray,
                 reference: TaskSample) -> FloatArray:
@@ -230,6 +263,8 @@ class AdaptiveTaskSpaceID(ControllerBase):
         qa = np.array(q, dtype=np.float64)
         qda = np.array(qd, dtype=np.float64)
         self._update(float(t), qa, qda)
+        if self.config.latency_s == 0.0:
+            self._sent.clear()
         tau0 = np.array(self._inner.torques(t, qa, qda, reference), dtype=np.float64)
         info = self._inner.last
         assert info is not None
@@ -244,6 +279,7 @@ class AdaptiveTaskSpaceID(ControllerBase):
             extra={**info.extra, "payload_mass_kg": self._mass_now(),
                    "payload_torque": tau_p})
         self._prev = (float(t), qa, qda, np.array(tau, dtype=np.float64))
+        self._sent.append((float(t), self._prev[3]))
         return tau
 
     def _mass_now(self) -> float:

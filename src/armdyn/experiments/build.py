@@ -160,7 +160,10 @@ def build_controller(robot: Robot, scenario: Scenario) -> TaskSpaceInverseDynami
             opts = {"kp_position": c.kp_position, "kd_position": c.kd_position,
                     "kp_orientation": c.kp_orientation, "kd_orientation": c.kd_orientation,
                     "inverse": c.inverse, "orientation_error": c.orientation_error,
-                    "euler_sequence": c.euler_sequence, "saturate": c.saturate, **opts}
+                    "euler_sequence": c.euler_sequence, "saturate": c.saturate,
+                    # the loop's latency, rounded to physics steps as the simulator does
+                    "latency_s": round(scenario.delay_s * scenario.physics_hz)
+                    / scenario.physics_hz, **opts}
         try:
             return CONTROLLERS[c.type].from_options(robot, opts)  # type: ignore[no-any-return]
         except ControlError as exc:
