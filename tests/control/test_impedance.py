@@ -137,3 +137,36 @@ def test_bad_options() -> None:
         TaskImpedance(robot, ImpedanceConfig(stiffness_position=0.0))
     with pytest.raises(ControlError):
         TaskImpedance.from_options(robot, {"stiffnes": 3})
+
+
+def test_desired_inertia_with_the_wrist_sensor() -> None:
+    """M_d ë + D ė + K e = −F_ext: under a step push the deflection follows the critically
+    damped response of the desired 6 kg, F/K (1 − (1 + ωt) e^(−ωt)), ω = √(K/M_d), not the
+    arm's own task inertia; it needs the F/T sensor's external wrench (one sample old)."""
+    from armdyn.sim.ft_sensor import FTSensorSettings
+
+    robot = armdyn.load_robot("itech")
+    T0 = robot.forward_kinematics(Q0)
+    K, md, F = 500.0, 6.0, 10.0
+    push = ExternalWrench(kind="push", force_n=(0.0, F, 0.0), start_s=0.2)
+
+    def run(cfg):
+        log = simulate(robot, TaskImpedance(robot, cfg), Hold.at(T0[:3, 3], T0[:3, :3], 1.5),
+                       SimSettings(duration_s=1.5, control_rate_hz=1000.0,
+                                   ft_sensor=FTSensorSettings(rate_hz=1000.0)),
+                       PlantSpec(friction="none", external_wrench=push), q0=Q0)
+        assert log.stable, log.reason
+        return (log.position - T0[:3, 3])[:, 1], log.t
+
+    d, t = run(ImpedanceConfig(stiffness_position=K, stiffness_orientation=50.0,
+                               inertia_position=md, inertia_orientation=0.3))
+    w = math.sqrt(K / md)
+    s = np.maximum(t - 0.2, 0.0)
+    expected = np.where(t > 0.2, F / K * (1 - (1 + w * s) * np.exp(-w * s)), 0.0)
+    assert np.abs(d - expected).max() < 0.06 * F / K
+    assert d[-1] == pytest.approx(F / K, rel=1e-3)
+    # without the shaping the arm answers with its own Λ (lighter along y0: faster)
+    d0, _ = run(ImpedanceConfig(stiffness_position=K, stiffness_orientation=50.0))
+    assert np.abs(d0 - expected).max() > 3 * np.abs(d - expected).max()
+    with pytest.raises(ControlError, match="both or neither"):
+        TaskImpedance(robot, ImpedanceConfig(inertia_position=2.0))

@@ -16,10 +16,21 @@ task-space Coriolis term); at rest K e = −F_ext, i.e. the end frame yields by 
 loop is passive: V = ½ q̇ᵀ B q̇ + ½ e_pᵀ K_p e_p + ½ k_o θ² (θ the rotation angle of the error,
 for an isotropic K_o) obeys V̇ = −ėᵀ D ė + ẋᵀ F_ext (null-space term off).
 
+Desired inertia (optional, ``inertia_position`` / ``inertia_orientation`` = M_d): the law becomes
+
+    F = Λ M_d⁻¹ (K e + D ė) + (Λ M_d⁻¹ − I) F̂_ext [+ Λ ẍ_d + μ],   τ = g + Jᵀ F + N τ₀
+
+so that M_d ë + D ė + K e = −F_ext, which needs the external wrench: F̂_ext comes from the
+wrist F/T sensor (the simulator's ``ft_sensor``, handed over by :meth:`sense_wrench`) with
+the known last link's own wrench taken out, f̂_ext = R_e (Y_B π_link − w), Y_B from the
+measured motion over the sample's interval (midpoint, differentiated velocities): one sample
+old. Without a sample (the first tick) F̂_ext = 0. M_d = Λ(q) is the law above.
+
 Damping. ``damping_position`` / ``damping_orientation`` give D (diagonal, [N·s/m; N·m·s/rad]);
 otherwise D is set at every tick from the damping ratio ζ as in Albu-Schäffer et al. 2003:
 D = 2ζ Λ^½ (Λ^-½ K Λ^-½)^½ Λ^½, which makes the linearised task error a set of decoupled
-oscillators with damping ratio ζ each (ζ = 1: no overshoot on the return from rest).
+oscillators with damping ratio ζ each (ζ = 1: no overshoot on the return from rest); with a
+desired inertia, M_d takes Λ's place.
 """
 
 from __future__ import annotations
@@ -59,6 +70,10 @@ class ImpedanceConfig:
         nullspace_stiffness: K_n (scalar or (n,)) [N·m/rad] of the posture torque; 0 = none.
         nullspace_damping: D_n [N·m·s/rad]; None = 2√K_n.
         q_posture: (n,) posture; None = the joint positions at the first tick.
+        inertia_position: desired inertia M_d of the position directions, scalar or 3 numbers
+            [kg] (> 0); None = Λ(q) (no inertia shaping). Needs the wrist F/T sensor.
+        inertia_orientation: desired rotational inertia, scalar or 3 numbers [kg·m²]; with
+            ``inertia_position`` (both or neither).
         saturate: clip torques at the effort limits.
         effort_limit: limits [N·m] (scalar or (n,)); None = the model's.
     """
@@ -72,6 +87,8 @@ class ImpedanceConfig:
     nullspace_stiffness: GainLike = 0.0
     nullspace_damping: GainLike | None = None
     q_posture: ArrayLike | None = None
+    inertia_position: GainLike | None = None
+    inertia_orientation: GainLike | None = None
     saturate: bool = True
     effort_limit: ArrayLike | None = None
 
@@ -153,6 +170,53 @@ class TaskImpedance(ControllerBase):
         self._q_posture_cfg = (None if cfg.q_posture is None
                                else check_vector(cfg.q_posture, n, "q_posture"))
         self._q_posture = self._q_posture_cfg
+        self._Md: FloatArray | None = None
+        if cfg.inertia_position is not None or cfg.inertia_orientation is not None:
+            if cfg.inertia_position is None or cfg.inertia_orientation is None:
+                raise ControlError("inertia_position, inertia_orientation: give both or neither")
+            md = np.concatenate((gain_diagonal(cfg.inertia_position, 3, "inertia_position"),
+                                 gain_diagonal(cfg.inertia_orientation, 3,
+                                               "inertia_orientation")))
+            if np.any(md <= 0):
+                raise ControlError("inertia_position, inertia_orientation: must be > 0")
+            self._Md = np.diag(md)
+            from armdyn.dynamics.regressor import end_frame_parameters
+            self._pi_link = end_frame_parameters(self._robot.model)
+        self._reset_wrench()
+
+    def _reset_wrench(self) -> None:
+        self._f_ext = np.zeros(6)
+        self._ticks: dict[float, tuple[FloatArray, FloatArray]] = {}
+        self._sample_t = 0.0
+        self._pending: tuple[float, FloatArray] | None = None
+
+    def sense_wrench(self, t: float, wrench: FloatArray) -> None:
+        """The wrist sensor's sample (6,) over [previous sample, t) [N; N·m], end frame: gives
+        the external wrench estimate F̂_ext (base frame) used with a desired inertia (at the
+        tick at ``t``, when the state there is measured)."""
+        if self._Md is not None:
+            self._pending = (float(t), np.array(wrench, dtype=np.float64))
+
+    def _external_wrench(self, t: float, q: FloatArray, qd: FloatArray) -> None:
+        """Update F̂_ext from a pending sample whose interval ends at this tick."""
+        self._ticks[round(t, 9)] = (q, qd)
+        pending, self._pending = self._pending, None
+        if pending is None or abs(pending[0] - t) > 1e-9 * max(1.0, t):
+            return
+        t0 = self._sample_t
+        a = self._ticks.get(round(t0, 9))
+        self._sample_t = t
+        self._ticks = {round(t, 9): (q, qd)}
+        if a is None or not t > t0:
+            return
+        from armdyn.dynamics.regressor import body_regressor
+        from armdyn.sim.ft_sensor import end_frame_motion
+
+        qm, qdm = 0.5 * (a[0] + q), 0.5 * (a[1] + qd)
+        qdd = (qd - a[1]) / (t - t0)
+        R, w, wd, acc = end_frame_motion(self._robot, qm[None], qdm[None], qdd[None])
+        d = body_regressor(w[0], wd[0], acc[0]) @ self._pi_link - pending[1]
+        self._f_ext = np.concatenate((R[0] @ d[:3], R[0] @ d[3:]))
 
     @classmethod
     def from_options(cls, robot: Robot, options: Mapping[str, Any] | None = None, *,
@@ -169,12 +233,14 @@ class TaskImpedance(ControllerBase):
         """Forget the last tick and the posture taken at the first tick."""
         super().reset()
         self._q_posture = self._q_posture_cfg
+        self._reset_wrench()
 
     def damping(self, Lambda: FloatArray) -> FloatArray:
         """(6, 6) D at a state with task inertia ``Lambda``."""
         if self._D_fixed is not None:
             return self._D_fixed
-        return ratio_damping(Lambda, self._K, float(self.config.damping_ratio))
+        M = Lambda if self._Md is None else self._Md
+        return ratio_damping(M, self._K, float(self.config.damping_ratio))
 
     def torques(self, t: float, q: FloatArray, qd: FloatArray,
                 reference: TaskSample) -> FloatArray:
@@ -193,6 +259,10 @@ class TaskImpedance(ControllerBase):
                              reference.angular_velocity - v[3:]))
         D = self.damping(os_.Lambda)
         F = self._K @ e + D @ ed
+        if self._Md is not None:
+            self._external_wrench(float(t), q, qd)
+            LM = os_.Lambda @ np.linalg.inv(self._Md)
+            F = LM @ F + (LM - np.eye(6)) @ self._f_ext
         if self.config.feedforward:
             xdd = np.concatenate((reference.linear_acceleration, reference.angular_acceleration))
             F = F + os_.Lambda @ xdd + os_.mu
