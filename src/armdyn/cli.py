@@ -85,6 +85,17 @@ def _seed(text: str) -> int:
     return v
 
 
+def _count(text: str) -> int:
+    """argparse type: a whole number >= 1."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text}")
+    return v
+
+
 def _add_robot_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--base-link", metavar="LINK", help="URDF: the chain's base link (default: the root)")
     p.add_argument("--tip-link", metavar="LINK",
@@ -397,6 +408,10 @@ COMMANDS: list[Command] = [
     Command("tune", "gains minimising a criterion subject to stability and torque limits "
                     "(Optuna, armdyn[tune])",
             _lazy(_SWEEPS, "add_tune_arguments"), _lazy(_SWEEPS, "cmd_tune")),
+    Command("identify", "identify a robot's base inertial parameters from a simulated exciting "
+                        "trajectory",
+            _lazy("armdyn.estimation.identify", "add_arguments"),
+            _lazy("armdyn.estimation.identify", "run_command")),
 ]
 
 

@@ -13,6 +13,8 @@ Every controller follows :class:`~armdyn.control.base.Controller`::
 - :class:`JointPDGravity`, :class:`TaskPDGravity` — PD with gravity compensation (thesis §4.2.1).
 - :class:`ComputedTorque` — joint-space inverse dynamics.
 - :class:`TaskSpaceInverseDynamics` — task-space inverse dynamics (thesis §4.2.2–4.2.4).
+- :class:`AdaptiveTaskSpaceID` — the same with the payload estimated online and fed into its model.
+- :class:`TaskImpedance` — task-space impedance (stiffness, damping, optional inertia).
 
 :func:`make_controller` builds any of them by name from a mapping of options (as a scenario
 file gives them), with clear errors for unknown names and options. Controllers are found in one
@@ -27,11 +29,13 @@ from collections.abc import Mapping
 from typing import Any, Final
 
 from armdyn.control._common import check_controller, config_from_mapping
+from armdyn.control.adaptive_tsid import AdaptiveTaskSpaceID, AdaptiveTSIDConfig
 from armdyn.control._task import ORIENTATION_ERRORS, TASK_DIRECTIONS
 from armdyn.control.base import (ALIASES, REGISTRY, Controller, ControllerEntry, TickInfo,
                                 controller_entry, register_controller, unregister_controller)
 from armdyn.control.computed_torque import ComputedTorque, ComputedTorqueConfig
 from armdyn.control.gains import GainLike, gain_diagonal, gain_matrix
+from armdyn.control.impedance import ImpedanceConfig, TaskImpedance
 from armdyn.control.inverse import INVERSE_METHODS, JacobianInverse, dls_damping
 from armdyn.control.pd_gravity import (JointPDGravity, JointPDGravityConfig, TaskPDGravity,
                                        TaskPDGravityConfig)
@@ -106,6 +110,10 @@ def make_controller(kind: str, robot: Robot, options: Mapping[str, Any] | None =
 
 __all__ = [
     "ALIASES",
+    "AdaptiveTSIDConfig",
+    "AdaptiveTaskSpaceID",
+    "ImpedanceConfig",
+    "TaskImpedance",
     "CONTROLLERS",
     "ControllerEntry",
     "REGISTRY",

@@ -103,9 +103,16 @@ def build_controller(robot: Robot, scenario: Scenario) -> Any:
     """The scenario's controller over the robot's own model (no payload)."""
     from armdyn.control import make_controller
 
+    from armdyn.control import controller_entry
+
     c = scenario.controller
+    options = c.option_dict()
+    if "latency_s" in controller_entry(c.type).options() and "latency_s" not in options:
+        # a controller that compensates the loop's latency is told the scenario's, rounded to
+        # whole physics steps as the simulator applies it
+        options["latency_s"] = round(scenario.delay_s * scenario.physics_hz) / scenario.physics_hz
     try:
-        return make_controller(c.type, robot, c.option_dict())
+        return make_controller(c.type, robot, options)
     except (ValueError, TypeError) as exc:
         msg = " ".join(str(exc).split())
         head = msg.split(":", 1)[0]

@@ -104,6 +104,9 @@ class RunResult:
             "q0_rad": [float(x) for x in self.built.q0],
             "q0_searched": bool(self.built.q0_searched),
         })
+        # keys of the scenarios beyond the thesis (push, payload estimate); none for the others
+        from armdyn.experiments.future_metrics import future_summary
+        out.update(future_summary(self))
         return out
 
     def save(self, folder: RunFolder, *, plots: bool = True,
@@ -120,7 +123,10 @@ class RunResult:
 
             if note is not None:
                 note("writing the figures")
+            from armdyn.experiments.plots_future import plot_future
+
             plot_run(self, folder.staging)
+            plot_future(self, folder.staging)
         return folder.commit()
 
     def save_log(self, out_dir: str | Path) -> list[Path]:

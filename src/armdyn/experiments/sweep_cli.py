@@ -64,19 +64,9 @@ def _grid_assignment(text: str) -> tuple[str, list[Any]]:
     return key.strip(), _values(value)
 
 
-def _count(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text}")
-    return v
-
-
 def add_sweep_arguments(s: argparse.ArgumentParser) -> None:
     """The options of ``armdyn sweep``."""
-    from armdyn.cli import _number
+    from armdyn.cli import _count, _number
 
     s.add_argument("source", help="bundled sweep (thesis), a sweep YAML file, or a scenario "
                                   "(bundled name or file) to grid over")
@@ -110,7 +100,7 @@ def add_report_arguments(r: argparse.ArgumentParser) -> None:
 
 def add_tune_arguments(t: argparse.ArgumentParser) -> None:
     """The options of ``armdyn tune``."""
-    from armdyn.cli import _number
+    from armdyn.cli import _count, _number
 
     t.add_argument("scenario", help="bundled scenario name or YAML file")
     t.add_argument("--criterion", default="iae_position_mm_s",
