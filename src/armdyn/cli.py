@@ -103,6 +103,10 @@ def _build_parser() -> _Parser:
     r.add_argument("--progress", action="store_true",
                    help="show progress on stderr even when it is not a terminal")
 
+    from armdyn.viz.cli import add_video_argument, add_view_parser
+
+    add_video_argument(r)
+    add_view_parser(sub)
     sub.add_parser("scenarios", help="list the bundled scenarios")
     sub.add_parser("robots", help="list the bundled robots")
     i = sub.add_parser("info", help="print a robot's model and its end-frame pose at q = 0")
@@ -175,6 +179,9 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     from armdyn.experiments.run import run_scenario
     from armdyn.experiments.scenario import load_scenario
 
+    from armdyn.viz.cli import check_video, write_run_video
+
+    check_video(args)
     scenario = load_scenario(args.scenario, _overrides(args))
     built = build(scenario)
     show = bool(args.progress) or bool(getattr(err, "isatty", lambda: False)())
@@ -193,6 +200,8 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
                 written += plot_run(result, out_dir)
     finally:
         progress.close()
+    if args.video:  # says where it went, on stderr
+        write_run_video(result, args.video, err, fps=args.video_fps)
     summary = result.summary()
     if args.json:
         out.write(json.dumps(summary) + "\n")
@@ -295,6 +304,10 @@ def main(argv: Sequence[str] | None = None, *, stdout: TextIO | None = None,
             return _cmd_robots(out)
         if args.command == "info":
             return _cmd_info(args, out)
+        if args.command == "view":
+            from armdyn.viz.cli import cmd_view
+
+            return cmd_view(args, out, err)
         raise UsageError(f"unknown command {args.command!r}")
     except UsageError as exc:
         err.write(f"{_PROG}: error: {_one_line(str(exc))}\n")

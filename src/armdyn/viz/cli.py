@@ -1,0 +1,99 @@
+"""The command-line pieces of the 3D views, for :mod:`armdyn.cli` to wire in.
+
+    armdyn run circle --video circle.mp4        # add_video_argument, check_video, write_run_video
+    armdyn view results/circle                  # add_view_parser, cmd_view
+    armdyn view ur5
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, TextIO
+
+if TYPE_CHECKING:
+    from armdyn.experiments.run import RunResult
+
+__all__ = ["add_video_argument", "check_video", "write_run_video", "add_view_parser", "cmd_view"]
+
+
+def add_video_argument(run_parser: argparse.ArgumentParser) -> None:
+    """``--video FILE.mp4|FILE.gif`` (and ``--video-fps``) on ``armdyn run``."""
+    run_parser.add_argument("--video", metavar="FILE",
+                            help="also write a video of the run (.mp4 or .gif), replayed from "
+                                 "its log; needs armdyn[video]")
+    run_parser.add_argument("--video-fps", type=float, default=30.0, metavar="FPS",
+                            help="frames per second of --video (default 30)")
+
+
+def check_video(args: argparse.Namespace) -> None:
+    """Before the run: check ``--video``'s suffix and extra, and choose offscreen GL.
+
+    Raises:
+        ValueError: a suffix other than .mp4 / .gif, or imageio missing (naming the extra).
+    """
+    from armdyn.viz.video import SUFFIXES, prepare_gl
+
+    path = getattr(args, "video", None)
+    if not path:
+        return
+    if Path(path).suffix.lower() not in SUFFIXES:
+        raise ValueError(f"--video: the file must end in .mp4 or .gif, got {path!r}")
+    fps = float(getattr(args, "video_fps", 30.0))
+    if not (fps > 0 and fps < 1000):
+        raise ValueError(f"--video-fps: must be > 0 and < 1000, got {fps:g}")
+    try:
+        import imageio  # noqa: F401
+        if Path(path).suffix.lower() == ".mp4":
+            import imageio_ffmpeg  # noqa: F401
+    except ImportError:
+        raise ValueError("--video needs imageio and imageio-ffmpeg: "
+                         "pip install 'armdyn[video]'") from None
+    prepare_gl()
+
+
+def write_run_video(result: "RunResult", path: str | Path, err: TextIO, *,
+                    fps: float = 30.0) -> Path:
+    """Write ``result``'s video to ``path`` and say on ``err`` where it went; returns the path."""
+    from armdyn.viz.video import render_video
+
+    info = render_video(result.log, result.built.robot, path, fps=fps, err=err,
+                        label=f"{result.scenario.name}  ")
+    err.write(f"wrote the video {info.path} ({info.frames} frames at {info.fps:g} fps, "
+              f"{info.width}x{info.height}, {info.renderer})\n")
+    return info.path
+
+
+def add_view_parser(sub: Any) -> argparse.ArgumentParser:
+    """``armdyn view DIR|ROBOT [--port N] [--host 127.0.0.1]`` on the subcommand table."""
+    v = sub.add_parser("view", help="the arm in a browser: a run folder (log.npz), a sweep "
+                                    "folder, or a robot (bundled name or file); needs armdyn[view]")
+    v.add_argument("target", help="a run folder (with log.npz), a sweep folder (of run folders), "
+                                   "or a robot: bundled name or robot file")
+    v.add_argument("--port", type=int, default=0, metavar="N",
+                   help="port to serve on (default: a free port)")
+    v.add_argument("--base-link", metavar="LINK", help="URDF base link (a robot file)")
+    v.add_argument("--tip-link", metavar="LINK", help="URDF tip link (a robot file)")
+    v.add_argument("--seconds", type=float, default=None, metavar="S",
+                   help="stop after S seconds (default: serve until interrupted)")
+    return v
+
+
+def cmd_view(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    """Serve the view on 127.0.0.1, print its address, and block until Ctrl-C (or --seconds)."""
+    from armdyn.viz.view import open_view
+
+    if not (0 <= int(args.port) <= 65535):
+        raise ValueError(f"--port: must be 0..65535, got {args.port}")
+    view = open_view(args.target, port=int(args.port), base_link=args.base_link,
+                     tip_link=args.tip_link)
+    out.write(f"armdyn view: {view.describe()} at {view.url}  (Ctrl-C to stop)\n")
+    out.flush()
+    try:
+        view.serve(seconds=args.seconds)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        view.stop()
+    err.write("armdyn view: stopped\n")
+    return 0

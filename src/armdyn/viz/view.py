@@ -1,0 +1,499 @@
+"""The arm in a browser: a run replayed with a time slider, or a robot on joint sliders (viser).
+
+    from armdyn.viz.view import open_view
+    view = open_view("results/circle")          # a run folder (log.npz [+ summary.json])
+    view = open_view("results/sweep1")          # a folder of run folders: pick a run
+    view = open_view("ur5")                     # a robot alone: joint sliders, the end frame
+    print(view.url)                             # http://127.0.0.1:<port>
+    view.set_time(2.0); view.stop()
+
+The server binds 127.0.0.1 only (a free port unless ``port`` is given). viser serves its own
+client build from the installed package (no CDN, no telemetry), so nothing reaches the internet.
+
+What a run shows, in the base frame with the model's gravity pointing down on screen (viser's
+up direction is set to −g): the arm as links (cylinders between the joint and link frame
+origins) and joints (spheres); the reference path (orange); the actual end-effector path
+coloured by the position error ‖p_d − p‖ (blue = 0 → red = the run's maximum); the end frame;
+the payload (a blue sphere) while it is carried; a play/pause button, a time slider [s], the
+error at that time, and each joint's torque as a bar between −limit and +limit [N·m].
+A robot alone shows one slider per joint [rad or m] and the end frame with its position.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import socket
+import threading
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from armdyn.robot import Robot
+    from armdyn.sim.log import SimLog
+
+FloatArray = NDArray[np.float64]
+
+__all__ = ["View", "open_view", "find_runs", "free_port", "HOST"]
+
+HOST = "127.0.0.1"
+_ARM_RGB = (180, 180, 190)
+_JOINT_RGB = (240, 130, 30)
+_REF_RGB = (255, 140, 25)
+
+
+def _viser() -> Any:
+    try:
+        import viser
+    except ImportError as exc:
+        raise ImportError("armdyn view needs viser: pip install 'armdyn[view]'") from exc
+    return viser
+
+
+def free_port(host: str = HOST) -> int:
+    """A TCP port free on ``host`` now."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind((host, 0))
+        return int(s.getsockname()[1])
+
+
+def find_runs(folder: str | Path) -> list[Path]:
+    """The run folders (holding ``log.npz``) directly inside ``folder``, sorted by name."""
+    d = Path(folder)
+    return sorted(p for p in d.iterdir() if p.is_dir() and (p / "log.npz").is_file())
+
+
+def _wxyz(R: FloatArray) -> FloatArray:
+    from armdyn.model.mjcf import matrix_to_quat
+
+    return matrix_to_quat(R)
+
+
+def _chain_points(robot: "Robot", q: FloatArray) -> FloatArray:
+    """(k, 3) joint and link frame origins base to tip, then the end frame [m]; repeats dropped."""
+    J = robot.joint_poses(q)[:, :3, 3]
+    L = robot.link_poses(q)[:, :3, 3]
+    pts = [L[0]]
+    for i in range(robot.dof):
+        pts += [J[i], L[i + 1]]
+    pts.append(robot.forward_kinematics(q)[:3, 3])
+    out = [pts[0]]
+    for p in pts[1:]:
+        if np.linalg.norm(p - out[-1]) > 1e-6:
+            out.append(p)
+    return np.array(out)
+
+
+def _segment_pose(a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray, float]:
+    """Centre, wxyz and length of a cylinder (viser: along its local z) from a to b."""
+    d = b - a
+    L = float(np.linalg.norm(d))
+    z = d / L if L > 0 else np.array([0.0, 0.0, 1.0])
+    x = np.cross(z, [1.0, 0.0, 0.0])
+    if np.linalg.norm(x) < 1e-6:
+        x = np.cross(z, [0.0, 1.0, 0.0])
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    return 0.5 * (a + b), _wxyz(np.column_stack([x, y, z])), L
+
+
+def _error_colours(e: FloatArray) -> NDArray[np.uint8]:
+    """(N, 3) colours from blue (0) to red (the maximum of e)."""
+    s = e / e.max() if e.size and e.max() > 0 else np.zeros_like(e)
+    blue, red = np.array([30.0, 100.0, 240.0]), np.array([230.0, 30.0, 30.0])
+    return (blue + s[:, None] * (red - blue)).astype(np.uint8)
+
+
+class _Arm:
+    """The arm's scene nodes: cylinders between chain points and spheres at them."""
+
+    def __init__(self, server: Any, robot: "Robot", q: FloatArray, radius: float,
+                 prefix: str = "/arm") -> None:
+        self.server, self.robot, self.radius, self.prefix = server, robot, radius, prefix
+        self.links: list[Any] = []
+        self.heights: list[float] = []
+        self.joints: list[Any] = []
+        pts = _chain_points(robot, q)
+        self.count = pts.shape[0]
+        for k in range(self.count - 1):
+            c, w, L = _segment_pose(pts[k], pts[k + 1])
+            self.heights.append(max(L, 1e-6))
+            self.links.append(server.scene.add_cylinder(
+                f"{prefix}/link_{k}", radius=radius, height=max(L, 1e-6), color=_ARM_RGB,
+                position=c, wxyz=w))
+        for k in range(self.count):
+            self.joints.append(server.scene.add_icosphere(
+                f"{prefix}/joint_{k}", radius=1.35 * radius,
+                color=_JOINT_RGB if 0 < k < self.count - 1 else (90, 90, 100), position=pts[k]))
+        T = robot.forward_kinematics(q)
+        self.end = server.scene.add_frame(f"{prefix}/end_frame", axes_length=6 * radius,
+                                          axes_radius=0.25 * radius, position=T[:3, 3],
+                                          wxyz=_wxyz(T[:3, :3]))
+
+    def set(self, q: FloatArray) -> FloatArray:
+        """Pose the arm at q; returns the chain points (k, 3) [m]."""
+        pts = _chain_points(self.robot, q)
+        if pts.shape[0] != self.count:  # a coincidence of frames changed the count: rebuild
+            pts = np.vstack([pts, np.repeat(pts[-1:], max(0, self.count - pts.shape[0]), axis=0)])[: self.count]
+        with self.server.atomic():
+            for k, h in enumerate(self.links):
+                c, w, L = _segment_pose(pts[k], pts[k + 1])
+                h.position, h.wxyz = c, w
+                h.scale = (1.0, 1.0, max(L, 1e-6) / self.heights[k])
+            for k, h in enumerate(self.joints):
+                h.position = pts[k]
+            T = self.robot.forward_kinematics(q)
+            self.end.position, self.end.wxyz = T[:3, 3], _wxyz(T[:3, :3])
+        return pts
+
+
+class View:
+    """A running viser server showing a run, a sweep or a robot (see the module docstring).
+
+    Attributes:
+        url: ``http://127.0.0.1:<port>``.
+        port: the port it serves on.
+        server: the ``viser.ViserServer``.
+        kind: ``"run"``, ``"sweep"`` or ``"robot"``.
+        time_slider: the run's time slider (None for a robot).
+        joint_sliders: the robot's joint sliders (empty for a run).
+    """
+
+    def __init__(self, server: Any, kind: str, title: str) -> None:
+        self.server = server
+        self.port = int(server.get_port())
+        self.url = f"http://{HOST}:{self.port}"
+        self.kind = kind
+        self.title = title
+        self.time_slider: Any = None
+        self.joint_sliders: list[Any] = []
+        self.arm: _Arm | None = None
+        self._playing = False
+        self._stop = threading.Event()
+        self._player: threading.Thread | None = None
+        self._set_time: Any = None
+
+    def describe(self) -> str:
+        return f"{self.kind} {self.title}"
+
+    def set_time(self, t: float) -> None:
+        """Show the run at time t [s] (moves the slider)."""
+        if self.time_slider is None:
+            raise ValueError("set_time: this view shows a robot, not a run")
+        self.time_slider.value = float(t)
+        self._set_time(float(t))
+
+    def serve(self, seconds: float | None = None) -> None:
+        """Block until ``seconds`` have passed (None: until KeyboardInterrupt)."""
+        end = None if seconds is None else time.monotonic() + seconds
+        while not self._stop.is_set() and (end is None or time.monotonic() < end):
+            time.sleep(0.1)
+
+    def stop(self) -> None:
+        """Stop the player and the server; the port is released."""
+        self._stop.set()
+        if self._player is not None:
+            self._player.join(timeout=2.0)
+        self.server.stop()
+
+
+def _new_server(port: int, title: str, gravity: FloatArray) -> Any:
+    viser = _viser()
+    p = port or free_port()
+    server = viser.ViserServer(host=HOST, port=p, label=f"armdyn: {title}", verbose=False)
+    g = np.asarray(gravity, dtype=float)
+    up = -g / np.linalg.norm(g) if np.linalg.norm(g) > 0 else np.array([0.0, 0.0, 1.0])
+    server.scene.set_up_direction(tuple(float(x) for x in up))
+    return server
+
+
+def _reach(robot: "Robot", q: FloatArray) -> float:
+    pts = _chain_points(robot, q)
+    return float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1))) or 0.5
+
+
+def _frame_camera(server: Any, centre: FloatArray, size: float, up: FloatArray) -> None:
+    """Place the initial camera to look at ``centre`` [m] from ~2.2 ``size`` away, ``up`` up."""
+    side = np.cross(up, [1.0, 0.0, 0.0])
+    if np.linalg.norm(side) < 1e-6:
+        side = np.cross(up, [0.0, 1.0, 0.0])
+    side /= np.linalg.norm(side)
+    fwd = np.cross(side, up)
+    eye = centre + size * (0.95 * fwd + 0.8 * side + 0.55 * up)
+    cam = server.initial_camera
+    cam.position = tuple(float(x) for x in eye)
+    cam.look_at = tuple(float(x) for x in centre)
+    cam.up = tuple(float(x) for x in up)
+
+
+def _floor(server: Any, points: FloatArray, up: FloatArray) -> None:
+    """A grid across gravity just under ``points`` (k, 3) [m]; 5 cm cells, 25 cm sections."""
+    k = int(np.argmax(np.abs(up)))
+    plane = ("yz", "zx", "xy")[k]
+    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    h = float(np.min(points @ up)) - 0.05
+    pos = centre + (h - float(centre @ up)) * up
+    server.scene.add_grid("/floor", width=2.0, height=2.0, plane=plane, cell_size=0.05,
+                          section_size=0.25, position=pos)
+
+
+def _robot_of_run(run_dir: Path, log: "SimLog", base_link: str | None, tip_link: str | None) -> "Robot":
+    import armdyn
+
+    name = str(log.info.get("robot", ""))
+    summary = run_dir / "summary.json"
+    source = None
+    if summary.is_file():
+        data = json.loads(summary.read_text())
+        source = data.get("robot_file") or data.get("robot")
+    for candidate in (source, name):
+        if not candidate:
+            continue
+        try:
+            return armdyn.load_robot(str(candidate), base_link=base_link, tip_link=tip_link) \
+                if (base_link or tip_link) else armdyn.load_robot(str(candidate))
+        except (ValueError, OSError):
+            continue
+    raise ValueError(f"{run_dir}: cannot find the run's robot ({name!r}); give a bundled name "
+                     "or a robot file the log was made with")
+
+
+def _show_run(view: View, run_dir: Path, base_link: str | None, tip_link: str | None) -> None:
+    from armdyn.sim.log import SimLog
+
+    server = view.server
+    log = SimLog.load(run_dir / "log.npz")
+    robot = _robot_of_run(run_dir, log, base_link, tip_link)
+    if robot.dof != log.dof:
+        raise ValueError(f"{run_dir}: the log has {log.dof} joints, robot {robot.name} {robot.dof}")
+    t = np.asarray(log.t)
+    err = np.linalg.norm(log.position_ref - log.position, axis=1)
+    reach = _reach(robot, log.q[0])
+    radius = min(max(0.02 * reach, 0.004), 0.04)
+    server.scene.reset()
+    ref = log.position_ref
+    server.scene.add_line_segments("/paths/reference", np.stack([ref[:-1], ref[1:]], axis=1),
+                                   colors=_REF_RGB, thickness=3.0, thickness_units="screen")
+    act = log.position
+    cols = _error_colours(0.5 * (err[:-1] + err[1:]))
+    server.scene.add_line_segments("/paths/actual", np.stack([act[:-1], act[1:]], axis=1),
+                                   colors=np.stack([cols, cols], axis=1), thickness=5.0,
+                                   thickness_units="screen")
+    arm = _Arm(server, robot, log.q[0], radius)
+    view.arm = arm
+    payload = server.scene.add_icosphere("/payload", radius=2.2 * radius, color=(40, 90, 230),
+                                         position=act[0], visible=False)
+    target = server.scene.add_icosphere("/reference_point", radius=0.9 * radius,
+                                        color=_REF_RGB, position=ref[0])
+    up = -np.asarray(robot.model.gravity, float)
+    up = up / np.linalg.norm(up) if np.linalg.norm(up) > 0 else np.array([0.0, 0.0, 1.0])
+    every = np.vstack([act, ref] + [_chain_points(robot, log.q[k])
+                                    for k in np.linspace(0, t.size - 1, 8).round().astype(int)])
+    lo, hi = every.min(axis=0), every.max(axis=0)
+    _frame_camera(server, 0.5 * (lo + hi), max(float(np.linalg.norm(hi - lo)), 0.2), up)
+    _floor(server, every, up)
+
+    gui = server.gui
+    state = "stable" if log.stable else f"UNSTABLE ({log.reason})"
+    gui.add_markdown(f"**{run_dir.name}** — {log.backend}, {state}; max ‖e_p‖ "
+                     f"{1e3 * err.max():.3g} mm. Path colour: error 0 (blue) → max (red).")
+    play = gui.add_button("play / pause")
+    step = 1.0 / 30.0
+    slider = gui.add_slider("time [s]", min=0.0, max=float(t[-1]), step=step, initial_value=0.0)
+    readout = gui.add_markdown("")
+    limits = np.asarray(robot.model.effort_limit, dtype=float)
+    with gui.add_folder("torques [N·m] against their limits"):
+        bars = []
+        for i in range(robot.dof):
+            lim = float(limits[i]) if math.isfinite(limits[i]) and limits[i] > 0 \
+                else float(max(np.abs(log.tau[:, i]).max(), 1e-3))
+            bars.append(gui.add_slider(f"τ{i + 1}", min=-lim, max=lim, step=lim / 1000.0,
+                                       initial_value=float(np.clip(log.tau[0, i], -lim, lim)),
+                                       disabled=True))
+
+    def show(time_s: float) -> None:
+        k = int(np.clip(np.searchsorted(t, time_s), 0, t.size - 1))
+        arm.set(log.q[k])
+        target.position = ref[k]
+        payload.visible = bool(log.payload_attached[k]) and log.plant.payload_kg > 0
+        payload.position = act[k]
+        for i, bar in enumerate(bars):
+            bar.value = float(np.clip(log.tau[k, i], bar.min, bar.max))
+        readout.content = (f"t = {t[k]:.3f} s; ‖e_p‖ = {1e3 * err[k]:.4g} mm; τ = "
+                           + ", ".join(f"{x:.2f}" for x in log.tau[k]) + " N·m")
+
+    @slider.on_update
+    def _(_: Any) -> None:
+        show(float(slider.value))
+
+    @play.on_click
+    def _(_: Any) -> None:
+        view._playing = not view._playing
+
+    def player() -> None:
+        last = time.monotonic()
+        while not view._stop.wait(step):
+            now = time.monotonic()
+            if view._playing:
+                nxt = float(slider.value) + (now - last)
+                slider.value = 0.0 if nxt > t[-1] else nxt
+                show(float(slider.value))
+            last = now
+
+    view.time_slider = slider
+    view._set_time = show
+    view._player = threading.Thread(target=player, name="armdyn-view-player", daemon=True)
+    view._player.start()
+    show(0.0)
+
+
+def _show_robot(view: View, robot: "Robot") -> None:
+    server = view.server
+    q0 = np.clip(np.zeros(robot.dof), robot.model.lower, robot.model.upper)
+    reach = _reach(robot, q0)
+    radius = min(max(0.02 * reach, 0.004), 0.04)
+    arm = _Arm(server, robot, q0, radius)
+    view.arm = arm
+    up = -np.asarray(robot.model.gravity, float)
+    up = up / np.linalg.norm(up) if np.linalg.norm(up) > 0 else np.array([0.0, 0.0, 1.0])
+    _frame_camera(server, np.zeros(3), max(reach, 0.2), up)
+    _floor(server, np.vstack([_chain_points(robot, q0), -reach * up[None, :]]), up)
+    gui = server.gui
+    gui.add_markdown(f"**{robot.name}**: {robot.dof} joints; gravity "
+                     f"{np.round(robot.model.gravity, 3).tolist()} m/s² (base frame, down on screen)")
+    readout = gui.add_markdown("")
+    sliders = []
+    for i, name in enumerate(robot.joint_names):
+        lo, hi = float(robot.model.lower[i]), float(robot.model.upper[i])
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            lo, hi = (-math.pi, math.pi) if robot.model.joint_types[i] == 0 else (-1.0, 1.0)
+        unit = "rad" if robot.model.joint_types[i] == 0 else "m"
+        sliders.append(gui.add_slider(f"{name} [{unit}]", min=lo, max=hi, step=(hi - lo) / 1000.0,
+                                      initial_value=float(q0[i])))
+
+    def show() -> None:
+        q = np.array([float(s.value) for s in sliders])
+        arm.set(q)
+        T = robot.forward_kinematics(q)
+        readout.content = ("end frame position [m] (base frame): "
+                           + ", ".join(f"{x:.4f}" for x in T[:3, 3]))
+
+    for s in sliders:
+        s.on_update(lambda _: show())
+    view.joint_sliders = sliders
+    show()
+
+
+def open_view(target: str | Path, *, port: int = 0, base_link: str | None = None,
+              tip_link: str | None = None) -> View:
+    """Start a view of ``target`` (a run folder, a sweep folder or a robot) on 127.0.0.1.
+
+    Raises:
+        ValueError: a folder with neither log.npz nor run folders; a robot that cannot be
+            loaded; a port that is taken.
+        ImportError: viser (``armdyn[view]``) is not installed.
+    """
+    import armdyn
+
+    _viser()
+    path = Path(target)
+    if port and not _port_free(port):
+        raise ValueError(f"--port: {port} is in use on {HOST}")
+    if path.is_dir():
+        if (path / "log.npz").is_file():
+            return _open_run(path, port, base_link, tip_link)
+        runs = find_runs(path)
+        if not runs:
+            raise ValueError(f"{path}: no log.npz here and no run folders (with log.npz) in it")
+        return _open_sweep(path, runs, port, base_link, tip_link)
+    try:
+        robot = armdyn.load_robot(str(target), base_link=base_link, tip_link=tip_link) \
+            if (base_link or tip_link) else armdyn.load_robot(str(target))
+    except (ValueError, OSError) as exc:
+        raise ValueError(f"view: {target!r} is not a run folder and not a robot: {exc}") from exc
+    view = View(_new_server(port, robot.name, robot.model.gravity), "robot", robot.name)
+    _show_robot(view, robot)
+    return view
+
+
+def _port_free(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        try:
+            s.bind((HOST, port))
+        except OSError:
+            return False
+    return True
+
+
+def _gravity_of_run(run_dir: Path) -> FloatArray:
+    from armdyn.sim.log import SimLog
+
+    log = SimLog.load(run_dir / "log.npz")
+    try:
+        return np.asarray(_robot_of_run(run_dir, log, None, None).model.gravity, dtype=float)
+    except ValueError:
+        return np.array([0.0, 0.0, -9.81])
+
+
+def _open_run(run_dir: Path, port: int, base_link: str | None, tip_link: str | None) -> View:
+    from armdyn.sim.log import SimLog
+
+    log = SimLog.load(run_dir / "log.npz")
+    robot = _robot_of_run(run_dir, log, base_link, tip_link)
+    view = View(_new_server(port, run_dir.name, robot.model.gravity), "run", str(run_dir))
+    try:
+        _show_run(view, run_dir, base_link, tip_link)
+    except Exception:
+        view.stop()
+        raise
+    return view
+
+
+def _label(run: Path) -> str:
+    s = run / "summary.json"
+    if not s.is_file():
+        return run.name
+    try:
+        d = json.loads(s.read_text())
+    except ValueError:
+        return run.name
+    if not d.get("stable", True):
+        return f"{run.name} (unstable)"
+    e = d.get("max_position_error_mm")
+    return f"{run.name} (max {e:.3g} mm)" if isinstance(e, (int, float)) else run.name
+
+
+def _open_sweep(folder: Path, runs: list[Path], port: int, base_link: str | None,
+                tip_link: str | None) -> View:
+    view = View(_new_server(port, folder.name, _gravity_of_run(runs[0])), "sweep", str(folder))
+    labels = [_label(r) for r in runs]
+    by_label = dict(zip(labels, runs))
+    pick = view.server.gui.add_dropdown("run", labels, initial_value=labels[0])
+    folder_gui: list[Any] = []
+
+    def load(label: str) -> None:
+        view._stop.set()
+        if view._player is not None:
+            view._player.join(timeout=2.0)
+        view._stop.clear()
+        for handle in folder_gui:
+            handle.remove()
+        folder_gui.clear()
+        with view.server.gui.add_folder(label) as f:
+            folder_gui.append(f)
+            _show_run(view, by_label[label], base_link, tip_link)
+
+    @pick.on_update
+    def _(_: Any) -> None:
+        load(str(pick.value))
+
+    try:
+        load(labels[0])
+    except Exception:
+        view.stop()
+        raise
+    return view
