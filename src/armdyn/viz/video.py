@@ -5,7 +5,7 @@
     info.frames, info.renderer                                          # 199, "mujoco"
 
 What is drawn: the arm from the exported MJCF (:func:`armdyn.model.mjcf.to_mjcf`, its primitive
-geometry sized from the links), the reference path (orange) and the end-effector trace up to
+geometry sized from the links), the reference path (green) and the end-effector trace up to
 the frame's time (blue), the payload (a blue sphere) while the plant carries it, and a time
 stamp. The scene is turned so that the model's gravity points down on screen; the camera frames
 the arm and the paths. Frames are taken at ``fps`` from the log (nearest physics sample), so the
@@ -44,7 +44,7 @@ __all__ = ["VideoInfo", "render_video", "frame_indices", "prepare_gl", "mujoco_f
 
 #: the file types a video can be written as
 SUFFIXES = (".mp4", ".gif")
-_REF_RGBA = np.array([1.0, 0.55, 0.1, 1.0], dtype=np.float32)
+_REF_RGBA = np.array([0.1, 0.7, 0.3, 1.0], dtype=np.float32)     # green: apart from the links
 _ACT_RGBA = np.array([0.15, 0.45, 0.95, 1.0], dtype=np.float32)
 
 
@@ -333,7 +333,7 @@ def stick_frames(log: "SimLog", robot: "Robot | Model", indices: NDArray[np.int6
     canvas = FigureCanvasAgg(fig)
     ax = fig.add_axes((0.0, 0.0, 1.0, 1.0), projection="3d")
     sel = lambda P: (P[:, order[0]], P[:, order[1]], P[:, order[2]])  # noqa: E731
-    ax.plot(*sel(log.position_ref), color="tab:orange", lw=1.2, ls="--")
+    ax.plot(*sel(log.position_ref), color="tab:green", lw=1.2, ls="--")
     trace, = ax.plot([], [], [], color="tab:blue", lw=1.5)
     arm, = ax.plot([], [], [], "-o", color="0.35", lw=4, ms=5, mfc="tab:orange")
     load, = ax.plot([], [], [], "o", color="tab:blue", ms=9)

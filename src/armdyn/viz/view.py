@@ -21,6 +21,8 @@ A robot alone shows one slider per joint [rad or m] and the end frame with its p
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import math
 import socket
@@ -198,13 +200,15 @@ class View:
         self._stop.set()
         if self._player is not None:
             self._player.join(timeout=2.0)
-        self.server.stop()
+        with contextlib.redirect_stdout(io.StringIO()):
+            self.server.stop()
 
 
 def _new_server(port: int, title: str, gravity: FloatArray) -> Any:
     viser = _viser()
     p = port or free_port()
-    server = viser.ViserServer(host=HOST, port=p, label=f"armdyn: {title}", verbose=False)
+    with contextlib.redirect_stdout(io.StringIO()):  # viser prints a banner; armdyn prints its own
+        server = viser.ViserServer(host=HOST, port=p, label=f"armdyn: {title}", verbose=False)
     g = np.asarray(gravity, dtype=float)
     up = -g / np.linalg.norm(g) if np.linalg.norm(g) > 0 else np.array([0.0, 0.0, 1.0])
     server.scene.set_up_direction(tuple(float(x) for x in up))
