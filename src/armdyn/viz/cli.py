@@ -14,7 +14,8 @@ from typing import TYPE_CHECKING, Any, TextIO
 if TYPE_CHECKING:
     from armdyn.experiments.run import RunResult
 
-__all__ = ["add_video_argument", "check_video", "write_run_video", "add_view_parser", "cmd_view"]
+__all__ = ["add_video_argument", "check_video", "write_run_video", "add_view_parser", "cmd_view",
+           "screenshot"]
 
 
 def add_video_argument(run_parser: argparse.ArgumentParser) -> None:
@@ -76,6 +77,10 @@ def add_view_parser(sub: Any) -> argparse.ArgumentParser:
     v.add_argument("--tip-link", metavar="LINK", help="URDF tip link (a robot file)")
     v.add_argument("--seconds", type=float, default=None, metavar="S",
                    help="stop after S seconds (default: serve until interrupted)")
+    v.add_argument("--time", type=float, default=None, metavar="S",
+                   help="start a run's view at time S [s]")
+    v.add_argument("--screenshot", metavar="FILE.png",
+                   help="open the view in headless Chromium, save a screenshot, and stop")
     return v
 
 
@@ -85,8 +90,22 @@ def cmd_view(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
     if not (0 <= int(args.port) <= 65535):
         raise ValueError(f"--port: must be 0..65535, got {args.port}")
+    if args.seconds is not None and not args.seconds > 0:
+        raise ValueError(f"--seconds: must be > 0, got {args.seconds:g}")
     view = open_view(args.target, port=int(args.port), base_link=args.base_link,
                      tip_link=args.tip_link)
+    try:
+        if args.time is not None:
+            if view.time_slider is None:
+                raise ValueError("--time: only a run has a time")
+            view.set_time(min(max(float(args.time), 0.0), float(view.time_slider.max)))
+        if args.screenshot:
+            path = screenshot(view, args.screenshot)
+            err.write(f"armdyn view: wrote the screenshot {path}\n")
+            return 0
+    except BaseException:
+        view.stop()
+        raise
     out.write(f"armdyn view: {view.describe()} at {view.url}  (Ctrl-C to stop)\n")
     out.flush()
     try:
@@ -97,3 +116,32 @@ def cmd_view(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         view.stop()
     err.write("armdyn view: stopped\n")
     return 0
+
+
+def screenshot(view: Any, path: str | Path, *, width: int = 1280, height: int = 800,
+               settle_s: float = 6.0) -> Path:
+    """Open ``view`` in headless Chromium, wait for its client and the scene, save a PNG of the
+    page at ``path``, and stop the view. Raises RuntimeError if the client never connects."""
+    import time
+
+    from armdyn.viz.browser import Chromium
+
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        with Chromium(width, height) as browser:
+            browser.open(view.url)
+            deadline = time.monotonic() + 90.0
+            while not view.server.get_clients():
+                if time.monotonic() > deadline:
+                    raise RuntimeError("the view's page never connected to its server")
+                time.sleep(0.2)
+            time.sleep(settle_s)
+            # close notices (viser tells that WebGL runs in software here)
+            browser.evaluate("document.querySelectorAll('.mantine-Notification-closeButton')"
+                             ".forEach(b => b.click())")
+            time.sleep(settle_s)
+            browser.screenshot(out)
+    finally:
+        view.stop()
+    return out

@@ -45,6 +45,7 @@ __all__ = ["VideoInfo", "render_video", "frame_indices", "prepare_gl", "mujoco_f
 #: the file types a video can be written as
 SUFFIXES = (".mp4", ".gif")
 _REF_RGBA = np.array([0.1, 0.7, 0.3, 1.0], dtype=np.float32)     # green: apart from the links
+_SKY = np.array([226, 231, 239], dtype=np.uint8)
 _ACT_RGBA = np.array([0.15, 0.45, 0.95, 1.0], dtype=np.float32)
 
 
@@ -111,7 +112,8 @@ def _model_of(robot: "Robot | Model") -> "Model":
 
 def _upright_mjcf(model: "Model", payload_kg: float, payload_com: FloatArray) -> str:
     """The exported MJCF, its world turned so that gravity is −z (MuJoCo's free camera is
-    z-up), with a floor, light and sky for the picture. Physics is not run on it."""
+    z-up), with a light for the picture (the floor is added per frame; no skybox: the empty
+    background is filled in by :func:`_stamp`, a third cheaper than drawing a sky). Physics is not run on it."""
     from armdyn.model.mjcf import matrix_to_quat, to_mjcf
 
     xml = to_mjcf(model, payload_mass=payload_kg, payload_com=payload_com)
@@ -139,13 +141,6 @@ def _upright_mjcf(model: "Model", payload_kg: float, payload_com: FloatArray) ->
             geom.set("size", repr(float(geom.get("size", "0.01")) * grow))
     world.insert(0, ET.Element("light", name="armdyn_view_light", directional="true",
                                pos="0 0 3", dir="0 0.3 -1", diffuse="0.6 0.6 0.6"))
-    asset = ET.SubElement(root, "asset")
-    ET.SubElement(asset, "texture", name="armdyn_view_sky", type="skybox", builtin="gradient",
-                  rgb1="0.93 0.95 0.98", rgb2="0.72 0.78 0.86", width="64", height="64")
-    ET.SubElement(asset, "texture", name="armdyn_view_grid", type="2d", builtin="checker",
-                  rgb1="0.86 0.87 0.89", rgb2="0.80 0.81 0.84", width="256", height="256")
-    ET.SubElement(asset, "material", name="armdyn_view_floor", texture="armdyn_view_grid",
-                  texrepeat="8 8", reflectance="0")
     vis = ET.SubElement(root, "visual")
     ET.SubElement(vis, "quality", shadowsize="0", offsamples="2", numslices="16", numstacks="8")
     ET.SubElement(vis, "headlight", ambient="0.45 0.45 0.45", diffuse="0.5 0.5 0.5")
@@ -176,20 +171,25 @@ def _decimate(P: FloatArray, count: int) -> FloatArray:
 
 
 def _stamp(frame: NDArray[np.uint8], text: str) -> NDArray[np.uint8]:
-    """The frame with ``text`` written in its top-left corner (Pillow, a matplotlib dependency)."""
+    """``frame`` (changed in place) with MuJoCo's black background made light and ``text`` in
+    its top-left corner (Pillow, a matplotlib dependency, drawing on that corner only)."""
     from PIL import Image, ImageDraw, ImageFont
 
-    img = Image.fromarray(frame)
-    draw = ImageDraw.Draw(img)
+    empty = (frame[..., 0] | frame[..., 1] | frame[..., 2]) == 0      # MuJoCo clears to black
+    np.copyto(frame, _SKY, where=empty[..., None])
     size = max(12, frame.shape[0] // 28)
     try:
         font = ImageFont.load_default(size=size)
     except TypeError:  # Pillow < 10.1
         font = ImageFont.load_default()
+    h, w = min(frame.shape[0], 3 * size), min(frame.shape[1], 16 * size)
+    corner = Image.fromarray(np.ascontiguousarray(frame[:h, :w]))
+    draw = ImageDraw.Draw(corner)
     x0, y0, x1, y1 = draw.textbbox((10, 8), text, font=font)
     draw.rectangle((x0 - 5, y0 - 4, x1 + 5, y1 + 4), fill=(255, 255, 255))
     draw.text((10, 8), text, fill=(20, 20, 20), font=font)
-    return np.asarray(img)
+    frame[:h, :w] = np.asarray(corner)
+    return frame
 
 
 def mujoco_frames(log: "SimLog", robot: "Robot | Model", indices: NDArray[np.int64], *,
@@ -207,7 +207,6 @@ def mujoco_frames(log: "SimLog", robot: "Robot | Model", indices: NDArray[np.int
     xml = _upright_mjcf(model, payload, np.asarray(log.plant.payload_com_m, dtype=float))
     m = mujoco.MjModel.from_xml_string(xml)
     d = mujoco.MjData(m)
-    n = model.dof
     # the joints of the arm, in the model's order (hinge/slide, by name)
     qadr = np.array([m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)]
                      for name in model.joint_names], dtype=int)
@@ -250,9 +249,9 @@ def mujoco_frames(log: "SimLog", robot: "Robot | Model", indices: NDArray[np.int
     fovy = float(m.vis.global_.fovy)
     cam.distance = 1.25 * radius / math.sin(math.radians(0.5 * fovy))
 
-    path_ref = _decimate(ref_w, 300)
-    trace_every = max(1, log.t.size // 400)
-    geom_budget = 2 * 400 + 320 + m.ngeom + 50
+    path_ref = _decimate(ref_w, 200)
+    trace_every = max(1, log.t.size // 200)
+    geom_budget = 2 * 200 + 220 + m.ngeom + 50
     renderer = mujoco.Renderer(m, height=height, width=width, max_geom=geom_budget)
     opt = mujoco.MjvOption()
     try:
@@ -272,7 +271,7 @@ def mujoco_frames(log: "SimLog", robot: "Robot | Model", indices: NDArray[np.int
             trace = act_w[: k + 1: trace_every]
             if trace.shape[0] >= 1:
                 trace = np.vstack([trace, act_w[k]])
-            _add_polyline(scene, _decimate(trace, 400), 4.0, _ACT_RGBA)
+            _add_polyline(scene, _decimate(trace, 200), 4.0, _ACT_RGBA)
             frame = renderer.render()
             yield _stamp(frame, f"{label}t = {log.t[k]:6.2f} s")
     finally:
@@ -285,7 +284,8 @@ def _add_floor(scene: Any, centre: FloatArray, z: float, half: float) -> None:
     if scene.ngeom >= scene.maxgeom:
         return
     g = scene.geoms[scene.ngeom]
-    mujoco.mjv_initGeom(g, int(mujoco.mjtGeom.mjGEOM_PLANE), np.array([half, half, 0.05 * half]),
+    # the third size is the plane's render grid spacing: one cell keeps it cheap
+    mujoco.mjv_initGeom(g, int(mujoco.mjtGeom.mjGEOM_PLANE), np.array([half, half, 2.0 * half]),
                         np.array([centre[0], centre[1], z]), np.eye(3).ravel(),
                         np.array([0.80, 0.82, 0.85, 1.0], dtype=np.float32))
     g.emission = 0.15
