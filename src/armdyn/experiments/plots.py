@@ -360,7 +360,7 @@ def _fig_path(src: _Source) -> "Figure":
         ax.set_ylabel(f"{_AXES[ver]} [m]")
         what = f"{_AXES[hor]}-{_AXES[ver]} plane (base frame, seen from above)"
     _plain(ax)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="best")
     return _finish(fig, src, f"end-effector path in the {what}")
 
 
