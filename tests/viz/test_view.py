@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import re
 import shutil
 import subprocess
 import sys
@@ -54,6 +55,21 @@ def test_run_view_binds_only_loopback_and_stops_cleanly(run_dir):
     time.sleep(0.5)
     assert _listening(view.port) == []
     assert "armdyn-view-player" not in {t.name for t in threading.enumerate()} - before
+
+
+def test_the_page_is_served_locally_and_nothing_is_shared(run_dir):
+    import urllib.request
+
+    view = open_view(run_dir)
+    try:
+        with urllib.request.urlopen(view.url, timeout=30) as r:
+            page = r.read().decode("utf-8", "replace")
+        # the client is one self-contained page: no script, style or font from another host
+        refs = set(re.findall(r"(?:src|href)=[\"'](https?://[^\"']+)", page))
+        assert refs == set(), refs
+        assert view.server.request_share_url() is None          # no tunnel to a public relay
+    finally:
+        view.stop()
 
 
 def test_the_time_slider_moves_the_arm(run_dir, short_run):

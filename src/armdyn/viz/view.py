@@ -8,7 +8,9 @@
     view.set_time(2.0); view.stop()
 
 The server binds 127.0.0.1 only (a free port unless ``port`` is given). viser serves its own
-client build from the installed package (no CDN, no telemetry), so nothing reaches the internet.
+client build from the installed package (one self-contained page, no CDN, no telemetry); its
+share button (a tunnel to a public relay) is hidden and its share request refused, so nothing
+reaches the internet.
 
 What a run shows, in the base frame with the model's gravity pointing down on screen (viser's
 up direction is set to −g): the arm as links (cylinders between the joint and link frame
@@ -204,11 +206,20 @@ class View:
             self.server.stop()
 
 
+def _no_share(*_: Any, **__: Any) -> None:
+    """armdyn's views are local: viser's share-URL tunnel is never opened."""
+    return None
+
+
 def _new_server(port: int, title: str, gravity: FloatArray) -> Any:
     viser = _viser()
     p = port or free_port()
     with contextlib.redirect_stdout(io.StringIO()):  # viser prints a banner; armdyn prints its own
         server = viser.ViserServer(host=HOST, port=p, label=f"armdyn: {title}", verbose=False)
+    # nothing leaves this machine: no share button, and a share request (viser's tunnel to its
+    # public relay) is refused
+    server.gui.configure_theme(show_share_button=False, show_logo=False)
+    server.request_share_url = _no_share  # type: ignore[method-assign]
     g = np.asarray(gravity, dtype=float)
     up = -g / np.linalg.norm(g) if np.linalg.norm(g) > 0 else np.array([0.0, 0.0, 1.0])
     server.scene.set_up_direction(tuple(float(x) for x in up))
