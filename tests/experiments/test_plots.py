@@ -143,10 +143,10 @@ def test_path_is_drawn_with_gravity_down(pick, circle):
     lo, hi = ax.get_zlim()
     assert lo > hi                                   # inverted: larger x is lower
     # a robot with gravity along -z: z up, not inverted
-    from armdyn.experiments.plots import _gravity_frame
+    from armdyn.experiments.plots import gravity_view_axes
 
-    assert _gravity_frame(np.array([0.0, 0.0, -9.81])) == (0, 1, 2, False)
-    h1, h2, v, inv = _gravity_frame(np.array([9.81, 0.0, 0.0]))
+    assert gravity_view_axes(np.array([0.0, 0.0, -9.81])) == (0, 1, 2, False)
+    h1, h2, v, inv = gravity_view_axes(np.array([9.81, 0.0, 0.0]))
     assert (v, inv) == (0, True)
     e = np.eye(3)
     assert np.allclose(np.cross(e[h1], e[h2]), -e[0])  # right-handed, up = −x0

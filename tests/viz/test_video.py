@@ -105,3 +105,13 @@ def test_frame_times_follow_fps_and_speed():
     assert len(frame_indices(t, 30.0, speed=2.0)) == 91
     with pytest.raises(ValueError, match="fps"):
         frame_indices(t, 0.0)
+
+
+def test_the_scene_is_turned_so_that_gravity_is_down():
+    from armdyn.viz.video import _rotation_onto
+
+    for g in ([9.81, 0, 0], [0, 0, -9.81], [0, 0, 9.81], [1.0, -2.0, 0.5]):
+        d = np.array(g) / np.linalg.norm(g)
+        R = _rotation_onto(d, np.array([0.0, 0.0, -1.0]))
+        assert np.allclose(R @ d, [0, 0, -1], atol=1e-12)
+        assert np.allclose(R.T @ R, np.eye(3), atol=1e-12) and np.linalg.det(R) == pytest.approx(1.0)

@@ -59,7 +59,7 @@ if TYPE_CHECKING:
 FloatArray = NDArray[np.float64]
 Kind = Literal["circle", "payload", "pick-place"]
 
-__all__ = ["FIGURES", "SUFFIXES", "FIRST_FIGURE", "figure_kind", "figure_names", "run_figures",
+__all__ = ["FIGURES", "SUFFIXES", "FIRST_FIGURE", "figure_kind", "figure_names", "run_figures", "gravity_view_axes",
            "write_figures", "plot_run", "ERROR_SUFFIXES"]
 
 #: the figure set in the thesis's order (name suffixes)
@@ -281,7 +281,7 @@ def _finish(fig: "Figure", src: _Source, subtitle: str) -> "Figure":
     return fig
 
 
-def _gravity_frame(g: FloatArray) -> tuple[int, int, int, bool]:
+def gravity_view_axes(g: FloatArray) -> tuple[int, int, int, bool]:
     """Axes (h1, h2, v) of the base frame and whether v is inverted, for a view with gravity down.
 
     v is the base axis most nearly along gravity; ``inverted`` is True when gravity points along
@@ -316,7 +316,7 @@ def _plane_axes(P: FloatArray) -> tuple[int, int] | None:
 def _fig_path(src: _Source) -> "Figure":
     log = src.log
     P, Pr = log.position, log.position_ref
-    h1, h2, v, inverted = _gravity_frame(src.gravity)
+    h1, h2, v, inverted = gravity_view_axes(src.gravity)
     down = ", gravity down"
     plane = _plane_axes(Pr)
     fig = _new_figure(5.8, 5.4)

@@ -114,7 +114,8 @@ def _upright_mjcf(model: "Model", payload_kg: float, payload_com: FloatArray) ->
     """The exported MJCF, its world turned so that gravity is −z (MuJoCo's free camera is
     z-up), with a light for the picture (the floor is added per frame; no skybox: the empty
     background is filled in by :func:`_stamp`, a third cheaper than drawing a sky). Physics is not run on it."""
-    from armdyn.model.mjcf import matrix_to_quat, to_mjcf
+    from armdyn.kinematics.rotations import rotation_to_quaternion
+    from armdyn.model.mjcf import to_mjcf
 
     xml = to_mjcf(model, payload_mass=payload_kg, payload_com=payload_com)
     root = ET.fromstring(xml)
@@ -126,7 +127,7 @@ def _upright_mjcf(model: "Model", payload_kg: float, payload_com: FloatArray) ->
     world = root.find("worldbody")
     assert world is not None
     turned = ET.Element("body", name="armdyn_view_upright",
-                        quat=" ".join(repr(float(x)) for x in matrix_to_quat(R)))
+                        quat=" ".join(repr(float(x)) for x in rotation_to_quaternion(R)))
     for child in list(world):
         world.remove(child)
         turned.append(child)
@@ -148,19 +149,19 @@ def _upright_mjcf(model: "Model", payload_kg: float, payload_com: FloatArray) ->
 
 
 def _rotation_onto(a: FloatArray, b: FloatArray) -> FloatArray:
-    """(3, 3) rotation taking unit vector ``a`` onto unit vector ``b``."""
-    v = np.cross(a, b)
-    c = float(np.dot(a, b))
-    if np.linalg.norm(v) < 1e-12:
-        if c > 0:
+    """(3, 3) rotation taking unit vector ``a`` onto unit vector ``b`` (about a × b; for
+    opposite vectors, a half turn about any axis normal to a)."""
+    from armdyn.kinematics.rotations import rotation_about_axis
+
+    axis = np.cross(a, b)
+    angle = math.atan2(float(np.linalg.norm(axis)), float(np.dot(a, b)))
+    if np.linalg.norm(axis) < 1e-12:
+        if angle < 1.0:
             return np.eye(3)
         axis = np.cross(a, [1.0, 0.0, 0.0])
         if np.linalg.norm(axis) < 1e-6:
             axis = np.cross(a, [0.0, 1.0, 0.0])
-        axis /= np.linalg.norm(axis)
-        return 2.0 * np.outer(axis, axis) - np.eye(3)
-    K = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
-    return np.eye(3) + K + K @ K / (1.0 + c)
+    return rotation_about_axis(axis, angle)
 
 
 def _decimate(P: FloatArray, count: int) -> FloatArray:
@@ -315,12 +316,12 @@ def stick_frames(log: "SimLog", robot: "Robot | Model", indices: NDArray[np.int6
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from armdyn.experiments.plots import _gravity_frame
+    from armdyn.experiments.plots import gravity_view_axes
     from armdyn.robot import Robot
 
     rb = robot if isinstance(robot, Robot) else Robot(robot)
     model = rb.model
-    h1, h2, v, inverted = _gravity_frame(np.asarray(model.gravity, dtype=float))
+    h1, h2, v, inverted = gravity_view_axes(np.asarray(model.gravity, dtype=float))
     order = [h1, h2, v]
     chains = [np.vstack([rb.link_poses(log.q[k])[:, :3, 3],
                          rb.forward_kinematics(log.q[k])[:3, 3]]) for k in indices]

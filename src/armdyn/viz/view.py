@@ -72,9 +72,9 @@ def find_runs(folder: str | Path) -> list[Path]:
 
 
 def _wxyz(R: FloatArray) -> FloatArray:
-    from armdyn.model.mjcf import matrix_to_quat
+    from armdyn.kinematics.rotations import rotation_to_quaternion
 
-    return matrix_to_quat(R)
+    return rotation_to_quaternion(R)
 
 
 def _chain_points(robot: "Robot", q: FloatArray) -> FloatArray:
