@@ -59,8 +59,8 @@ if TYPE_CHECKING:
 FloatArray = NDArray[np.float64]
 Kind = Literal["circle", "payload", "pick-place"]
 
-__all__ = ["FIGURES", "SUFFIXES", "FIRST_FIGURE", "figure_kind", "figure_names", "run_figures", "gravity_view_axes",
-           "write_figures", "plot_run", "ERROR_SUFFIXES"]
+__all__ = ["FIGURES", "SUFFIXES", "ERROR_SUFFIXES", "FIRST_FIGURE", "figure_kind", "figure_names",
+           "run_figures", "write_figures", "plot_run", "gravity_view_axes"]
 
 #: the figure set in the thesis's order (name suffixes)
 SUFFIXES = ("path", "position", "orientation", "position_error", "position_abs_error",
