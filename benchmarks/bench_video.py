@@ -7,7 +7,8 @@ one warm-up: armdyn's MuJoCo replay (`render_video`, arm + reference path + trac
 its matplotlib stick-figure fallback, and the peer floor: MuJoCo's own `Renderer` drawing the
 bare exported model at the same states and imageio writing it (what any replay must at least
 cost). CPU time (this process, all threads) is reported beside the wall time: on a shared
-machine it shows what the work costs when the wall time is stretched by other load. Target: the circle's video (6.6 s, 200 frames) in under 10 s of wall time on 2 cores.
+machine it shows what the work costs when the wall time is stretched by other load.
+Target: the circle's video (6.6 s, 200 frames) in under 10 s of wall time on 2 cores.
 """
 
 from __future__ import annotations

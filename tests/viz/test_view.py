@@ -177,3 +177,23 @@ def test_headless_chromium_renders_the_run_and_the_slider_changes_it(run_dir):
 
     page = np.asarray(Image.open(io.BytesIO(shot)).convert("RGB")).reshape(-1, 3)
     assert page.std(axis=0).max() > 8.0 and len(np.unique(page[::11], axis=0)) > 30
+
+
+def test_a_run_with_another_robot_name_takes_robot(run_dir, tmp_path):
+    import armdyn
+    from armdyn.sim import SimLog
+
+    log = SimLog.load(run_dir / "log.npz")
+    log.info["robot"] = "my-arm"                       # e.g. a URDF robot: not a bundled name
+    d = tmp_path / "mine"
+    d.mkdir()
+    log.save(d / "log.npz")
+    with pytest.raises(ValueError, match="--robot"):
+        open_view(d)
+    path = tmp_path / "itech.yaml"
+    path.write_text(Path(armdyn.__file__).with_name("model").joinpath("robots", "itech.yaml").read_text())
+    view = open_view(d, robot=str(path))
+    try:
+        assert view.kind == "run"
+    finally:
+        view.stop()

@@ -221,7 +221,8 @@ def _plain(ax: "Axes") -> None:
     ax.grid(True, lw=0.3, alpha=0.6)
 
 
-def _time_axes(fig: "Figure", src: _Source, rows: int, ratios: Sequence[float] | None = None) -> list["Axes"]:
+def _time_axes(fig: "Figure", src: _Source, rows: int,
+               ratios: Sequence[float] | None = None) -> list["Axes"]:
     """``rows`` stacked time axes sharing x under a strip that names the segments."""
     t_end = float(src.log.t[-1])
     gs = fig.add_gridspec(rows + 1, 1, height_ratios=[0.55] + list(ratios or [3.0] * rows))

@@ -73,6 +73,8 @@ def add_view_parser(sub: Any) -> argparse.ArgumentParser:
                                    "or a robot: bundled name or robot file")
     v.add_argument("--port", type=int, default=0, metavar="N",
                    help="port to serve on (default: a free port)")
+    v.add_argument("--robot", metavar="NAME|FILE",
+                   help="the robot of a run (default: the one its log names)")
     v.add_argument("--base-link", metavar="LINK", help="URDF base link (a robot file)")
     v.add_argument("--tip-link", metavar="LINK", help="URDF tip link (a robot file)")
     v.add_argument("--seconds", type=float, default=None, metavar="S",
@@ -93,7 +95,7 @@ def cmd_view(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     if args.seconds is not None and not args.seconds > 0:
         raise ValueError(f"--seconds: must be > 0, got {args.seconds:g}")
     view = open_view(args.target, port=int(args.port), base_link=args.base_link,
-                     tip_link=args.tip_link)
+                     tip_link=args.tip_link, robot=args.robot)
     try:
         if args.time is not None:
             if view.time_slider is None:

@@ -113,7 +113,8 @@ def _model_of(robot: "Robot | Model") -> "Model":
 def _upright_mjcf(model: "Model", payload_kg: float, payload_com: FloatArray) -> str:
     """The exported MJCF, its world turned so that gravity is −z (MuJoCo's free camera is
     z-up), with a light for the picture (the floor is added per frame; no skybox: the empty
-    background is filled in by :func:`_stamp`, a third cheaper than drawing a sky). Physics is not run on it."""
+    background is filled in by :func:`_stamp`, a third cheaper than drawing a sky).
+    Physics is not run on it."""
     from armdyn.kinematics.rotations import rotation_to_quaternion
     from armdyn.model.mjcf import to_mjcf
 

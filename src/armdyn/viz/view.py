@@ -141,8 +141,9 @@ class _Arm:
     def set(self, q: FloatArray) -> FloatArray:
         """Pose the arm at q; returns the chain points (k, 3) [m]."""
         pts = _chain_points(self.robot, q)
-        if pts.shape[0] != self.count:  # a coincidence of frames changed the count: rebuild
-            pts = np.vstack([pts, np.repeat(pts[-1:], max(0, self.count - pts.shape[0]), axis=0)])[: self.count]
+        if pts.shape[0] != self.count:  # frames met or parted: pad with the tip, or cut
+            pad = np.repeat(pts[-1:], max(0, self.count - pts.shape[0]), axis=0)
+            pts = np.vstack([pts, pad])[: self.count]
         with self.server.atomic():
             for k, h in enumerate(self.links):
                 c, w, L = _segment_pose(pts[k], pts[k + 1])
@@ -256,10 +257,18 @@ def _floor(server: Any, points: FloatArray, up: FloatArray) -> None:
                           section_size=0.25, position=pos)
 
 
-def _robot_of_run(run_dir: Path, log: "SimLog", base_link: str | None, tip_link: str | None) -> "Robot":
+def _robot_of_run(run_dir: Path, log: "SimLog", base_link: str | None, tip_link: str | None,
+                  robot: str | None = None) -> "Robot":
+    """The robot a run was made with: ``robot`` if given, else the summary's or the log's name."""
     import armdyn
 
     name = str(log.info.get("robot", ""))
+    if robot:
+        try:
+            return armdyn.load_robot(robot, base_link=base_link, tip_link=tip_link) \
+                if (base_link or tip_link) else armdyn.load_robot(robot)
+        except (ValueError, OSError) as exc:
+            raise ValueError(f"--robot: {exc}") from exc
     summary = run_dir / "summary.json"
     source = None
     if summary.is_file():
@@ -274,15 +283,16 @@ def _robot_of_run(run_dir: Path, log: "SimLog", base_link: str | None, tip_link:
         except (ValueError, OSError):
             continue
     raise ValueError(f"{run_dir}: cannot find the run's robot ({name!r}); give a bundled name "
-                     "or a robot file the log was made with")
+                     "or a robot file the log was made with (--robot)")
 
 
-def _show_run(view: View, run_dir: Path, base_link: str | None, tip_link: str | None) -> None:
+def _show_run(view: View, run_dir: Path, base_link: str | None, tip_link: str | None,
+              robot_source: str | None = None) -> None:
     from armdyn.sim.log import SimLog
 
     server = view.server
     log = SimLog.load(run_dir / "log.npz")
-    robot = _robot_of_run(run_dir, log, base_link, tip_link)
+    robot = _robot_of_run(run_dir, log, base_link, tip_link, robot_source)
     if robot.dof != log.dof:
         raise ValueError(f"{run_dir}: the log has {log.dof} joints, robot {robot.name} {robot.dof}")
     t = np.asarray(log.t)
@@ -404,8 +414,11 @@ def _show_robot(view: View, robot: "Robot") -> None:
 
 
 def open_view(target: str | Path, *, port: int = 0, base_link: str | None = None,
-              tip_link: str | None = None) -> View:
+              tip_link: str | None = None, robot: str | None = None) -> View:
     """Start a view of ``target`` (a run folder, a sweep folder or a robot) on 127.0.0.1.
+
+    ``robot`` (a bundled name or robot file, with ``base_link`` / ``tip_link`` for a URDF) is
+    the robot of a run or sweep when its log's robot name is not a bundled one.
 
     Raises:
         ValueError: a folder with neither log.npz nor run folders; a robot that cannot be
@@ -420,11 +433,11 @@ def open_view(target: str | Path, *, port: int = 0, base_link: str | None = None
         raise ValueError(f"--port: {port} is in use on {HOST}")
     if path.is_dir():
         if (path / "log.npz").is_file():
-            return _open_run(path, port, base_link, tip_link)
+            return _open_run(path, port, base_link, tip_link, robot)
         runs = find_runs(path)
         if not runs:
             raise ValueError(f"{path}: no log.npz here and no run folders (with log.npz) in it")
-        return _open_sweep(path, runs, port, base_link, tip_link)
+        return _open_sweep(path, runs, port, base_link, tip_link, robot)
     try:
         robot = armdyn.load_robot(str(target), base_link=base_link, tip_link=tip_link) \
             if (base_link or tip_link) else armdyn.load_robot(str(target))
@@ -444,24 +457,27 @@ def _port_free(port: int) -> bool:
     return True
 
 
-def _gravity_of_run(run_dir: Path) -> FloatArray:
+def _gravity_of_run(run_dir: Path, base_link: str | None, tip_link: str | None,
+                    robot: str | None) -> FloatArray:
     from armdyn.sim.log import SimLog
 
     log = SimLog.load(run_dir / "log.npz")
     try:
-        return np.asarray(_robot_of_run(run_dir, log, None, None).model.gravity, dtype=float)
+        rb = _robot_of_run(run_dir, log, base_link, tip_link, robot)
+        return np.asarray(rb.model.gravity, dtype=float)
     except ValueError:
         return np.array([0.0, 0.0, -9.81])
 
 
-def _open_run(run_dir: Path, port: int, base_link: str | None, tip_link: str | None) -> View:
+def _open_run(run_dir: Path, port: int, base_link: str | None, tip_link: str | None,
+              robot: str | None) -> View:
     from armdyn.sim.log import SimLog
 
     log = SimLog.load(run_dir / "log.npz")
-    robot = _robot_of_run(run_dir, log, base_link, tip_link)
-    view = View(_new_server(port, run_dir.name, robot.model.gravity), "run", str(run_dir))
+    rb = _robot_of_run(run_dir, log, base_link, tip_link, robot)
+    view = View(_new_server(port, run_dir.name, rb.model.gravity), "run", str(run_dir))
     try:
-        _show_run(view, run_dir, base_link, tip_link)
+        _show_run(view, run_dir, base_link, tip_link, robot)
     except Exception:
         view.stop()
         raise
@@ -483,8 +499,9 @@ def _label(run: Path) -> str:
 
 
 def _open_sweep(folder: Path, runs: list[Path], port: int, base_link: str | None,
-                tip_link: str | None) -> View:
-    view = View(_new_server(port, folder.name, _gravity_of_run(runs[0])), "sweep", str(folder))
+                tip_link: str | None, robot: str | None) -> View:
+    g = _gravity_of_run(runs[0], base_link, tip_link, robot)
+    view = View(_new_server(port, folder.name, g), "sweep", str(folder))
     labels = [_label(r) for r in runs]
     by_label = dict(zip(labels, runs))
     pick = view.server.gui.add_dropdown("run", labels, initial_value=labels[0])
@@ -500,7 +517,7 @@ def _open_sweep(folder: Path, runs: list[Path], port: int, base_link: str | None
         folder_gui.clear()
         with view.server.gui.add_folder(label) as f:
             folder_gui.append(f)
-            _show_run(view, by_label[label], base_link, tip_link)
+            _show_run(view, by_label[label], base_link, tip_link, robot)
 
     @pick.on_update
     def _(_: Any) -> None:
