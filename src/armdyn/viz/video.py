@@ -410,12 +410,12 @@ def render_video(log: "SimLog", robot: "Robot | Model", path: str | Path, *, fps
             first = next(gen)
             frames = _chain(first, gen)
             used = "mujoco"
-        except ImportError:
+        except ImportError as exc:  # mujoco absent, or its GL platform's library missing
             if renderer == "mujoco":
-                raise ImportError("renderer mujoco: mujoco is not installed: "
-                                  "pip install 'armdyn[mujoco]'") from None
-            stream.write("armdyn: mujoco is not installed; drawing the video as a matplotlib "
-                         "stick figure\n")
+                raise ImportError(f"renderer mujoco: cannot import mujoco ({exc}): "
+                                  "pip install 'armdyn[video]'") from None
+            stream.write(f"armdyn: MuJoCo cannot render here ({' '.join(str(exc).split())[:120]});"
+                         " drawing the video as a matplotlib stick figure\n")
         except Exception as exc:  # no GL context (mujoco.FatalError, RuntimeError, ...)
             if renderer == "mujoco":
                 raise
