@@ -10,6 +10,8 @@
     armdyn scenarios                                    # the bundled scenarios
     armdyn robots                                       # the bundled robots
     armdyn info itech                                   # a robot's model and its pose at q = 0
+    armdyn run circle --video circle.mp4                # and a video of the run (armdyn[video])
+    armdyn view results/circle                          # the run in a browser (armdyn[view])
 
 Exit status: 0 on success (a run that diverges is a result: ``"stable": false``), 2 for bad
 options or files, with one line on stderr.
@@ -271,7 +273,8 @@ def _overview(out: TextIO) -> int:
               "             [--backend builtin|mujoco] [--delay S] [--out DIR] [--json]\n"
               "  armdyn scenarios      bundled scenarios\n"
               "  armdyn robots         bundled robots\n"
-              "  armdyn info [ROBOT]   a robot's model and its pose at q = 0\n\n"
+              "  armdyn info [ROBOT]   a robot's model and its pose at q = 0\n"
+              "  armdyn view DIR|ROBOT a run, a sweep or a robot in a browser (armdyn[view])\n\n"
               f"bundled scenarios: {', '.join(bundled_scenarios())}\n"
               f"bundled robots: {', '.join(armdyn.bundled_robots())}\n"
               "try: armdyn run circle\n")

@@ -385,8 +385,9 @@ def _show_robot(view: View, robot: "Robot") -> None:
     view.arm = arm
     up = -np.asarray(robot.model.gravity, float)
     up = up / np.linalg.norm(up) if np.linalg.norm(up) > 0 else np.array([0.0, 0.0, 1.0])
-    _frame_camera(server, np.zeros(3), max(reach, 0.2), up)
-    _floor(server, np.vstack([_chain_points(robot, q0), -reach * up[None, :]]), up)
+    pts = _chain_points(robot, q0)
+    _frame_camera(server, 0.5 * (pts.min(axis=0) + pts.max(axis=0)), max(reach, 0.2), up)
+    _floor(server, pts, up)
     gui = server.gui
     gui.add_markdown(f"**{robot.name}**: {robot.dof} joints; gravity "
                      f"{np.round(robot.model.gravity, 3).tolist()} m/s² (base frame, down on screen)")
