@@ -210,8 +210,13 @@ def mujoco_frames(log: "SimLog", robot: "Robot | Model", indices: NDArray[np.int
     m = mujoco.MjModel.from_xml_string(xml)
     d = mujoco.MjData(m)
     # the joints of the arm, in the model's order (hinge/slide, by name)
-    qadr = np.array([m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)]
-                     for name in model.joint_names], dtype=int)
+    ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name) for name in model.joint_names]
+    if min(ids) < 0:  # an export that renamed the joints: its moving joints in chain order
+        moving = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
+        ids = [j for j in range(m.njnt) if int(m.jnt_type[j]) in moving][: log.dof]
+    if len(ids) != log.dof:
+        raise ValueError(f"robot: the exported model has {len(ids)} moving joints, the log {log.dof}")
+    qadr = np.array([m.jnt_qposadr[j] for j in ids], dtype=int)
     site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "end_effector")
     site = site if site >= 0 else m.nsite - 1
     payload_geoms = np.zeros(0, dtype=int)
