@@ -18,6 +18,8 @@
     armdyn report results/sweep-thesis                  # report.md + report.html
     armdyn tune circle --criterion iae_position_mm_s    # gains by Optuna
     armdyn ros run circle                               # over ROS 1 topics (armdyn.ros)
+    armdyn run circle --video circle.mp4                # and a video of the run (armdyn[video])
+    armdyn view results/circle/<run-id>                 # the run in a browser (armdyn[view])
 
 Subcommands are rows of :data:`COMMANDS` (name, help, arguments, handler): a new one is one
 more row. Each run writes its own folder (``results/<scenario>/<run-id>``, or ``--out DIR``
@@ -142,6 +144,13 @@ def _args_run(r: argparse.ArgumentParser) -> None:
     r.add_argument("--no-save", action="store_true", help="write nothing (no figures, no log)")
     r.add_argument("--progress", action="store_true",
                    help="show progress on stderr even when it is not a terminal")
+
+
+def _args_run_command(r: argparse.ArgumentParser) -> None:
+    from armdyn.viz.cli import add_video_argument
+
+    _args_run(r)
+    add_video_argument(r)
 
 
 def _args_scenarios(p: argparse.ArgumentParser) -> None:
@@ -289,6 +298,9 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     from armdyn.experiments.run import run_scenario
     from armdyn.experiments.scenario import load_scenario
 
+    from armdyn.viz.cli import check_video, write_run_video
+
+    check_video(args)                            # its suffix and extra, before the run
     scenario = load_scenario(args.scenario, _overrides(args))
     built = build(scenario)                      # every scenario error before any file is made
     folder: RunFolder | None = None
@@ -309,6 +321,8 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
                 written = result.save(folder, plots=not args.no_plots, note=progress.note)
         finally:
             progress.close()
+    if args.video:                               # says where it went, on stderr
+        write_run_video(result, args.video, err, fps=args.video_fps)
     summary = result.summary()
     if args.json:
         out.write(json.dumps(summary) + "\n")
@@ -393,7 +407,7 @@ _SWEEPS = "armdyn.experiments.sweep_cli"
 
 COMMANDS: list[Command] = [
     Command("run", "run a scenario (bundled name or YAML file) and report the thesis's criteria",
-            _args_run, _cmd_run),
+            _args_run_command, _cmd_run),
     Command("scenarios", "list the bundled scenarios, or print one (--show NAME)",
             _args_scenarios, _cmd_scenarios),
     Command("robots", "list the bundled robots", _args_none, _cmd_robots),
@@ -408,6 +422,9 @@ COMMANDS: list[Command] = [
     Command("tune", "gains minimising a criterion subject to stability and torque limits "
                     "(Optuna, armdyn[tune])",
             _lazy(_SWEEPS, "add_tune_arguments"), _lazy(_SWEEPS, "cmd_tune")),
+    Command("view", "the arm in a browser: a run folder (log.npz), a sweep folder, or a robot "
+                    "(bundled name or file); needs armdyn[view]",
+            _lazy("armdyn.viz.cli", "add_view_arguments"), _lazy("armdyn.viz.cli", "cmd_view")),
     Command("identify", "identify a robot's base inertial parameters from a simulated exciting "
                         "trajectory",
             _lazy("armdyn.estimation.identify", "add_arguments"),
