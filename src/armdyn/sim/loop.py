@@ -21,6 +21,7 @@ reference are filled in for every physics step after the run, in batch.
 from __future__ import annotations
 
 import bisect
+from dataclasses import dataclass
 from typing import Callable, Literal
 
 import numpy as np
@@ -32,7 +33,8 @@ from armdyn.errors import ControlError, ScenarioError
 from armdyn.robot import Robot
 from armdyn.sim import divergence as dv
 from armdyn.sim import integrators as ig
-from armdyn.sim.backends import BACKEND_ERROR, make_backend
+from armdyn.sim.backends import BACKEND_ERROR, Backend, make_backend
+from armdyn.sim.compiled_loop import compiled_loop_applies, run_compiled
 from armdyn.sim.log import SimLog
 from armdyn.sim.plant import Plant, build_plant
 from armdyn.sim.sensors import Sensors
@@ -42,7 +44,7 @@ from armdyn.trajectory.sampling import JointSamples, TaskSamples
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["simulate"]
+__all__ = ["simulate", "LoopResult", "plant_failure_reason"]
 
 _CONTROLLER_FAILURES = (ArithmeticError, np.linalg.LinAlgError)
 # after the first tick, a ControlError from the controller is the state's doing (e.g. the
@@ -129,21 +131,134 @@ def simulate(robot: Robot, controller: Controller,
 
     N = settings.n_steps
     m = settings.steps_per_tick
-    dt = settings.dt
     K = -(-N // m)
-    Q = np.empty((N + 1, n))
-    QD = np.empty((N + 1, n))
-    QDD = np.zeros((N + 1, n))
-    TAU = np.empty((N + 1, n))
-    TAUC = np.empty((N + 1, n))
+    # the reference does not depend on the state: sample it at every physics step in one call
+    # if it can (for the log), and hand the controller the rows of its tick times
+    many = getattr(reference, "sample_many", None)
+    full = many(np.arange(N + 1) * settings.dt) if callable(many) else None
+    run = _Run(robot=robot, controller=controller, reference=reference, settings=settings,
+               plant=P, backend=be, sensors=sensors, bounds=bounds, first=first,
+               is_task=is_task, full=full, progress=progress, N=N, m=m, K=K,
+               Q=np.empty((N + 1, n)), QD=np.empty((N + 1, n)), QDD=np.zeros((N + 1, n)),
+               TAU=np.empty((N + 1, n)), TAUC=np.empty((N + 1, n)),
+               tick_cmd=np.empty((K, n)), tick_sat=np.empty((K, n)))
+    result = None
+    try:
+        refs = _tick_reference_rows(run)
+        if compiled_loop_applies(controller, refs, backend, be):
+            result = run_compiled(run, refs)
+            if result is None:
+                # the compiled tick handed a tick to the composed law: run the whole loop in
+                # Python (the result that path gives from the start)
+                be.reset(q_start, qd_start)
+                sensors.reset()
+                controller.reset()
+        if result is None:
+            result = _python_loop(run)
+    finally:
+        close = getattr(be, "close", None)
+        if callable(close):
+            close()
+
+    qdd = run.QDD if be.fills_qdd else None
+    log = _finish(robot, P, reference, is_task, settings, plant, backend, run.Q, run.QD, qdd,
+                  run.TAU, run.TAUC, result.end + 1, result.tick_t, result.tick_qm,
+                  result.tick_qdm, run.tick_cmd, result.tick_lat, result.ticks, result.reason,
+                  bounds, result.tick_refs, full)
+    if progress is not None:
+        progress(1.0)
+    return log
+
+
+@dataclass(eq=False)
+class _Run:
+    """What both loops share: the run's parts and its preallocated log arrays."""
+
+    robot: Robot
+    controller: Controller
+    reference: TaskTrajectory | JointTrajectory
+    settings: SimSettings
+    plant: Plant
+    backend: Backend
+    sensors: Sensors
+    bounds: dv.Bounds
+    first: TaskSample | JointSample
+    is_task: bool
+    full: TaskSamples | JointSamples | None
+    progress: Callable[[float], None] | None
+    N: int                 # physics steps
+    m: int                 # physics steps per controller tick
+    K: int                 # controller ticks
+    Q: FloatArray          # (N + 1, n) log arrays, rows 0 .. end filled by the loop
+    QD: FloatArray
+    QDD: FloatArray
+    TAU: FloatArray
+    TAUC: FloatArray
+    tick_cmd: FloatArray   # (K, n) each tick's command and its saturation
+    tick_sat: FloatArray
+
+
+@dataclass(eq=False)
+class LoopResult:
+    """How a loop ended: the last valid row ``end``, the ``ticks`` done, the divergence
+    ``reason`` ("" if none) and the per-tick records of those ticks."""
+
+    end: int
+    ticks: int
+    reason: str
+    tick_t: FloatArray
+    tick_qm: FloatArray
+    tick_qdm: FloatArray
+    tick_lat: FloatArray
+    tick_refs: list
+
+
+def plant_failure_reason(status: int, joint: int, bad: FloatArray, bounds: dv.Bounds,
+                         name: str, message: str, tf: float) -> str:
+    """The divergence reason of a plant step that failed with ``status`` at time tf [s]."""
+    if status == ig.VELOCITY:
+        return dv.velocity_reason(float(bad[1, joint]), joint, float(bounds.velocity[joint]), tf)
+    if status == ig.SINGULAR:
+        return f"mass matrix singular at t={tf:.3f} s"
+    if status == BACKEND_ERROR:
+        return f"{name} failed at t={tf:.3f} s: {message}"
+    return f"non-finite state at t={tf:.3f} s"
+
+
+def _tick_reference_rows(run: _Run) -> FloatArray | None:
+    """(K, 24) the task reference of every tick in the fused tick's packed layout (row 0 from
+    the sample at t = 0 the controller gets), or None where it is not at hand."""
+    if not run.is_task or run.full is None:
+        return None
+    packed = getattr(run.full.rows(slice(0, run.K * run.m, run.m)), "packed", None)
+    if not isinstance(packed, np.ndarray) or packed.shape != (run.K, 24):
+        return None
+    rows = np.array(packed, dtype=np.float64)
+    f = run.first
+    row0 = getattr(f, "packed", None)
+    if row0 is None:
+        row0 = np.concatenate([np.ravel(np.asarray(a, dtype=np.float64)) for a in (
+            f.position, f.rotation, f.linear_velocity, f.angular_velocity,  # type: ignore[union-attr]
+            f.linear_acceleration, f.angular_acceleration)])  # type: ignore[union-attr]
+    rows[0] = row0
+    return rows
+
+
+def _python_loop(run: _Run) -> LoopResult:
+    """The general loop: any controller, reference and backend (see the module docstring)."""
+    robot, controller, reference, settings = run.robot, run.controller, run.reference, run.settings
+    be, sensors, bounds, first, is_task = run.backend, run.sensors, run.bounds, run.first, run.is_task
+    N, m, K, n = run.N, run.m, run.K, robot.dof
+    dt = settings.dt
+    Q, QD, QDD, TAU, TAUC = run.Q, run.QD, run.QDD, run.TAU, run.TAUC
+    tick_cmd, tick_sat = run.tick_cmd, run.tick_sat
+    progress = run.progress
     # per tick: time, measurements and latency in lists (cheaper to append than to store a
     # row; the measurements are new arrays each tick), the commands in arrays
     tick_t: list[float] = []
     tick_qm: list[FloatArray] = []
     tick_qdm: list[FloatArray] = []
     tick_lat: list[float] = []
-    tick_cmd = np.empty((K, n))
-    tick_sat = np.empty((K, n))         # the saturated command of each tick
     # writable C-contiguous copies: what the compiled tick check takes
     effort = np.array(robot.model.effort_limit, dtype=np.float64)
     saturate = bool(settings.saturate)
@@ -153,7 +268,7 @@ def simulate(robot: Robot, controller: Controller,
     pk_robot = robot._pk_full
     check = dv.tick_check
     err_out = np.empty(1)
-    step_payload = P.step_payload
+    step_payload = run.plant.step_payload
     # without jitter every tick has the same latency (Sensors.latency() draws nothing then)
     fixed_lat = None if settings.jitter_s > 0 else int(round(settings.delay_s / dt))
 
@@ -166,10 +281,7 @@ def simulate(robot: Robot, controller: Controller,
     ticks = K
     progress_every = max(1, K // 50)
     tick_refs: list[TaskSample | JointSample] = []
-    # the reference does not depend on the state: sample it at every physics step in one call
-    # if it can (for the log), and hand the controller the rows of its tick times
-    many = getattr(reference, "sample_many", None)
-    full = many(np.arange(N + 1) * dt) if callable(many) else None
+    full = run.full
     tick_batch = None if full is None else full.rows(slice(0, K * m, m))
     # the tick samples 1, 2, ... one at a time when the batch can hand them out so
     tick_rows = getattr(tick_batch, "iter_samples", None)
@@ -268,16 +380,8 @@ def simulate(robot: Robot, controller: Controller,
                                          QDD[i0:i1])
         if status != ig.OK:
             end, ticks = i0 + done, k + 1
-            tf = (end + 1) * dt
-            if status == ig.VELOCITY:
-                reason = dv.velocity_reason(float(be.bad[1, joint]), joint,
-                                            float(bounds.velocity[joint]), tf)
-            elif status == ig.SINGULAR:
-                reason = f"mass matrix singular at t={tf:.3f} s"
-            elif status == BACKEND_ERROR:
-                reason = f"{be.name} failed at t={tf:.3f} s: {be.message}"
-            else:
-                reason = f"non-finite state at t={tf:.3f} s"
+            reason = plant_failure_reason(status, joint, be.bad, bounds, be.name, be.message,
+                                          (end + 1) * dt)
             break
         if progress is not None and k % progress_every == 0:
             progress(i1 / N)
@@ -286,16 +390,11 @@ def simulate(robot: Robot, controller: Controller,
         QD[N] = be.qd
         TAU[N] = cur_s
         TAUC[N] = cur_c
-
-    qdd = QDD if be.fills_qdd else None
-    log = _finish(robot, P, reference, is_task, settings, plant, backend, Q, QD, qdd, TAU, TAUC,
-                  end + 1, np.array(tick_t, dtype=np.float64),
-                  np.array(tick_qm, dtype=np.float64).reshape(-1, n),
-                  np.array(tick_qdm, dtype=np.float64).reshape(-1, n), tick_cmd,
-                  np.array(tick_lat, dtype=np.float64), ticks, reason, bounds, tick_refs, full)
-    if progress is not None:
-        progress(1.0)
-    return log
+    return LoopResult(end=end, ticks=ticks, reason=reason,
+                      tick_t=np.array(tick_t, dtype=np.float64),
+                      tick_qm=np.array(tick_qm, dtype=np.float64).reshape(-1, n),
+                      tick_qdm=np.array(tick_qdm, dtype=np.float64).reshape(-1, n),
+                      tick_lat=np.array(tick_lat, dtype=np.float64), tick_refs=tick_refs)
 
 
 def _reference_arrays(robot: Robot, reference: TaskTrajectory | JointTrajectory, is_task: bool,

@@ -82,3 +82,29 @@ class Sensors:
         if self._s.jitter_s > 0:
             return self._s.delay_s + abs(float(self._rng_lat.normal(0.0, self._s.jitter_s)))
         return self._s.delay_s
+
+    def tables(self, ticks: int, dt: float) -> tuple[FloatArray, FloatArray, NDArray[np.int64]]:
+        """The random draws of the first ``ticks`` controller ticks, made up front from fresh
+        streams (the draws do not depend on the state): (ticks, n) position noise, (ticks, n)
+        velocity noise (zeros where the noise is off) and (ticks,) int64 latencies in whole
+        physics steps of ``dt`` [s]. Row k equals what :meth:`measure` adds and
+        ``round(latency() / dt)`` at tick k after :meth:`reset`, bit for bit (the same calls
+        in the same order). Leaves the streams reset."""
+        s, n = self._s, self._n
+        self.reset()
+        pos = np.zeros((ticks, n))
+        vel = np.zeros((ticks, n))
+        if s.position_noise_std > 0:
+            for k in range(ticks):
+                pos[k] = self._rng_pos.normal(0.0, s.position_noise_std, n)
+        if s.velocity_noise_std > 0:
+            for k in range(ticks):
+                vel[k] = self._rng_vel.normal(0.0, s.velocity_noise_std, n)
+        lat = np.empty(ticks, dtype=np.int64)
+        if s.jitter_s > 0:
+            for k in range(ticks):
+                lat[k] = int(round(self.latency() / dt))
+        else:
+            lat[:] = int(round(s.delay_s / dt))
+        self.reset()
+        return pos, vel, lat

@@ -22,8 +22,13 @@ Mapping of the plant:
   joint damping — with viscous friction it therefore differs slightly from the builtin
   semi-implicit step, which treats damping explicitly).
 
-MuJoCo signals a blown-up state by a "bad qacc" warning and resets the data; the backend turns
-that into a divergence (status BACKEND_ERROR) at the step where it happened.
+MuJoCo signals a blown-up state by a warning (bad qpos, qvel, qacc or ctrl) and resets the data
+within that step; the backend turns that into a divergence (status BACKEND_ERROR, the reason
+naming MuJoCo's warning) at the step where it happened, after the checks of the earlier steps
+(finite state, velocity bound) had their say: the first cause is reported and MuJoCo's reset
+state is never logged. Each step is checked as it is taken, by compiled code that calls
+MuJoCo's ``mj_step`` directly (:func:`armdyn.sim.compiled_loop.mujoco_steps`) or, where
+MuJoCo's library cannot be found, by the same steps in Python.
 """
 
 from __future__ import annotations
@@ -83,8 +88,22 @@ def build_mujoco_model(plant: Plant, settings: SimSettings):  # type: ignore[no-
     return m, pid
 
 
+_WATCHED = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_BADCTRL")
+_WHAT = {"mjWARN_BADQPOS": "a bad position (qpos) at dof {}",
+         "mjWARN_BADQVEL": "a bad velocity (qvel) at dof {}",
+         "mjWARN_BADQACC": "a bad acceleration (qacc) at dof {}",
+         "mjWARN_BADCTRL": "a bad control (ctrl) at actuator {}"}
+
+
 class MujocoBackend:
-    """Steps a ``mujoco.MjData`` of the plant (see the module docstring)."""
+    """Steps a ``mujoco.MjData`` of the plant (see the module docstring).
+
+    MuJoCo's warnings go to a handler of this backend while it lives (not to MuJoCo's
+    default, which prints them and appends them to MUJOCO_LOG.TXT in the current folder);
+    :meth:`close` puts the previous handler back. A step after which MuJoCo reset its data
+    (bad qpos, qvel, qacc or ctrl) ends the run there: the reset state is never taken as the
+    arm's, and a bound the state broke in an earlier step is reported first.
+    """
 
     name = "mujoco"
     fills_qdd = False
@@ -92,70 +111,122 @@ class MujocoBackend:
     def __init__(self, plant: Plant, settings: SimSettings, bounds: Bounds) -> None:
         import mujoco
 
+        from armdyn.sim.compiled_loop import mujoco_step_function
+
         self._mj = mujoco
         self.model, self._payload_id = build_mujoco_model(plant, settings)
         self.data = mujoco.MjData(self.model)
         self._payload_mass = float(plant.spec.payload_kg)
-        self._attached = 1
-        self._vbound = np.asarray(bounds.velocity, dtype=np.float64)
-        self._warn = mujoco.mjtWarning.mjWARN_BADQACC
+        # payload body id | its mass | attached now (the exported model starts with it on)
+        self._payload = np.array([float(self._payload_id), self._payload_mass, 1.0])
+        self.vbound = np.ascontiguousarray(bounds.velocity, dtype=np.float64)
+        self._watched = np.array([int(getattr(mujoco.mjtWarning, w)) for w in _WATCHED],
+                                 dtype=np.int64)
+        self._step_fn = mujoco_step_function()
         n = plant.dof
         self.q = np.zeros(n)
         self.qd = np.zeros(n)
         self.bad = np.zeros((2, n))
         self.message = ""
+        self.warnings: list[str] = []
+        self._previous_handler = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(self.warnings.append)
+        self._closed = False
+
+    @property
+    def compiled(self) -> bool:
+        """True if compiled code can step this backend (MuJoCo's library was found)."""
+        return self._step_fn is not None and hasattr(self.data, "_address")
+
+    def close(self) -> None:
+        """Give MuJoCo's warnings back to the handler they had before this backend."""
+        if not self._closed:
+            self._mj.set_mju_user_warning(self._previous_handler)
+            self._closed = True
+
+    def __del__(self) -> None:  # pragma: no cover - safety net, close() is the way
+        try:
+            self.close()
+        except Exception:
+            pass
 
     def reset(self, q0: FloatArray, qd0: FloatArray) -> None:
         self._mj.mj_resetData(self.model, self.data)
+        self._set_payload(1)
         self.data.qpos[:] = q0
         self.data.qvel[:] = qd0
         self.q[:] = q0
         self.qd[:] = qd0
+        self.message = ""
 
     def _set_payload(self, on: int) -> None:
-        if self._payload_id >= 0 and on != self._attached:
+        if self._payload_id >= 0 and on != int(self._payload[2]):
             self.model.body_mass[self._payload_id] = self._payload_mass if on else 0.0
-            self._attached = on
+            self._payload[2] = float(on)
+
+    def compiled_parts(self) -> tuple:
+        """The arguments of :func:`armdyn.sim.compiled_loop.mujoco_steps` before
+        ``plant_index``: mj_step, the model and data addresses, qpos, qvel, ctrl, the warning
+        counters, the watched warnings, the body masses and the payload state."""
+        d = self.data
+        return (self._step_fn, int(self.model._address), int(d._address), d.qpos, d.qvel,
+                d.ctrl, d.warning.number, self._watched, self.model.body_mass, self._payload)
+
+    def describe_failure(self, status: int, code: int) -> None:
+        """Set ``message`` for a step that failed with ``status`` (BACKEND_ERROR: ``code`` is
+        the index of the MuJoCo warning raised)."""
+        if status != BACKEND_ERROR:
+            return
+        name = self._mj.mjtWarning(code).name
+        info = int(self.data.warning[code].lastinfo)
+        what = _WHAT.get(name, name).format(info)
+        text = f"; MuJoCo: {self.warnings[-1].strip()}" if self.warnings else ""
+        self.message = f"MuJoCo found {what} ({name}) and reset its data{text}"
 
     def advance(self, taus: FloatArray, plant_index: NDArray[np.int64], out_q: FloatArray,
                 out_qd: FloatArray, out_qdd: FloatArray) -> tuple[int, int, int]:
         # out_qdd is not filled (MuJoCo's RK4 leaves a stage's qacc in MjData): the loop
         # computes q̈ from the plant model afterwards (fills_qdd = False)
+        plant_index = np.ascontiguousarray(plant_index, dtype=np.int64)
+        taus = np.ascontiguousarray(taus, dtype=np.float64)
+        if self.compiled:
+            from armdyn.sim.compiled_loop import mujoco_steps
+
+            k, status, code = mujoco_steps(*self.compiled_parts(), plant_index, self.vbound,
+                                           taus, out_q, out_qd, self.q, self.qd, self.bad)
+        else:
+            k, status, code = self._advance_python(taus, plant_index, out_q, out_qd)
+        self.describe_failure(status, code)
+        return k, status, code
+
+    def _advance_python(self, taus: FloatArray, plant_index: NDArray[np.int64],
+                        out_q: FloatArray, out_qd: FloatArray) -> tuple[int, int, int]:
+        """:func:`armdyn.sim.compiled_loop.mujoco_steps` in Python (the same steps and
+        checks), where compiled code cannot call MuJoCo."""
         mj, m, d = self._mj, self.model, self.data
-        warn = d.warning[self._warn]
+        counts = d.warning.number
         qpos, qvel, ctrl = d.qpos, d.qvel, d.ctrl
-        steps = taus.shape[0]
-        for j in range(steps):
+        for j in range(taus.shape[0]):
             out_q[j] = qpos
             out_qd[j] = qvel
-            if plant_index[j] != self._attached:
-                self._set_payload(int(plant_index[j]))
+            self._set_payload(int(plant_index[j]))
             ctrl[:] = taus[j]
-            before = warn.number
+            before = counts[self._watched].copy()
             mj.mj_step(m, d)
-            if warn.number != before:       # MuJoCo gave up and reset the data
-                self.q[:] = out_q[j]
-                self.qd[:] = out_qd[j]
+            raised = np.flatnonzero(counts[self._watched] != before)
+            status, code = ig.OK, -1
+            if raised.size:
+                status, code = BACKEND_ERROR, int(self._watched[raised[0]])
+            elif not (np.isfinite(qpos).all() and np.isfinite(qvel).all()):
+                status = ig.NOT_FINITE
+            elif (np.abs(qvel) > self.vbound).any():
+                status, code = ig.VELOCITY, int(np.argmax(np.abs(qvel) > self.vbound))
+            if status != ig.OK:
                 self.bad[0] = qpos
                 self.bad[1] = qvel
-                self.message = "MuJoCo reported bad accelerations (mjWARN_BADQACC)"
-                return j, BACKEND_ERROR, -1
-        # finiteness and the velocity bound, checked for the whole chunk at once: row r + 1
-        # (or the final state) is the result of step r
-        vel = np.concatenate([out_qd[1:steps], qvel[None, :]])
-        pos = np.concatenate([out_q[1:steps], qpos[None, :]])
-        finite = np.isfinite(vel).all(axis=1) & np.isfinite(pos).all(axis=1)
-        over = np.abs(vel) > self._vbound
-        bad_rows = ~finite | over.any(axis=1)
-        if bad_rows.any():
-            r = int(np.argmax(bad_rows))
-            self.q[:] = out_q[r]
-            self.qd[:] = out_qd[r]
-            self.bad[0] = pos[r]
-            self.bad[1] = vel[r]
-            if not finite[r]:
-                return r, ig.NOT_FINITE, -1
-            return r, ig.VELOCITY, int(np.argmax(over[r]))
+                self.q[:] = out_q[j]
+                self.qd[:] = out_qd[j]
+                return j, status, code
         self.q[:] = qpos
         self.qd[:] = qvel
-        return steps, ig.OK, -1
+        return taus.shape[0], ig.OK, -1
