@@ -21,6 +21,7 @@ reference are filled in for every physics step after the run, in batch.
 from __future__ import annotations
 
 import bisect
+import os
 from dataclasses import dataclass
 from typing import Callable, Literal
 
@@ -44,7 +45,7 @@ from armdyn.trajectory.sampling import JointSamples, TaskSamples
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["simulate", "LoopResult", "plant_failure_reason"]
+__all__ = ["simulate", "LoopResult", "plant_failure_reason", "log_bytes", "check_log_size"]
 
 _CONTROLLER_FAILURES = (ArithmeticError, np.linalg.LinAlgError)
 # after the first tick, a ControlError from the controller is the state's doing (e.g. the
@@ -75,6 +76,36 @@ def _start_state(robot: Robot, first: TaskSample | JointSample, settings: SimSet
             raise ScenarioError(f"q0: joint {robot.joint_names[i]!r} starts at {q[i]:.6g}, "
                                 f"outside its limits [{lo[i]:.6g}, {hi[i]:.6g}]")
     return q, qd
+
+
+def log_bytes(settings: SimSettings, dof: int) -> int:
+    """An upper estimate of the memory [bytes] a run of ``settings`` with ``dof`` joints holds
+    at once: per physics step the state, torque and acceleration arrays of the loop, the
+    reference samples and the log's end-frame and reference series (about 14 n + 120
+    float64 values a step)."""
+    return (settings.n_steps + 1) * 8 * (14 * dof + 120)
+
+
+def log_memory_limit() -> int:
+    """The most memory [bytes] a run's log may take: half of this machine's physical memory
+    (8 GiB where it cannot be read)."""
+    try:
+        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, ValueError, OSError):
+        total = 0
+    return int(total // 2) if total > 0 else 8 << 30
+
+
+def check_log_size(settings: SimSettings, dof: int) -> None:
+    """ScenarioError naming ``duration_s`` if the run's log would not fit in memory
+    (:func:`log_bytes` above :func:`log_memory_limit`), before anything is allocated."""
+    need, limit = log_bytes(settings, dof), log_memory_limit()
+    if need > limit:
+        raise ScenarioError(
+            f"duration_s: {settings.duration_s:g} s at {settings.physics_rate_hz:g} Hz is "
+            f"{settings.n_steps:.3g} physics steps, whose log needs about {need / 2**30:.3g} GiB, "
+            f"more than the {limit / 2**30:.3g} GiB a run may take (half of this machine's "
+            f"memory); shorten the run or lower physics_rate_hz")
 
 
 def simulate(robot: Robot, controller: Controller,
@@ -121,6 +152,7 @@ def simulate(robot: Robot, controller: Controller,
         raise ValueError(f"reference: joint reference has {first.q.shape[0]} joints, "
                          f"the robot {n}")
     q_start, qd_start = _start_state(robot, first, settings, q0, qd0)
+    check_log_size(settings, n)
 
     P = build_plant(robot, plant, settings, q_start)
     bounds = dv.bounds_for(robot.model, settings)

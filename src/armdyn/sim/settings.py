@@ -22,25 +22,70 @@ VELOCITY_SOURCES = ("true", "difference")
 INITIAL_TORQUES = ("first_command", "zero")
 BACKENDS = ("builtin", "mujoco")
 
+#: the range of physics rates [Hz] a run accepts (a step of 1 s down to 0.1 µs)
+PHYSICS_RATE_RANGE = (1.0, 1.0e7)
+#: at most this many physics steps per controller tick
+MAX_STEPS_PER_TICK = 10**6
+#: at most this many physics steps in a run (the log of a run is held in memory; the simulator
+#: also refuses a run whose log would not fit, see :func:`armdyn.sim.loop.log_bytes`)
+MAX_STEPS = 10**10
+#: the largest encoder resolution counted [counts per motor turn]
+MAX_ENCODER_COUNTS = 10**9
+
 
 def _finite(name: str, value: object, *, positive: bool = False,
             nonnegative: bool = False) -> float:
     try:
         x = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError) as exc:
-        raise ScenarioError(f"{name}: expected a number, got {value!r}") from exc
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise ScenarioError(f"{name}: expected a finite number, got {_short(value)}") from exc
     if not math.isfinite(x):
-        raise ScenarioError(f"{name}: must be finite, got {value!r}")
+        raise ScenarioError(f"{name}: must be finite, got {_short(value)}")
     if positive and x <= 0:
-        raise ScenarioError(f"{name}: must be > 0, got {value!r}")
+        raise ScenarioError(f"{name}: must be > 0, got {_short(value)}")
     if nonnegative and x < 0:
-        raise ScenarioError(f"{name}: must be >= 0, got {value!r}")
+        raise ScenarioError(f"{name}: must be >= 0, got {_short(value)}")
     return x
 
 
+def _store(obj: object, name: str, **kw: bool) -> float:
+    """Check field ``name`` of a frozen dataclass with :func:`_finite` and store it as a float
+    (a number given as text, "1e-3", is kept as the number)."""
+    x = _finite(name, getattr(obj, name), **kw)
+    object.__setattr__(obj, name, x)
+    return x
+
+
+def _short(value: object, limit: int = 60) -> str:
+    """repr(value), cut to ``limit`` characters (an error line never echoes a huge input)."""
+    try:
+        text = repr(value)
+    except Exception:  # noqa: BLE001 - a repr that fails is still reported
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
 def _choice(name: str, value: object, options: tuple[str, ...]) -> None:
-    if value not in options:
-        raise ScenarioError(f"{name}: must be one of {', '.join(options)}; got {value!r}")
+    if not isinstance(value, str) or value not in options:
+        raise ScenarioError(f"{name}: must be one of {', '.join(options)}; got {_short(value)}")
+
+
+def _sequence(name: str, value: object) -> tuple:
+    """``value`` as a tuple, or a ScenarioError if it is not a list of values."""
+    if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__iter__"):
+        raise ScenarioError(f"{name}: expected a list, got {_short(value)}")
+    try:
+        return tuple(value)  # type: ignore[arg-type]
+    except TypeError as exc:
+        raise ScenarioError(f"{name}: expected a list, got {_short(value)}") from exc
+
+
+def _mapping(what: str, data: object) -> dict:
+    from collections.abc import Mapping
+
+    if not isinstance(data, Mapping):
+        raise ScenarioError(f"{what}: expected a mapping of field names, got {_short(data)}")
+    return dict(data)
 
 
 @dataclass(frozen=True)
@@ -108,35 +153,54 @@ class SimSettings:
     initial_torque: Literal["first_command", "zero"] = "first_command"
 
     def __post_init__(self) -> None:
-        _finite("duration_s", self.duration_s, positive=True)
-        _finite("physics_rate_hz", self.physics_rate_hz, positive=True)
-        _finite("control_rate_hz", self.control_rate_hz, positive=True)
-        ratio = self.physics_rate_hz / self.control_rate_hz
+        duration = _store(self, "duration_s", positive=True)
+        rate = _store(self, "physics_rate_hz", positive=True)
+        lo, hi = PHYSICS_RATE_RANGE
+        if not lo <= rate <= hi:
+            raise ScenarioError(f"physics_rate_hz: must be within [{lo:g}, {hi:g}] Hz, "
+                                f"got {_short(self.physics_rate_hz)}")
+        control = _store(self, "control_rate_hz", positive=True)
+        ratio = rate / control
+        if not ratio <= MAX_STEPS_PER_TICK:
+            raise ScenarioError(
+                f"control_rate_hz: at most {MAX_STEPS_PER_TICK:g} physics steps per controller "
+                f"tick (physics_rate_hz / control_rate_hz); got {rate:g} / {control:g}")
         if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
             raise ScenarioError(
                 f"control_rate_hz: physics_rate_hz / control_rate_hz must be a whole number of "
                 f"physics steps per controller tick; got {self.physics_rate_hz:g} / "
                 f"{self.control_rate_hz:g} = {ratio:g}")
-        _choice("integrator", self.integrator, INTEGRATORS)
-        _finite("delay_s", self.delay_s, nonnegative=True)
-        _finite("jitter_s", self.jitter_s, nonnegative=True)
-        c = self.encoder_counts_per_motor_turn
-        if c is not None and (isinstance(c, bool) or not isinstance(c, int) or c <= 0):
+        if not duration * rate <= MAX_STEPS:
             raise ScenarioError(
-                f"encoder_counts_per_motor_turn: must be a positive integer or None, got {c!r}")
-        _finite("position_noise_std", self.position_noise_std, nonnegative=True)
-        _finite("velocity_noise_std", self.velocity_noise_std, nonnegative=True)
+                f"duration_s: {_short(self.duration_s)} s at {rate:g} Hz is "
+                f"{duration * rate:.3g} physics steps, more than a run can hold "
+                f"({MAX_STEPS:.0e}); shorten the run or lower physics_rate_hz")
+        _choice("integrator", self.integrator, INTEGRATORS)
+        for name in ("delay_s", "jitter_s"):
+            x = _store(self, name, nonnegative=True)
+            if x > duration:
+                raise ScenarioError(f"{name}: must not exceed the run's duration_s "
+                                    f"({duration:g} s), got {_short(getattr(self, name))}")
+        c = self.encoder_counts_per_motor_turn
+        if c is not None and (isinstance(c, bool) or not isinstance(c, int) or c <= 0
+                              or c > MAX_ENCODER_COUNTS):
+            raise ScenarioError(
+                f"encoder_counts_per_motor_turn: must be a positive integer up to "
+                f"{MAX_ENCODER_COUNTS:.0e} or None, got {_short(c)}")
+        _store(self, "position_noise_std", nonnegative=True)
+        _store(self, "velocity_noise_std", nonnegative=True)
         _choice("velocity_from", self.velocity_from, VELOCITY_SOURCES)
         for name in ("saturate", "joint_limits"):
             if not isinstance(getattr(self, name), bool):
-                raise ScenarioError(f"{name}: must be true or false, got {getattr(self, name)!r}")
+                raise ScenarioError(f"{name}: must be true or false, "
+                                    f"got {_short(getattr(self, name))}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ScenarioError(f"seed: must be a non-negative integer, got {self.seed!r}")
-        _finite("max_position_error_m", self.max_position_error_m, positive=True)
-        _finite("max_joint_velocity_factor", self.max_joint_velocity_factor, positive=True)
-        _finite("max_torque_factor", self.max_torque_factor, positive=True)
-        _finite("max_joint_velocity_abs", self.max_joint_velocity_abs, positive=True)
-        _finite("max_torque_abs", self.max_torque_abs, positive=True)
+            raise ScenarioError(f"seed: must be a non-negative integer, got {_short(self.seed)}")
+        _store(self, "max_position_error_m", positive=True)
+        _store(self, "max_joint_velocity_factor", positive=True)
+        _store(self, "max_torque_factor", positive=True)
+        _store(self, "max_joint_velocity_abs", positive=True)
+        _store(self, "max_torque_abs", positive=True)
         _choice("initial_torque", self.initial_torque, INITIAL_TORQUES)
 
     # ------------------------------------------------------------------ derived
@@ -160,8 +224,9 @@ class SimSettings:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "SimSettings":
+        data = _mapping("simulation settings", data)
         known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
+        unknown = sorted(map(str, set(data) - known))
         if unknown:
             raise ScenarioError(f"simulation settings: unknown field(s) {unknown}; "
                                 f"valid: {sorted(known)}")
@@ -209,19 +274,21 @@ class PlantSpec:
     armature: bool = True
 
     def __post_init__(self) -> None:
-        _finite("payload_kg", self.payload_kg, nonnegative=True)
-        com = tuple(self.payload_com_m)
+        _store(self, "payload_kg", nonnegative=True)
+        com = _sequence("payload_com_m", self.payload_com_m)
         if len(com) != 3:
-            raise ScenarioError(f"payload_com_m: expected 3 numbers, got {self.payload_com_m!r}")
+            raise ScenarioError(f"payload_com_m: expected 3 numbers, "
+                                f"got {_short(self.payload_com_m)}")
         for i, c in enumerate(com):
             _finite(f"payload_com_m[{i}]", c)
         object.__setattr__(self, "payload_com_m", tuple(float(c) for c in com))
         if self.payload_schedule is not None:
             sched = []
-            for k, iv in enumerate(self.payload_schedule):
+            for k, iv in enumerate(_sequence("payload_schedule", self.payload_schedule)):
+                iv = _sequence(f"payload_schedule[{k}]", iv)
                 if len(iv) != 2:
                     raise ScenarioError(f"payload_schedule[{k}]: expected (t_attach, t_release), "
-                                        f"got {iv!r}")
+                                        f"got {_short(iv)}")
                 a = _finite(f"payload_schedule[{k}][0]", iv[0], nonnegative=True)
                 b = _finite(f"payload_schedule[{k}][1]", iv[1], nonnegative=True)
                 if b < a:
@@ -233,13 +300,14 @@ class PlantSpec:
             v = getattr(self, name)
             if v is None:
                 continue
-            vals = tuple(_finite(f"{name}[{i}]", x, nonnegative=True) for i, x in enumerate(v))
+            vals = tuple(_finite(f"{name}[{i}]", x, nonnegative=True)
+                         for i, x in enumerate(_sequence(name, v)))
             object.__setattr__(self, name, vals)
-        _finite("friction_smoothing_velocity", self.friction_smoothing_velocity, positive=True)
-        _finite("stick_velocity", self.stick_velocity, positive=True)
-        _finite("mass_scale", self.mass_scale, positive=True)
+        _store(self, "friction_smoothing_velocity", positive=True)
+        _store(self, "stick_velocity", positive=True)
+        _store(self, "mass_scale", positive=True)
         if not isinstance(self.armature, bool):
-            raise ScenarioError(f"armature: must be true or false, got {self.armature!r}")
+            raise ScenarioError(f"armature: must be true or false, got {_short(self.armature)}")
 
     def payload_attached(self, t: float) -> bool:
         """True if the payload is carried at time t [s]."""
@@ -254,14 +322,17 @@ class PlantSpec:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "PlantSpec":
+        data = _mapping("plant", data)
         known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
+        unknown = sorted(map(str, set(data) - known))
         if unknown:
             raise ScenarioError(f"plant: unknown field(s) {unknown}; valid: {sorted(known)}")
         d = dict(data)
         for k in ("payload_com_m", "viscous", "coulomb", "static_friction"):
             if d.get(k) is not None:
-                d[k] = tuple(d[k])
+                d[k] = _sequence(k, d[k])
         if d.get("payload_schedule") is not None:
-            d["payload_schedule"] = tuple(tuple(iv) for iv in d["payload_schedule"])
+            d["payload_schedule"] = tuple(_sequence(f"payload_schedule[{i}]", iv) for i, iv in
+                                          enumerate(_sequence("payload_schedule",
+                                                              d["payload_schedule"])))
         return cls(**d)
