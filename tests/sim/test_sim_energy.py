@@ -32,7 +32,7 @@ def test_rk4_conserves_energy_without_gravity_friction_or_control(itech_no_gravi
 
 
 def test_semi_implicit_is_worse_than_rk4(itech_no_gravity):
-    """The same check distinguishes the schemes: symplectic Euler's energy error is O(dt)."""
+    """The same check distinguishes the schemes: semi-implicit Euler's energy error is O(dt)."""
     log = _swing(itech_no_gravity, integrator="semi_implicit", duration=2.0)
     E = _energy(itech_no_gravity, log)
     drift = np.abs(E - E[0]).max() / E[0]
@@ -63,3 +63,31 @@ def test_coulomb_friction_only_removes_energy(itech_no_gravity):
     E = _energy(itech_no_gravity, log)
     assert np.all(np.diff(E) <= 1e-12 * E[0])
     assert E[-1] < 0.9 * E[0]
+
+
+def _passive_energy_drift(robot, integrator, rate):
+    """Relative change of kinetic + potential energy of the unactuated arm released at rest
+    at Q0 under gravity, after 10 s."""
+    s = SimSettings(duration_s=10.0, physics_rate_hz=rate, control_rate_hz=rate,
+                    integrator=integrator, joint_limits=False, max_position_error_m=10.0,
+                    max_joint_velocity_factor=100.0)
+    log = simulate(robot, ZeroTorque(6), HoldJoint(Q0), s, PlantSpec(friction="none"), q0=Q0)
+    assert log.stable, log.reason
+    ends = log.q[[0, -1]], log.qd[[0, -1]]
+    B = robot.mass_matrix(ends[0])
+    E = (0.5 * np.einsum("bi,bij,bj->b", ends[1], B, ends[1])
+         + np.array([robot.potential_energy(q) for q in ends[0]]))
+    return (E[1] - E[0]) / abs(E[0])
+
+
+def test_semi_implicit_gains_energy_on_a_passive_arm_as_documented(itech):
+    """What SimSettings documents for ``semi_implicit`` (velocity-form semi-implicit Euler, not
+    symplectic when B depends on q): on the passive ITECH arm swinging under gravity it gains
+    energy steadily, +42 % of |E0| in 10 s at 1 kHz, and the gain shrinks with the step
+    (first order or better: +5 % at 4 kHz); RK4 stays within 1e-7."""
+    drift_1k = _passive_energy_drift(itech, "semi_implicit", 1000.0)
+    drift_4k = _passive_energy_drift(itech, "semi_implicit", 4000.0)
+    assert 0.35 < drift_1k < 0.5
+    assert 0.03 < drift_4k < 0.08
+    assert drift_4k < drift_1k / 4.0
+    assert abs(_passive_energy_drift(itech, "rk4", 1000.0)) < 1e-7

@@ -15,7 +15,11 @@ Two forms of the same schemes:
 Schemes (dt the physics step, τ constant over the step — the zero-order hold):
 
 - ``rk4``: classical 4th-order Runge–Kutta on x = (q, q̇);
-- ``semi_implicit``: symplectic (semi-implicit) Euler, q̇' = q̇ + dt f(q, q̇, τ), q' = q + dt q̇'.
+- ``semi_implicit``: semi-implicit Euler in velocity form, q̇' = q̇ + dt f(q, q̇, τ),
+  q' = q + dt q̇'. It is symplectic for a constant mass matrix only; with a configuration-
+  dependent B(q) (any arm) it is a first-order scheme whose energy drifts — on a passive arm
+  under gravity it gains energy steadily (see ``SimSettings.integrator`` and
+  ``tests/sim/test_sim_energy.py`` for the figures). RK4 is the default and the accurate one.
 
 Friction (per joint i, subtracted from τ): smooth f_v q̇ + f_c tanh(q̇ / v_s), evaluated at every
 RK4 stage; or Karnopp stick-slip, decided once per step (:func:`_karnopp_lock`): a joint inside
@@ -81,7 +85,8 @@ def rk4_step(f: Dynamics, q: FloatArray, qd: FloatArray, tau: FloatArray,
 
 def semi_implicit_step(f: Dynamics, q: FloatArray, qd: FloatArray, tau: FloatArray,
                        dt: float) -> tuple[FloatArray, FloatArray]:
-    """(q', q̇') after one semi-implicit (symplectic) Euler step: q̇ first, then q."""
+    """(q', q̇') after one semi-implicit Euler step in velocity form: q̇ first, then q (not
+    symplectic when the mass matrix depends on q; see the module docstring)."""
     qd1 = qd + dt * f(q, qd, tau)
     return q + dt * qd1, qd1
 

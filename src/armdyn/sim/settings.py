@@ -99,8 +99,15 @@ class SimSettings:
             integer (the controller ticks every that many physics steps, torques held between
             ticks: zero-order hold).
         integrator: ``"rk4"`` (classical Runge–Kutta, torques constant over the step) or
-            ``"semi_implicit"`` (symplectic Euler: q̇ first, then q with the new q̇). MuJoCo:
-            its own ``RK4`` or ``Euler`` (semi-implicit, implicit in joint damping).
+            ``"semi_implicit"`` (semi-implicit Euler in velocity form: q̇ first, then q with
+            the new q̇; first order). For an arm, whose mass matrix B(q) depends on the
+            configuration, this velocity form is *not* symplectic (only the momentum form in
+            (q, p = B q̇) would be, and it is implicit): energy drifts, and on a passive arm
+            under gravity it grows steadily (ITECH released at rest: +42 % of |E0| in 10 s at
+            1 kHz, +5 % at 4 kHz; RK4: 4e-8). Use it for quick, rough runs or to compare with
+            MuJoCo's Euler; use ``rk4`` for anything energy-sensitive (passive swings,
+            long holds with little damping). MuJoCo: its own ``RK4`` or ``Euler``
+            (semi-implicit, implicit in joint damping).
         delay_s: sensor-to-actuator latency [s]: the torques computed from the state measured
             at t act from t + delay, rounded to whole physics steps.
         jitter_s: scale σ [s] of a random extra latency per tick, |N(0, σ²)| (half-normal,
