@@ -36,6 +36,7 @@ from armdyn.sim import divergence as dv
 from armdyn.sim import integrators as ig
 from armdyn.sim.backends import BACKEND_ERROR, Backend, make_backend
 from armdyn.sim.compiled_loop import compiled_loop_applies, run_compiled
+from armdyn.sim.end_frame import end_frame_terms, forward_dynamics_rows
 from armdyn.sim.log import SimLog
 from armdyn.sim.plant import Plant, build_plant
 from armdyn.sim.sensors import Sensors
@@ -500,14 +501,13 @@ def _accelerations(P: Plant, Q: FloatArray, QD: FloatArray, TAU: FloatArray,
                    which: NDArray[np.int64]) -> FloatArray:
     qdd = np.zeros_like(Q)
     tau = TAU - P.friction_torques(QD)
-    for p, rob in enumerate(P.robots):
+    for p in range(len(P.robots)):
         mask = which == p
         if not mask.any():
             continue
-        try:
-            qdd[mask] = rob.forward_dynamics(Q[mask], QD[mask], tau[mask], armature=P.armature)
-        except ValueError:
-            pass
+        rows = forward_dynamics_rows(P.packs[p], Q[mask], QD[mask], tau[mask])
+        if rows is not None:         # else (not finite, singular): zeros, the log cuts there
+            qdd[mask] = rows
     return qdd
 
 
@@ -522,7 +522,10 @@ def _finish(robot: Robot, P: Plant, reference: TaskTrajectory | JointTrajectory,
     t = np.arange(rows) * dt
     Q, QD, TAU, TAUC = Q[:rows], QD[:rows], TAU[:rows], TAUC[:rows]
     which = P.step_payload[:rows]
-    T, J, jd = robot.task_terms(Q, QD)
+    if np.isfinite(Q).all() and np.isfinite(QD).all():
+        T, J, jd = end_frame_terms(robot._pk_full, Q, QD)
+    else:
+        T, J, jd = robot.task_terms(Q, QD)      # names the bad input
     if QDD is None or rows < 2:
         qdd = _accelerations(P, Q, QD, TAU, which)
     else:
