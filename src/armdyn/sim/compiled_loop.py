@@ -430,14 +430,19 @@ def run_compiled(run: Any, refs: FloatArray) -> Any:
     k = 0
     while k < K:
         k1 = min(k + step, K)
-        if be.name == "builtin":
-            run_builtin(k, k1, m, N, q, qd, state, result, be._packs, plant_index,
-                        be._options, be._scalars, be._per_joint, be.bad, *common,
-                        Q, QD, QDD, TAU, TAUC, tick_cmd, tick_sat, err)
-        else:
-            mj = be.compiled_parts()
-            run_mujoco(k, k1, m, N, q, qd, state, result, *mj, plant_index, be.vbound,
-                       be.bad, *common, Q, QD, TAU, TAUC, tick_cmd, tick_sat, err)
+        try:
+            if be.name == "builtin":
+                run_builtin(k, k1, m, N, q, qd, state, result, be._packs, plant_index,
+                            be._options, be._scalars, be._per_joint, be.bad, *common,
+                            Q, QD, QDD, TAU, TAUC, tick_cmd, tick_sat, err)
+            else:
+                run_mujoco(k, k1, m, N, q, qd, state, result, *be.compiled_parts(),
+                           plant_index, be.vbound, be.bad, *common, Q, QD, TAU, TAUC,
+                           tick_cmd, tick_sat, err)
+        except (ArithmeticError, ValueError):
+            # the compiled tick raised (e.g. a division by zero at an exactly singular
+            # orientation): the Python loop gives that tick its own treatment
+            return None
         code = int(result[1])
         if code != LOOP_OK:
             break
