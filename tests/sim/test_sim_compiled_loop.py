@@ -171,3 +171,37 @@ def test_mujoco_divergence_reports_the_first_cause_not_the_reset(compiled, monke
     b = build(load_scenario("circle"))
     assert log.t.size == 1
     np.testing.assert_array_equal(log.q[0], b.q0)
+
+
+@pytest.mark.parametrize("plant_changes", [{}, {"mass_scale": 1e-7},
+                                           {"payload_kg": 1.0, "payload_schedule": ((0.2, 0.6),)}])
+def test_mujoco_steps_in_python_equal_the_compiled_steps(plant_changes, monkeypatch):
+    """Where MuJoCo's library cannot be found the backend steps in Python: the same steps,
+    checks and reasons as the compiled ones."""
+    pytest.importorskip("mujoco")
+    fast = _run({}, {}, plant_changes, "mujoco", compiled=True, monkeypatch=monkeypatch,
+                duration=1.0)
+    monkeypatch.setattr(compiled_loop, "mujoco_step_function", lambda: None)
+    slow = _run({}, {}, plant_changes, "mujoco", compiled=False, monkeypatch=monkeypatch,
+                duration=1.0)
+    _assert_same(fast, slow)
+
+
+@pytest.mark.parametrize("settings_changes", [{}, {"max_position_error_m": 1e-4}])
+def test_the_controller_is_left_as_the_python_loop_leaves_it(settings_changes, monkeypatch):
+    """After the run the controller's ``last`` is its last tick's, on both paths."""
+    lasts = []
+    for compiled in (True, False):
+        b = build(load_scenario("circle"))
+        s = dataclasses.replace(b.settings, duration_s=1.3, **settings_changes)
+        with monkeypatch.context() as mp:
+            if not compiled:
+                mp.setattr(loop, "compiled_loop_applies", lambda *a: False)
+            simulate(b.robot, b.controller, b.reference, s, b.plant, q0=b.q0)
+        lasts.append(b.controller.last)
+    a, c = lasts
+    assert a is not None and a.t == c.t
+    for name in ("tau", "tau_command", "position_error", "orientation_error",
+                 "commanded_acceleration", "task_acceleration", "saturated"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(c, name), err_msg=name)
+    assert a.extra.keys() == c.extra.keys()

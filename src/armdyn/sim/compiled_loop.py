@@ -177,14 +177,16 @@ def _hold(s, cur, first_command, tick_sat, tick_cmd, TAU, TAUC):  # pragma: no c
 def _tick(k, m, N, q, qd, state, sensing, noise_pos, noise_vel, tick_qm, tick_qdm, res,
           ctrl_pk, gains, opts, params, ctrl_effort, refs, out,
           robot_pk, tbound, ebound, effort, saturate, err, tick_cmd, tick_sat,
-          TAU, TAUC, Q, QD):  # pragma: no cover - compiled
+          TAU, TAUC, Q, QD, result):  # pragma: no cover - compiled
     """Measure, run the controller and check tick k; returns a LOOP_* code (LOOP_OK: the
-    command passed and is stored in tick_cmd[k] / tick_sat[k])."""
+    command passed and is stored in tick_cmd[k] / tick_sat[k]). ``out`` keeps the tick's
+    kernel output and result[5] its saturation count."""
     n = q.shape[0]
     _measure(k, q, qd, res, sensing[0] != 0, noise_pos, noise_vel, sensing[1] != 0,
              sensing[2] != 0, sensing[3] != 0, state[2], tick_qm, tick_qdm)
     nsat = _tsid(ctrl_pk, tick_qm[k], tick_qdm[k], refs[k], gains, opts, params, ctrl_effort,
                  out)
+    result[5] = nsat
     if nsat < 0:
         return LOOP_FALLBACK
     code = _check(robot_pk, q, out[:n], tbound, refs[k, 0:3], ebound, effort, saturate,
@@ -225,7 +227,7 @@ def run_builtin(k0, k1, m, N, q, qd, state, result,
                 sensing, noise_pos, noise_vel, lat, tick_qm, tick_qdm, res,
                 ctrl_pk, gains, opts, params, ctrl_effort, refs,
                 robot_pk, tbound, ebound, effort, saturate,
-                Q, QD, QDD, TAU, TAUC, tick_cmd, tick_sat, err):  # pragma: no cover - compiled
+                Q, QD, QDD, TAU, TAUC, tick_cmd, tick_sat, err, out):  # pragma: no cover
     """Controller ticks k0 .. k1 − 1 of a run on the builtin plant, in place.
 
     Args:
@@ -233,8 +235,9 @@ def run_builtin(k0, k1, m, N, q, qd, state, result,
         q, qd: (n,) true state, updated.
         state: (3,) float64: tick whose command is in force (−1 none) | first_command (1/0) |
             controller period [s] (for the velocity difference).
-        result: (5,) int64, written: the tick the chunk ended at (k1 if all done) | LOOP_*
-            code | plant status (integrators codes) | joint (or −1) | the failed step.
+        result: (6,) int64, written: the tick the chunk ended at (k1 if all done) | LOOP_*
+            code | plant status (integrators codes) | joint (or −1) | the failed step | the
+            last tick's saturation count (the fused tick's return value).
         packs, plant_index, options, scalars, per_joint, bad: the plant, as
             :func:`armdyn.sim.integrators.advance_packed` takes it (plant_index per step).
         sensing: (4,) int64: quantise | position noise | velocity noise | velocity from the
@@ -245,10 +248,8 @@ def run_builtin(k0, k1, m, N, q, qd, state, result,
             refs: (K, 24) packed reference of every tick.
         robot_pk, tbound, ebound, effort, saturate: the tick check (divergence.tick_check).
         Q, QD, QDD, TAU, TAUC: (N + 1, n) log arrays; tick_cmd, tick_sat: (K, n);
-        err: (1,) the last position error.
+        err: (1,) the last position error; out: (3n + 19,) the last tick's kernel output.
     """
-    n = q.shape[0]
-    out = np.empty(3 * n + 19)
     dt = scalars[0]
     result[1] = LOOP_OK
     for k in range(k0, k1):
@@ -256,7 +257,7 @@ def run_builtin(k0, k1, m, N, q, qd, state, result,
         code = _tick(k, m, N, q, qd, state, sensing, noise_pos, noise_vel, tick_qm, tick_qdm,
                      res, ctrl_pk, gains, opts, params, ctrl_effort, refs, out,
                      robot_pk, tbound, ebound, effort, saturate, err, tick_cmd, tick_sat,
-                     TAU, TAUC, Q, QD)
+                     TAU, TAUC, Q, QD, result)
         if code != LOOP_OK:
             result[1] = code
             return
@@ -357,18 +358,16 @@ def run_mujoco(k0, k1, m, N, q, qd, state, result,
                sensing, noise_pos, noise_vel, lat, tick_qm, tick_qdm, res,
                ctrl_pk, gains, opts, params, ctrl_effort, refs,
                robot_pk, tbound, ebound, effort, saturate,
-               Q, QD, TAU, TAUC, tick_cmd, tick_sat, err):  # pragma: no cover - compiled
+               Q, QD, TAU, TAUC, tick_cmd, tick_sat, err, out):  # pragma: no cover
     """:func:`run_builtin` with MuJoCo as the plant (:func:`mujoco_steps` per tick; the
     MuJoCo arguments as it takes them, ``plant_index`` per physics step of the run)."""
-    n = q.shape[0]
-    out = np.empty(3 * n + 19)
     result[1] = LOOP_OK
     for k in range(k0, k1):
         result[0] = k
         code = _tick(k, m, N, q, qd, state, sensing, noise_pos, noise_vel, tick_qm, tick_qdm,
                      res, ctrl_pk, gains, opts, params, ctrl_effort, refs, out,
                      robot_pk, tbound, ebound, effort, saturate, err, tick_cmd, tick_sat,
-                     TAU, TAUC, Q, QD)
+                     TAU, TAUC, Q, QD, result)
         if code != LOOP_OK:
             result[1] = code
             return
@@ -389,6 +388,13 @@ def run_mujoco(k0, k1, m, N, q, qd, state, result,
 def _chunk(K: int) -> int:
     """Ticks per compiled call: progress at least every 5 % and Ctrl-C within ~2000 ticks."""
     return max(1, min(-(-K // 20), 2000))
+
+
+def _leave_last_tick(controller: Any, t: float, out: FloatArray, nsat: int) -> None:
+    """Leave the controller as the Python loop leaves it: its ``last`` is its last tick's
+    (built from the kernel's output on first access, as for a fused tick)."""
+    if hasattr(controller, "_fused_last"):
+        controller._fused_last = (t, out.copy(), nsat)
 
 
 def run_compiled(run: Any, refs: FloatArray) -> Any:
@@ -414,7 +420,8 @@ def run_compiled(run: Any, refs: FloatArray) -> Any:
                       1.0 / settings.control_rate_hz])
     tick_qm = np.empty((K, n))
     tick_qdm = np.empty((K, n))
-    result = np.zeros(5, dtype=np.int64)
+    result = np.zeros(6, dtype=np.int64)
+    out = np.empty(3 * n + 19)
     err = np.zeros(1)
     robot_pk = robot._pk_full
     tbound = np.array(bounds.torque, dtype=np.float64)
@@ -434,11 +441,11 @@ def run_compiled(run: Any, refs: FloatArray) -> Any:
             if be.name == "builtin":
                 run_builtin(k, k1, m, N, q, qd, state, result, be._packs, plant_index,
                             be._options, be._scalars, be._per_joint, be.bad, *common,
-                            Q, QD, QDD, TAU, TAUC, tick_cmd, tick_sat, err)
+                            Q, QD, QDD, TAU, TAUC, tick_cmd, tick_sat, err, out)
             else:
                 run_mujoco(k, k1, m, N, q, qd, state, result, *be.compiled_parts(),
                            plant_index, be.vbound, be.bad, *common, Q, QD, TAU, TAUC,
-                           tick_cmd, tick_sat, err)
+                           tick_cmd, tick_sat, err, out)
         except (ArithmeticError, ValueError):
             # the compiled tick raised (e.g. a division by zero at an exactly singular
             # orientation): the Python loop gives that tick its own treatment
@@ -453,6 +460,8 @@ def run_compiled(run: Any, refs: FloatArray) -> Any:
     if code == LOOP_FALLBACK:
         return None
     kend = int(result[0])
+    last = kend if code != LOOP_OK else K - 1
+    _leave_last_tick(run.controller, last * m * dt, out, int(result[5]))
     reason = ""
     if code == LOOP_OK:
         end, ticks = N, K
