@@ -48,9 +48,9 @@ LOOP_TORQUE = 2      # the tick check refused the command (torque bound)
 LOOP_POSITION = 3    # the tick check found the position error above its bound
 LOOP_PLANT = 4       # a plant step failed (status and joint in the result)
 
-# the compiled tick and check, from the Python functions of their (lazily compiled) kernels
+# the compiled tick (from the Python function of its lazily compiled kernel) and check
 _tsid = njit(cache=True)(getattr(_fused.tsid_tick, "py_func", _fused.tsid_tick))
-_check = njit(cache=True)(getattr(dv.tick_check, "py_func", dv.tick_check))
+_check = dv.tick_check_core
 
 
 @dataclass(frozen=True, eq=False)

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from numba import njit
+
 from armdyn._jit import kernel
 from armdyn.kinematics.forward import end_pose_scalars
 from armdyn.model.model import Model
@@ -28,7 +30,7 @@ from armdyn.sim.settings import SimSettings
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["Bounds", "bounds_for", "torque_violation", "first_position_violation", "tick_check",
+__all__ = ["Bounds", "bounds_for", "torque_violation", "first_position_violation", "tick_check", "tick_check_core",
            "TICK_OK", "TICK_TORQUE", "TICK_POSITION"]
 
 # results of tick_check
@@ -93,7 +95,16 @@ def first_position_violation(error: FloatArray, bound: float) -> int:
         "float64, float64[::1], boolean, float64[::1], float64[::1], float64[::1])")
 def tick_check(packed, q, tau, torque_bound, p_ref, error_bound, effort, saturate,
                tau_out, tau_sat_out, error_out):  # pragma: no cover - compiled
-    """The loop's checks of one controller tick, in one compiled call.
+    """The loop's checks of one controller tick, in one compiled call (:func:`tick_check_core`,
+    the compiled form the compiled loop calls)."""
+    return tick_check_core(packed, q, tau, torque_bound, p_ref, error_bound, effort,
+                           saturate, tau_out, tau_sat_out, error_out)
+
+
+@njit(cache=True)
+def tick_check_core(packed, q, tau, torque_bound, p_ref, error_bound, effort, saturate,
+                    tau_out, tau_sat_out, error_out):  # pragma: no cover - compiled
+    """The loop's checks of one controller tick.
 
     Copies the command ``tau`` (n,) into ``tau_out`` and its saturation at ±``effort`` (or the
     command itself, without ``saturate``) into ``tau_sat_out``; then checks the command
