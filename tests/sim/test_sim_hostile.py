@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+import tempfile
 import time
 
 import numpy as np
@@ -137,17 +139,22 @@ def _fuzz_run(circle, sim, plant, backend):
     another exception type. Returns what happened."""
     sim.setdefault("duration_s", 0.05)
     t0 = time.perf_counter()
-    try:
-        s = SimSettings(**sim)
-        p = PlantSpec(**plant)
-        if s.n_steps > 2000:
-            return "long"       # a valid but long run: not this test's business
-        log = simulate(circle.robot, circle.controller, circle.reference, s, p,
-                       backend=backend, q0=circle.q0)
-    except ValueError:
-        return "refused"
-    finally:
-        assert time.perf_counter() - t0 < 60.0
+    home = os.getcwd()
+    with tempfile.TemporaryDirectory() as tmp:
+        os.chdir(tmp)           # nothing may be written there (e.g. MUJOCO_LOG.TXT)
+        try:
+            s = SimSettings(**sim)
+            p = PlantSpec(**plant)
+            if s.n_steps > 2000:
+                return "long"       # a valid but long run: not this test's business
+            log = simulate(circle.robot, circle.controller, circle.reference, s, p,
+                           backend=backend, q0=circle.q0)
+        except ValueError:
+            return "refused"
+        finally:
+            os.chdir(home)
+            assert os.listdir(tmp) == []
+            assert time.perf_counter() - t0 < 60.0
     assert isinstance(log, SimLog)
     assert isinstance(log.stable, bool)
     for name in ("q", "qd", "tau", "position"):
@@ -183,3 +190,15 @@ def test_fuzz_any_fields(circle, sim, plant, backend):
     if backend == "mujoco":
         pytest.importorskip("mujoco")
     _fuzz_run(circle, sim, plant, backend)
+
+
+def test_a_plant_mujoco_refuses_is_one_line_naming_the_plant(circle, tmp_path, monkeypatch):
+    pytest.importorskip("mujoco")
+    monkeypatch.chdir(tmp_path)
+    s = dataclasses.replace(circle.settings, duration_s=0.05)
+    p = dataclasses.replace(circle.plant, mass_scale=1e-300)
+    with pytest.raises(ScenarioError, match=r"^plant: .*mass_scale=1e-300") as info:
+        simulate(circle.robot, circle.controller, circle.reference, s, p, backend="mujoco",
+                 q0=circle.q0)
+    assert "\n" not in str(info.value)
+    assert list(tmp_path.iterdir()) == []

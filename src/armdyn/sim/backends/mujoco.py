@@ -59,9 +59,16 @@ def build_mujoco_model(plant: Plant, settings: SimSettings):  # type: ignore[no-
 
     spec = plant.spec
     integrator = "RK4" if settings.integrator == "rk4" else "Euler"
-    m = mujoco_model(plant.model, timestep=settings.dt, integrator=integrator,
-                     payload_mass=spec.payload_kg, payload_com=np.asarray(spec.payload_com_m),
-                     gravity=True, armature=plant.armature, damping=True, geometry=False)
+    try:
+        m = mujoco_model(plant.model, timestep=settings.dt, integrator=integrator,
+                         payload_mass=spec.payload_kg,
+                         payload_com=np.asarray(spec.payload_com_m), gravity=True,
+                         armature=plant.armature, damping=True, geometry=False)
+    except ValueError as exc:
+        detail = "; ".join(line.strip() for line in str(exc).splitlines() if line.strip())
+        raise ScenarioError(f"plant: MuJoCo cannot simulate this plant (mass_scale="
+                            f"{spec.mass_scale:g}, payload_kg={spec.payload_kg:g}): "
+                            f"{detail}") from exc
     n = plant.dof
     if m.nq != n or m.nv != n or m.nu != n:
         raise ScenarioError(f"backend mujoco: exported model has nq={m.nq}, nv={m.nv}, "
@@ -114,8 +121,17 @@ class MujocoBackend:
         from armdyn.sim.compiled_loop import mujoco_step_function
 
         self._mj = mujoco
-        self.model, self._payload_id = build_mujoco_model(plant, settings)
-        self.data = mujoco.MjData(self.model)
+        # MuJoCo's warnings (also those of compiling the model) go to this backend
+        self.warnings: list[str] = []
+        self._previous_handler = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(self.warnings.append)
+        self._closed = False
+        try:
+            self.model, self._payload_id = build_mujoco_model(plant, settings)
+            self.data = mujoco.MjData(self.model)
+        except BaseException:
+            self.close()
+            raise
         self._payload_mass = float(plant.spec.payload_kg)
         # payload body id | its mass | attached now (the exported model starts with it on)
         self._payload = np.array([float(self._payload_id), self._payload_mass, 1.0])
@@ -128,10 +144,6 @@ class MujocoBackend:
         self.qd = np.zeros(n)
         self.bad = np.zeros((2, n))
         self.message = ""
-        self.warnings: list[str] = []
-        self._previous_handler = mujoco.get_mju_user_warning()
-        mujoco.set_mju_user_warning(self.warnings.append)
-        self._closed = False
 
     @property
     def compiled(self) -> bool:
