@@ -21,6 +21,8 @@ reference are filled in for every physics step after the run, in batch.
 from __future__ import annotations
 
 import bisect
+import os
+from dataclasses import dataclass
 from typing import Callable, Literal
 
 import numpy as np
@@ -32,7 +34,9 @@ from armdyn.errors import ControlError, ScenarioError
 from armdyn.robot import Robot
 from armdyn.sim import divergence as dv
 from armdyn.sim import integrators as ig
-from armdyn.sim.backends import BACKEND_ERROR, make_backend
+from armdyn.sim.backends import BACKEND_ERROR, Backend, make_backend
+from armdyn.sim.compiled_loop import compiled_loop_applies, run_compiled
+from armdyn.sim.end_frame import end_frame_terms, forward_dynamics_rows
 from armdyn.sim.ft_sensor import FTSensor
 from armdyn.sim.log import SimLog
 from armdyn.sim.plant import Plant, build_plant
@@ -44,7 +48,7 @@ from armdyn.trajectory.sampling import JointSamples, TaskSamples
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["simulate"]
+__all__ = ["simulate", "LoopResult", "plant_failure_reason", "log_bytes", "check_log_size"]
 
 _CONTROLLER_FAILURES = (ArithmeticError, np.linalg.LinAlgError)
 # after the first tick, a ControlError from the controller is the state's doing (e.g. the
@@ -75,6 +79,36 @@ def _start_state(robot: Robot, first: TaskSample | JointSample, settings: SimSet
             raise ScenarioError(f"q0: joint {robot.joint_names[i]!r} starts at {q[i]:.6g}, "
                                 f"outside its limits [{lo[i]:.6g}, {hi[i]:.6g}]")
     return q, qd
+
+
+def log_bytes(settings: SimSettings, dof: int) -> int:
+    """An upper estimate of the memory [bytes] a run of ``settings`` with ``dof`` joints holds
+    at once: per physics step the state, torque and acceleration arrays of the loop, the
+    reference samples and the log's end-frame and reference series (about 14 n + 120
+    float64 values a step)."""
+    return (settings.n_steps + 1) * 8 * (14 * dof + 120)
+
+
+def log_memory_limit() -> int:
+    """The most memory [bytes] a run's log may take: half of this machine's physical memory
+    (8 GiB where it cannot be read)."""
+    try:
+        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, ValueError, OSError):
+        total = 0
+    return int(total // 2) if total > 0 else 8 << 30
+
+
+def check_log_size(settings: SimSettings, dof: int) -> None:
+    """ScenarioError naming ``duration_s`` if the run's log would not fit in memory
+    (:func:`log_bytes` above :func:`log_memory_limit`), before anything is allocated."""
+    need, limit = log_bytes(settings, dof), log_memory_limit()
+    if need > limit:
+        raise ScenarioError(
+            f"duration_s: {settings.duration_s:g} s at {settings.physics_rate_hz:g} Hz is "
+            f"{settings.n_steps:.3g} physics steps, whose log needs about {need / 2**30:.3g} GiB, "
+            f"more than the {limit / 2**30:.3g} GiB a run may take (half of this machine's "
+            f"memory); shorten the run or lower physics_rate_hz")
 
 
 def simulate(robot: Robot, controller: Controller,
@@ -121,6 +155,7 @@ def simulate(robot: Robot, controller: Controller,
         raise ValueError(f"reference: joint reference has {first.q.shape[0]} joints, "
                          f"the robot {n}")
     q_start, qd_start = _start_state(robot, first, settings, q0, qd0)
+    check_log_size(settings, n)
 
     P = build_plant(robot, plant, settings, q_start)
     bounds = dv.bounds_for(robot.model, settings)
@@ -135,31 +170,166 @@ def simulate(robot: Robot, controller: Controller,
 
     N = settings.n_steps
     m = settings.steps_per_tick
-    dt = settings.dt
     K = -(-N // m)
-    Q = np.empty((N + 1, n))
-    QD = np.empty((N + 1, n))
-    QDD = np.zeros((N + 1, n))
-    TAU = np.empty((N + 1, n))
-    TAUC = np.empty((N + 1, n))
+    # the reference does not depend on the state: sample it at every physics step in one call
+    # if it can (for the log), and hand the controller the rows of its tick times
+    many = getattr(reference, "sample_many", None)
+    full = many(np.arange(N + 1) * settings.dt) if callable(many) else None
+    run = _Run(robot=robot, controller=controller, reference=reference, settings=settings,
+               plant=P, backend=be, sensors=sensors, bounds=bounds, first=first,
+               is_task=is_task, full=full, progress=progress, N=N, m=m, K=K,
+               Q=np.empty((N + 1, n)), QD=np.empty((N + 1, n)), QDD=np.zeros((N + 1, n)),
+               TAU=np.empty((N + 1, n)), TAUC=np.empty((N + 1, n)),
+               tick_cmd=np.empty((K, n)), tick_sat=np.empty((K, n)), ft=ft, applied=applied)
+    result = None
+    try:
+        refs = _tick_reference_rows(run)
+        if compiled_loop_applies(controller, refs, backend, be, plant, settings):
+            result = run_compiled(run, refs)
+            if result is None:
+                # the compiled tick handed a tick to the composed law: run the whole loop in
+                # Python (the result that path gives from the start)
+                be.reset(q_start, qd_start)
+                sensors.reset()
+                controller.reset()
+        if result is None:
+            result = _python_loop(run)
+    finally:
+        close = getattr(be, "close", None)
+        if callable(close):
+            close()
+
+    qdd = run.QDD if be.fills_qdd else None
+    log = _finish(robot, P, reference, is_task, settings, plant, backend, run.Q, run.QD, qdd,
+                  run.TAU, run.TAUC, result.end + 1, result.tick_t, result.tick_qm,
+                  result.tick_qdm, run.tick_cmd, result.tick_lat, result.ticks, result.reason,
+                  bounds, result.tick_refs, full)
+    if applied is not None or ft is not None:
+        _attach_wrenches(log, applied, ft)
+    if progress is not None:
+        progress(1.0)
+    return log
+
+
+def _attach_wrenches(log: SimLog, applied: FloatArray | None, ft: FTSensor | None) -> None:
+    """Put the applied external wrench and the wrist sensor's record into ``log``."""
+    rows = log.t.size
+    if applied is not None:
+        log.external_wrench = applied[:rows].copy()
+    if ft is not None:
+        for key, arr in ft.arrays(rows).items():
+            setattr(log, key, arr)
+        keep = log.ft_times <= log.t[-1] + 1e-12
+        log.ft_times, log.ft_wrench = log.ft_times[keep], log.ft_wrench[keep]
+    # the final row is a state that was not stepped: it holds the last step's values
+    for key in ("external_wrench", "sensed_wrench"):
+        arr = getattr(log, key)
+        if arr is not None and arr.shape[0] >= 2:
+            arr[-1] = arr[-2]
+
+
+@dataclass(eq=False)
+class _Run:
+    """What both loops share: the run's parts and its preallocated log arrays."""
+
+    robot: Robot
+    controller: Controller
+    reference: TaskTrajectory | JointTrajectory
+    settings: SimSettings
+    plant: Plant
+    backend: Backend
+    sensors: Sensors
+    bounds: dv.Bounds
+    first: TaskSample | JointSample
+    is_task: bool
+    full: TaskSamples | JointSamples | None
+    progress: Callable[[float], None] | None
+    N: int                 # physics steps
+    m: int                 # physics steps per controller tick
+    K: int                 # controller ticks
+    Q: FloatArray          # (N + 1, n) log arrays, rows 0 .. end filled by the loop
+    QD: FloatArray
+    QDD: FloatArray
+    TAU: FloatArray
+    TAUC: FloatArray
+    tick_cmd: FloatArray   # (K, n) each tick's command and its saturation
+    tick_sat: FloatArray
+    ft: FTSensor | None = None          # the wrist force/torque sensor, if any
+    applied: FloatArray | None = None   # (N + 1, 6) the external wrench applied at each step
+
+
+@dataclass(eq=False)
+class LoopResult:
+    """How a loop ended: the last valid row ``end``, the ``ticks`` done, the divergence
+    ``reason`` ("" if none) and the per-tick records of those ticks."""
+
+    end: int
+    ticks: int
+    reason: str
+    tick_t: FloatArray
+    tick_qm: FloatArray
+    tick_qdm: FloatArray
+    tick_lat: FloatArray
+    tick_refs: list
+
+
+def plant_failure_reason(status: int, joint: int, bad: FloatArray, bounds: dv.Bounds,
+                         name: str, message: str, tf: float) -> str:
+    """The divergence reason of a plant step that failed with ``status`` at time tf [s]."""
+    if status == ig.VELOCITY:
+        return dv.velocity_reason(float(bad[1, joint]), joint, float(bounds.velocity[joint]), tf)
+    if status == ig.SINGULAR:
+        return f"mass matrix singular at t={tf:.3f} s"
+    if status == BACKEND_ERROR:
+        return f"{name} failed at t={tf:.3f} s: {message}"
+    return f"non-finite state at t={tf:.3f} s"
+
+
+def _tick_reference_rows(run: _Run) -> FloatArray | None:
+    """(K, 24) the task reference of every tick in the fused tick's packed layout (row 0 from
+    the sample at t = 0 the controller gets), or None where it is not at hand."""
+    if not run.is_task or run.full is None:
+        return None
+    packed = getattr(run.full.rows(slice(0, run.K * run.m, run.m)), "packed", None)
+    if not isinstance(packed, np.ndarray) or packed.shape != (run.K, 24):
+        return None
+    rows = np.array(packed, dtype=np.float64)
+    f = run.first
+    row0 = getattr(f, "packed", None)
+    if row0 is None:
+        row0 = np.concatenate([np.ravel(np.asarray(a, dtype=np.float64)) for a in (
+            f.position, f.rotation, f.linear_velocity, f.angular_velocity,  # type: ignore[union-attr]
+            f.linear_acceleration, f.angular_acceleration)])  # type: ignore[union-attr]
+    rows[0] = row0
+    return rows
+
+
+def _python_loop(run: _Run) -> LoopResult:
+    """The general loop: any controller, reference and backend (see the module docstring)."""
+    robot, controller, reference, settings = run.robot, run.controller, run.reference, run.settings
+    be, sensors, bounds, first, is_task = run.backend, run.sensors, run.bounds, run.first, run.is_task
+    N, m, K, n = run.N, run.m, run.K, robot.dof
+    dt = settings.dt
+    Q, QD, QDD, TAU, TAUC = run.Q, run.QD, run.QDD, run.TAU, run.TAUC
+    tick_cmd, tick_sat = run.tick_cmd, run.tick_sat
+    progress = run.progress
+    ft, applied = run.ft, run.applied
     # per tick: time, measurements and latency in lists (cheaper to append than to store a
     # row; the measurements are new arrays each tick), the commands in arrays
     tick_t: list[float] = []
     tick_qm: list[FloatArray] = []
     tick_qdm: list[FloatArray] = []
     tick_lat: list[float] = []
-    tick_cmd = np.empty((K, n))
-    tick_sat = np.empty((K, n))         # the saturated command of each tick
     # writable C-contiguous copies: what the compiled tick check takes
     effort = np.array(robot.model.effort_limit, dtype=np.float64)
     saturate = bool(settings.saturate)
     tbound = np.array(bounds.torque, dtype=np.float64)
     ebound = float(bounds.position_error)
     fk = robot.forward_kinematics
-    pk_robot = robot._pk_full
+    pk_robot = robot.packed.copy()   # writable C-contiguous: what the tick check takes
     check = dv.tick_check
     err_out = np.empty(1)
-    step_payload = P.step_payload
+    step_payload = run.plant.step_payload
     # without jitter every tick has the same latency (Sensors.latency() draws nothing then)
     fixed_lat = None if settings.jitter_s > 0 else int(round(settings.delay_s / dt))
 
@@ -172,10 +342,7 @@ def simulate(robot: Robot, controller: Controller,
     ticks = K
     progress_every = max(1, K // 50)
     tick_refs: list[TaskSample | JointSample] = []
-    # the reference does not depend on the state: sample it at every physics step in one call
-    # if it can (for the log), and hand the controller the rows of its tick times
-    many = getattr(reference, "sample_many", None)
-    full = many(np.arange(N + 1) * dt) if callable(many) else None
+    full = run.full
     tick_batch = None if full is None else full.rows(slice(0, K * m, m))
     # the tick samples 1, 2, ... one at a time when the batch can hand them out so
     tick_rows = getattr(tick_batch, "iter_samples", None)
@@ -218,7 +385,8 @@ def simulate(robot: Robot, controller: Controller,
                 pr = ref.position  # type: ignore[union-attr]
             else:
                 try:
-                    pr = fk(ref.q)[:3, 3]  # type: ignore[union-attr]
+                    # contiguous: the compiled tick check takes no strided view
+                    pr = np.ascontiguousarray(fk(ref.q)[:3, 3])  # type: ignore[union-attr]
                 except ValueError:
                     # a bad reference q matters only if the torque check passes (it is first)
                     if (np.abs(tc) <= tbound).all():
@@ -281,16 +449,8 @@ def simulate(robot: Robot, controller: Controller,
                       None if applied is None else applied[i0:i0 + done])
         if status != ig.OK:
             end, ticks = i0 + done, k + 1
-            tf = (end + 1) * dt
-            if status == ig.VELOCITY:
-                reason = dv.velocity_reason(float(be.bad[1, joint]), joint,
-                                            float(bounds.velocity[joint]), tf)
-            elif status == ig.SINGULAR:
-                reason = f"mass matrix singular at t={tf:.3f} s"
-            elif status == BACKEND_ERROR:
-                reason = f"{be.name} failed at t={tf:.3f} s: {be.message}"
-            else:
-                reason = f"non-finite state at t={tf:.3f} s"
+            reason = plant_failure_reason(status, joint, be.bad, bounds, be.name, be.message,
+                                          (end + 1) * dt)
             break
         if progress is not None and k % progress_every == 0:
             progress(i1 / N)
@@ -299,30 +459,11 @@ def simulate(robot: Robot, controller: Controller,
         QD[N] = be.qd
         TAU[N] = cur_s
         TAUC[N] = cur_c
-
-    qdd = QDD if be.fills_qdd else None
-    log = _finish(robot, P, reference, is_task, settings, plant, backend, Q, QD, qdd, TAU, TAUC,
-                  end + 1, np.array(tick_t, dtype=np.float64),
-                  np.array(tick_qm, dtype=np.float64).reshape(-1, n),
-                  np.array(tick_qdm, dtype=np.float64).reshape(-1, n), tick_cmd,
-                  np.array(tick_lat, dtype=np.float64), ticks, reason, bounds, tick_refs, full)
-    if applied is not None or ft is not None:
-        rows = log.t.size
-        if applied is not None:
-            log.external_wrench = applied[:rows].copy()
-        if ft is not None:
-            for key, arr in ft.arrays(rows).items():
-                setattr(log, key, arr)
-            keep = log.ft_times <= log.t[-1] + 1e-12
-            log.ft_times, log.ft_wrench = log.ft_times[keep], log.ft_wrench[keep]
-        # the final row is a state that was not stepped: it holds the last step's values
-        for key in ("external_wrench", "sensed_wrench"):
-            arr = getattr(log, key)
-            if arr.shape[0] >= 2:
-                arr[-1] = arr[-2]
-    if progress is not None:
-        progress(1.0)
-    return log
+    return LoopResult(end=end, ticks=ticks, reason=reason,
+                      tick_t=np.array(tick_t, dtype=np.float64),
+                      tick_qm=np.array(tick_qm, dtype=np.float64).reshape(-1, n),
+                      tick_qdm=np.array(tick_qdm, dtype=np.float64).reshape(-1, n),
+                      tick_lat=np.array(tick_lat, dtype=np.float64), tick_refs=tick_refs)
 
 
 def _reference_arrays(robot: Robot, reference: TaskTrajectory | JointTrajectory, is_task: bool,
@@ -396,14 +537,13 @@ def _accelerations(P: Plant, Q: FloatArray, QD: FloatArray, TAU: FloatArray,
                    which: NDArray[np.int64]) -> FloatArray:
     qdd = np.zeros_like(Q)
     tau = TAU - P.friction_torques(QD)
-    for p, rob in enumerate(P.robots):
+    for p in range(len(P.robots)):
         mask = which == p
         if not mask.any():
             continue
-        try:
-            qdd[mask] = rob.forward_dynamics(Q[mask], QD[mask], tau[mask], armature=P.armature)
-        except ValueError:
-            pass
+        rows = forward_dynamics_rows(P.packs[p], Q[mask], QD[mask], tau[mask])
+        if rows is not None:         # else (not finite, singular): zeros, the log cuts there
+            qdd[mask] = rows
     return qdd
 
 
@@ -418,7 +558,10 @@ def _finish(robot: Robot, P: Plant, reference: TaskTrajectory | JointTrajectory,
     t = np.arange(rows) * dt
     Q, QD, TAU, TAUC = Q[:rows], QD[:rows], TAU[:rows], TAUC[:rows]
     which = P.step_payload[:rows]
-    T, J, jd = robot.task_terms(Q, QD)
+    if np.isfinite(Q).all() and np.isfinite(QD).all():
+        T, J, jd = end_frame_terms(robot._pk_full, Q, QD)
+    else:
+        T, J, jd = robot.task_terms(Q, QD)      # names the bad input
     if QDD is None or rows < 2:
         qdd = _accelerations(P, Q, QD, TAU, which)
     else:
