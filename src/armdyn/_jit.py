@@ -1,19 +1,175 @@
-"""``kernel(signature)``: an eagerly typed numba kernel that compiles on first use.
+"""``kernel(signature)``: an eagerly typed numba kernel that compiles on first use, and a disk
+cache of compiled kernels that cannot go stale.
 
 The public kernels have explicit signatures (C-contiguous float64 arrays), so numba never
 compiles a new specialisation for some other input type at run time: a list or an int array
 raises TypeError at once and the caller takes its checked path. Compiling them all at import
-would cost every process the whole set; this wrapper compiles (or loads from numba's on-disk
+would cost every process the whole set; this wrapper compiles (or loads from the on-disk
 cache) each kernel the first time it is called, then puts the compiled dispatcher in its
 module's namespace so later calls go to it directly.
+
+The cache. numba's ``cache=True`` keys a cached kernel on the source of the file that defines
+it only, while armdyn's kernels inline helpers from other files (``kinematics/_spatial.py``,
+``dynamics/rnea.py``, …): editing such a helper would keep running the old machine code.
+Importing this module registers a cache locator for every numba function defined in the
+armdyn package whose source stamp is a hash over the function's file AND every armdyn module
+that file imports, followed transitively (:func:`source_stamp`). Edit any of them and each
+kernel that could have inlined the edit is recompiled on its next use; nothing has to be
+deleted by hand. The first compilation in a process that misses the cache prints one notice
+on stderr (:func:`compile_notice`).
 """
 
 from __future__ import annotations
 
+import ast
+import hashlib
 import sys
+import time
+from functools import lru_cache
+from pathlib import Path
 from typing import Any, Callable
 
 from numba import njit
+from numba.core import caching
+
+PACKAGE_DIR = Path(__file__).resolve().parent
+
+NOTICE = ("armdyn: compiling the numerical kernels on first use (about 10-20 s, once; later "
+          "runs load them from the cache) ...")
+
+
+# --------------------------------------------------------------------------- source stamps
+def _module_file(module: str) -> Path | None:
+    """The source file of an armdyn module name ('armdyn.kinematics._spatial'), or None."""
+    parts = module.split(".")
+    if parts[0] != "armdyn":
+        return None
+    base = PACKAGE_DIR.joinpath(*parts[1:])
+    if base.with_suffix(".py").is_file():
+        return base.with_suffix(".py")
+    if (base / "__init__.py").is_file():
+        return base / "__init__.py"
+    return None
+
+
+def _package_of(path: Path) -> str:
+    """The package a source file belongs to (for relative imports)."""
+    rel = path.relative_to(PACKAGE_DIR).with_suffix("")
+    return ".".join(["armdyn", *rel.parts[:-1]])
+
+
+@lru_cache(maxsize=None)
+def _direct_imports(path: Path) -> frozenset[Path]:
+    """armdyn source files that ``path`` imports (``import armdyn.x``, ``from armdyn.x import
+    y`` with y a module or a name, relative imports)."""
+    try:
+        tree = ast.parse(path.read_bytes())
+    except (OSError, SyntaxError):
+        return frozenset()
+    found: set[Path] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                f = _module_file(alias.name)
+                if f is not None:
+                    found.add(f)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                pkg = _package_of(path).split(".")
+                pkg = pkg[:len(pkg) - node.level + 1]
+                module = ".".join(pkg + ([node.module] if node.module else []))
+            else:
+                module = node.module or ""
+            f = _module_file(module)
+            if f is not None:
+                found.add(f)
+            for alias in node.names:
+                sub = _module_file(f"{module}.{alias.name}")
+                if sub is not None:
+                    found.add(sub)
+    return frozenset(found)
+
+
+def dependencies(path: Path) -> list[Path]:
+    """``path`` and every armdyn source file it imports, transitively, sorted."""
+    seen: set[Path] = set()
+    todo = [path.resolve()]
+    while todo:
+        f = todo.pop()
+        if f in seen:
+            continue
+        seen.add(f)
+        todo.extend(_direct_imports(f) - seen)
+    return sorted(seen)
+
+
+def source_stamp(path: Path) -> str:
+    """SHA-256 over the contents of ``path`` and of :func:`dependencies` (with their names)."""
+    h = hashlib.sha256()
+    for f in dependencies(path):
+        h.update(str(f.relative_to(PACKAGE_DIR)).encode())
+        h.update(b"\0")
+        h.update(f.read_bytes())
+        h.update(b"\0")
+    return h.hexdigest()
+
+
+class _ArmdynLocator(caching.InTreeCacheLocator):
+    """numba's in-tree locator (``__pycache__`` next to the module, or ``NUMBA_CACHE_DIR``)
+    with the source stamp of :func:`source_stamp`, for functions defined in armdyn."""
+
+    def __init__(self, py_func: Any, py_file: str) -> None:
+        super().__init__(py_func, py_file)
+        from numba.core import config
+        if config.CACHE_DIR:
+            self._cache_path = caching.UserProvidedCacheLocator(py_func, py_file).get_cache_path()
+
+    def get_source_stamp(self) -> Any:
+        return ("armdyn", source_stamp(Path(self._py_file)))
+
+    @classmethod
+    def from_function(cls, py_func: Any, py_file: str) -> "_ArmdynLocator | None":
+        try:
+            Path(py_file).resolve().relative_to(PACKAGE_DIR)
+        except (ValueError, OSError):
+            return None
+        self = cls(py_func, py_file)
+        try:
+            self.ensure_cache_path()
+        except OSError:
+            return None
+        return self
+
+
+if _ArmdynLocator not in caching.CacheImpl._locator_classes:
+    caching.CacheImpl._locator_classes.insert(0, _ArmdynLocator)
+
+
+# --------------------------------------------------------------------------- notice
+_notice_shown = False
+
+
+def compile_notice() -> None:
+    """Print :data:`NOTICE` on stderr, once per process."""
+    global _notice_shown
+    if not _notice_shown:
+        _notice_shown = True
+        print(NOTICE, file=sys.stderr, flush=True)
+
+
+def _in_cache(dispatcher: Any, signature: str) -> bool:
+    """True if numba's disk cache holds ``signature`` for ``dispatcher`` (fresh)."""
+    try:
+        cache = dispatcher._cache
+        key = cache._index_key(signature, dispatcher.targetctx.codegen())
+        return key in cache._cache_file._load_index()
+    except Exception:  # noqa: BLE001 - a private API: on any doubt, say nothing
+        return True
+
+
+# --------------------------------------------------------------------------- kernels
+compile_seconds: dict[str, float] = {}
+"""Seconds each kernel took to compile or load in this process, by qualified name."""
 
 
 class _LazyKernel:
@@ -31,8 +187,15 @@ class _LazyKernel:
     def compile(self) -> Any:
         """Compile now (or load from the cache) and return the numba dispatcher."""
         if self._compiled is None:
-            self._compiled = njit(self._signature, cache=True, parallel=self._parallel)(self._fn)
-            setattr(sys.modules[self._fn.__module__], self._fn.__name__, self._compiled)
+            t0 = time.perf_counter()
+            disp = njit(cache=True, parallel=self._parallel)(self._fn)
+            if not _in_cache(disp, self._signature):
+                compile_notice()
+            disp.compile(self._signature)
+            disp.disable_compile()
+            self._compiled = disp
+            setattr(sys.modules[self._fn.__module__], self._fn.__name__, disp)
+            compile_seconds[f"{self.__module__}.{self.__name__}"] = time.perf_counter() - t0
         return self._compiled
 
     def __call__(self, *args: Any) -> Any:

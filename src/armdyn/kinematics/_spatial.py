@@ -14,6 +14,8 @@ import math
 import numpy as np
 from numba import njit
 
+import armdyn._jit  # noqa: F401  (registers the cache locator before the decorators run)
+
 
 
 
