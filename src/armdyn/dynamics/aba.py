@@ -15,6 +15,7 @@ import numpy as np
 from numba import njit, prange
 
 from armdyn._jit import kernel
+from armdyn.model.packed import ARMATURE, AXIS, GRAVITY, H, IBAR, JTYPE, MASS
 
 from armdyn.kinematics._spatial import (cross3, finite_states3, finite_vector, joint_rp,
                                         motion_to_child)
@@ -59,7 +60,7 @@ def aba_core(packed, q, qd, tau, qdd):  # pragma: no cover - compiled
     """Write into qdd (n,) the joint accelerations (extended packed model, no input checks).
 
     Args:
-        packed: (n + 1, 32) extended packed model (its last row holds gravity; the armature
+        packed: (n + 1, ROW) extended packed model (its last row holds gravity; the armature
             column is zero when armature is off).
         q, qd, tau: (n,) joint positions, velocities and torques [N·m or N].
         qdd: (n,) output [rad/s² or m/s²].
@@ -82,9 +83,9 @@ def aba_core_work(packed, q, qd, tau, qdd, W):  # pragma: no cover - compiled
     for i in range(n):
         joint_rp(packed, i, q[i], W)
         nw0, nw1, nw2, nv0, nv1, nv2 = motion_to_child(W, i, w0, w1, w2, v0, v1, v2)
-        a0, a1, a2 = packed[i, 12], packed[i, 13], packed[i, 14]
+        a0, a1, a2 = packed[i, AXIS], packed[i, AXIS + 1], packed[i, AXIS + 2]
         qdi = qd[i]
-        if packed[i, 15] == 0.0:
+        if packed[i, JTYPE] == 0.0:
             nw0 += a0 * qdi
             nw1 += a1 * qdi
             nw2 += a2 * qdi
@@ -108,17 +109,17 @@ def aba_core_work(packed, q, qd, tau, qdd, W):  # pragma: no cover - compiled
             W[i, _C + 4] = 0.0
             W[i, _C + 5] = 0.0
         w0, w1, w2, v0, v1, v2 = nw0, nw1, nw2, nv0, nv1, nv2
-        m = packed[i, 16]
-        h0, h1, h2 = packed[i, 17], packed[i, 18], packed[i, 19]
+        m = packed[i, MASS]
+        h0, h1, h2 = packed[i, H], packed[i, H + 1], packed[i, H + 2]
         # p = v ×* (I v), I v = [m v + ω × h; h × v + Ī ω]
         x0, x1, x2 = cross3(w0, w1, w2, h0, h1, h2)
         pl0 = m * v0 + x0
         pl1 = m * v1 + x1
         pl2 = m * v2 + x2
         x0, x1, x2 = cross3(h0, h1, h2, v0, v1, v2)
-        pa0 = x0 + packed[i, 20] * w0 + packed[i, 21] * w1 + packed[i, 22] * w2
-        pa1 = x1 + packed[i, 23] * w0 + packed[i, 24] * w1 + packed[i, 25] * w2
-        pa2 = x2 + packed[i, 26] * w0 + packed[i, 27] * w1 + packed[i, 28] * w2
+        pa0 = x0 + packed[i, IBAR] * w0 + packed[i, IBAR + 1] * w1 + packed[i, IBAR + 2] * w2
+        pa1 = x1 + packed[i, IBAR + 3] * w0 + packed[i, IBAR + 4] * w1 + packed[i, IBAR + 5] * w2
+        pa2 = x2 + packed[i, IBAR + 6] * w0 + packed[i, IBAR + 7] * w1 + packed[i, IBAR + 8] * w2
         x0, x1, x2 = cross3(w0, w1, w2, pl0, pl1, pl2)
         W[i, _P] = x0
         W[i, _P + 1] = x1
@@ -132,7 +133,7 @@ def aba_core_work(packed, q, qd, tau, qdd, W):  # pragma: no cover - compiled
         for r in range(3):
             for s in range(3):
                 W[i, _IA + 6 * r + s] = 0.0
-                W[i, _IA + 6 * (r + 3) + s + 3] = packed[i, 20 + 3 * r + s]
+                W[i, _IA + 6 * (r + 3) + s + 3] = packed[i, IBAR + 3 * r + s]
             W[i, _IA + 7 * r] = m
         W[i, _IA + 4] = h2          # −[h]× block (rows 0:3, cols 3:6)
         W[i, _IA + 5] = -h1
@@ -151,13 +152,13 @@ def aba_core_work(packed, q, qd, tau, qdd, W):  # pragma: no cover - compiled
             W[i, _IA + 7 * r + 18] = 0.0
     # ---- pass 2, inward: U_i, d_i, u_i; articulated inertia and bias to the parent
     for i in range(n - 1, -1, -1):
-        a0, a1, a2 = packed[i, 12], packed[i, 13], packed[i, 14]
-        off = 3 if packed[i, 15] == 0.0 else 0        # S = [0; a] revolute, [a; 0] prismatic
+        a0, a1, a2 = packed[i, AXIS], packed[i, AXIS + 1], packed[i, AXIS + 2]
+        off = 3 if packed[i, JTYPE] == 0.0 else 0        # S = [0; a] revolute, [a; 0] prismatic
         for r in range(6):
             b = _IA + 6 * r + off
             W[i, _U + r] = W[i, b] * a0 + W[i, b + 1] * a1 + W[i, b + 2] * a2
         d = (a0 * W[i, _U + off] + a1 * W[i, _U + off + 1] + a2 * W[i, _U + off + 2]
-             + packed[i, 29])
+             + packed[i, ARMATURE])
         if not (d > 0.0):
             return False
         u = tau[i] - (a0 * W[i, _P + off] + a1 * W[i, _P + off + 1] + a2 * W[i, _P + off + 2])
@@ -231,9 +232,9 @@ def aba_core_work(packed, q, qd, tau, qdd, W):  # pragma: no cover - compiled
                 W[j, _IA + 6 * (c + 3) + r + 3] = x
     # ---- pass 3, outward: accelerations (base: −g)
     l0 = l1 = l2 = 0.0
-    c0 = -packed[n, 0]
-    c1 = -packed[n, 1]
-    c2 = -packed[n, 2]
+    c0 = -packed[n, GRAVITY]
+    c1 = -packed[n, GRAVITY + 1]
+    c2 = -packed[n, GRAVITY + 2]
     for i in range(n):
         nl0, nl1, nl2, nc0, nc1, nc2 = motion_to_child(W, i, l0, l1, l2, c0, c1, c2)
         nc0 += W[i, _C]
@@ -246,8 +247,8 @@ def aba_core_work(packed, q, qd, tau, qdd, W):  # pragma: no cover - compiled
              + W[i, _U + 3] * nl0 + W[i, _U + 4] * nl1 + W[i, _U + 5] * nl2)
         qddi = (W[i, _UU] - s) / W[i, _D]
         qdd[i] = qddi
-        a0, a1, a2 = packed[i, 12], packed[i, 13], packed[i, 14]
-        if packed[i, 15] == 0.0:
+        a0, a1, a2 = packed[i, AXIS], packed[i, AXIS + 1], packed[i, AXIS + 2]
+        if packed[i, JTYPE] == 0.0:
             nl0 += a0 * qddi
             nl1 += a1 * qddi
             nl2 += a2 * qddi

@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit, prange
 
 from armdyn._jit import kernel
+from armdyn.model.packed import AXIS, H, IBAR, JTYPE, MASS
 
 from armdyn.kinematics._spatial import chain_poses, finite_states2, finite_vector
 
@@ -61,11 +62,11 @@ def coriolis_core(packed, q, qd, C):  # pragma: no cover - compiled
     Vk = np.zeros(6)
     z = np.empty(3)
     for i in range(n):
-        a = packed[i, 12:15]
+        a = packed[i, AXIS:AXIS + 3]
         for r in range(3):
             z[r] = Rw[i, r, 0] * a[0] + Rw[i, r, 1] * a[1] + Rw[i, r, 2] * a[2]
         p = pw[i]
-        if packed[i, 15] == 0.0:
+        if packed[i, JTYPE] == 0.0:
             # revolute axis through p: [p × z ... ] as a motion at the world origin: v = -z × p
             S[i, 0] = p[1] * z[2] - p[2] * z[1]
             S[i, 1] = p[2] * z[0] - p[0] * z[2]
@@ -89,13 +90,13 @@ def coriolis_core(packed, q, qd, C):  # pragma: no cover - compiled
     for i in range(n - 1, -1, -1):
         R = Rw[i]
         p = pw[i]
-        m = packed[i, 16]
+        m = packed[i, MASS]
         for r in range(3):
-            h[r] = R[r, 0] * packed[i, 17] + R[r, 1] * packed[i, 18] + R[r, 2] * packed[i, 19]
+            h[r] = R[r, 0] * packed[i, H] + R[r, 1] * packed[i, H + 1] + R[r, 2] * packed[i, H + 2]
         for r in range(3):
             for c in range(3):
-                RI[r, c] = (R[r, 0] * packed[i, 20 + c] + R[r, 1] * packed[i, 23 + c]
-                            + R[r, 2] * packed[i, 26 + c])
+                RI[r, c] = (R[r, 0] * packed[i, IBAR + c] + R[r, 1] * packed[i, IBAR + 3 + c]
+                            + R[r, 2] * packed[i, IBAR + 6 + c])
         pp = p[0] * p[0] + p[1] * p[1] + p[2] * p[2]
         ph = p[0] * h[0] + p[1] * h[1] + p[2] * h[2]
         for r in range(6):

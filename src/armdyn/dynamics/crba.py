@@ -11,6 +11,7 @@ import numpy as np
 from numba import njit, prange
 
 from armdyn._jit import kernel
+from armdyn.model.packed import ARMATURE, AXIS, JTYPE, MASS
 
 from armdyn.kinematics._spatial import cross3, finite_batch, finite_vector, joint_rp
 
@@ -28,22 +29,22 @@ def crba_core(packed, q, B):  # pragma: no cover - compiled
     for i in range(n):
         joint_rp(packed, i, q[i], W)
         for k in range(13):
-            K[i, k] = packed[i, 16 + k]
+            K[i, k] = packed[i, MASS + k]   # m, h, Ī (INERTIA_WIDTH columns)
     for i in range(n - 1, -1, -1):
-        a0, a1, a2 = packed[i, 12], packed[i, 13], packed[i, 14]
+        a0, a1, a2 = packed[i, AXIS], packed[i, AXIS + 1], packed[i, AXIS + 2]
         m = K[i, 0]
         h0, h1, h2 = K[i, 1], K[i, 2], K[i, 3]
         # F = Ic_i S_i
-        if packed[i, 15] == 0.0:
+        if packed[i, JTYPE] == 0.0:
             fl0, fl1, fl2 = cross3(a0, a1, a2, h0, h1, h2)
             fa0 = K[i, 4] * a0 + K[i, 5] * a1 + K[i, 6] * a2
             fa1 = K[i, 7] * a0 + K[i, 8] * a1 + K[i, 9] * a2
             fa2 = K[i, 10] * a0 + K[i, 11] * a1 + K[i, 12] * a2
-            B[i, i] = a0 * fa0 + a1 * fa1 + a2 * fa2 + packed[i, 29]
+            B[i, i] = a0 * fa0 + a1 * fa1 + a2 * fa2 + packed[i, ARMATURE]
         else:
             fl0, fl1, fl2 = m * a0, m * a1, m * a2
             fa0, fa1, fa2 = cross3(h0, h1, h2, a0, a1, a2)
-            B[i, i] = a0 * fl0 + a1 * fl1 + a2 * fl2 + packed[i, 29]
+            B[i, i] = a0 * fl0 + a1 * fl1 + a2 * fl2 + packed[i, ARMATURE]
         for j in range(i, 0, -1):
             # move F to J_{j-1}: f = R f;  μ = R μ + p × f
             t0 = W[j, 0] * fl0 + W[j, 1] * fl1 + W[j, 2] * fl2
@@ -54,8 +55,8 @@ def crba_core(packed, q, B):  # pragma: no cover - compiled
             u1 = W[j, 3] * fa0 + W[j, 4] * fa1 + W[j, 5] * fa2 + x1
             u2 = W[j, 6] * fa0 + W[j, 7] * fa1 + W[j, 8] * fa2 + x2
             fl0, fl1, fl2, fa0, fa1, fa2 = t0, t1, t2, u0, u1, u2
-            b0, b1, b2 = packed[j - 1, 12], packed[j - 1, 13], packed[j - 1, 14]
-            if packed[j - 1, 15] == 0.0:
+            b0, b1, b2 = packed[j - 1, AXIS], packed[j - 1, AXIS + 1], packed[j - 1, AXIS + 2]
+            if packed[j - 1, JTYPE] == 0.0:
                 val = b0 * fa0 + b1 * fa1 + b2 * fa2
             else:
                 val = b0 * fl0 + b1 * fl1 + b2 * fl2

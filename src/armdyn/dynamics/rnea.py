@@ -11,6 +11,7 @@ import numpy as np
 from numba import njit, prange
 
 from armdyn._jit import kernel
+from armdyn.model.packed import ARMATURE, AXIS, GRAVITY, H, IBAR, JTYPE, MASS
 
 from armdyn.kinematics._spatial import (cross3, finite_states3, finite_vector, joint_rp,
                                         motion_to_child)
@@ -21,7 +22,7 @@ def rnea_core(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
     """Write into ``tau`` (n,) the joint torques for one state (no input checks).
 
     Args:
-        packed: (n + 1, 32) extended packed model (armdyn.model.packed.pack_extended): its
+        packed: (n + 1, ROW) extended packed model (armdyn.model.packed.pack_extended): its
             last row holds gravity; the armature column is zero when armature is off.
         q, qd, qdd: (n,) joint positions, velocities, accelerations.
         tau: (n,) output [N·m or N].
@@ -34,18 +35,18 @@ def rnea_core(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
     w0 = w1 = w2 = 0.0
     v0 = v1 = v2 = 0.0
     l0 = l1 = l2 = 0.0          # spatial acceleration, angular
-    c0 = -packed[n, 0]          # spatial acceleration, linear (base: −g)
-    c1 = -packed[n, 1]
-    c2 = -packed[n, 2]
+    c0 = -packed[n, GRAVITY]          # spatial acceleration, linear (base: −g)
+    c1 = -packed[n, GRAVITY + 1]
+    c2 = -packed[n, GRAVITY + 2]
     for i in range(n):
         joint_rp(packed, i, q[i], W)
         # parent velocity and spatial acceleration moved to this frame
         nw0, nw1, nw2, nv0, nv1, nv2 = motion_to_child(W, i, w0, w1, w2, v0, v1, v2)
         nl0, nl1, nl2, nc0, nc1, nc2 = motion_to_child(W, i, l0, l1, l2, c0, c1, c2)
-        a0, a1, a2 = packed[i, 12], packed[i, 13], packed[i, 14]
+        a0, a1, a2 = packed[i, AXIS], packed[i, AXIS + 1], packed[i, AXIS + 2]
         qdi = qd[i]
         qddi = qdd[i]
-        if packed[i, 15] == 0.0:
+        if packed[i, JTYPE] == 0.0:
             nw0 += a0 * qdi
             nw1 += a1 * qdi
             nw2 += a2 * qdi
@@ -67,11 +68,11 @@ def rnea_core(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
             nc2 += a2 * qddi + x2 * qdi
         w0, w1, w2, v0, v1, v2 = nw0, nw1, nw2, nv0, nv1, nv2
         l0, l1, l2, c0, c1, c2 = nl0, nl1, nl2, nc0, nc1, nc2
-        m = packed[i, 16]
-        h0, h1, h2 = packed[i, 17], packed[i, 18], packed[i, 19]
-        I00, I01, I02 = packed[i, 20], packed[i, 21], packed[i, 22]
-        I10, I11, I12 = packed[i, 23], packed[i, 24], packed[i, 25]
-        I20, I21, I22 = packed[i, 26], packed[i, 27], packed[i, 28]
+        m = packed[i, MASS]
+        h0, h1, h2 = packed[i, H], packed[i, H + 1], packed[i, H + 2]
+        I00, I01, I02 = packed[i, IBAR], packed[i, IBAR + 1], packed[i, IBAR + 2]
+        I10, I11, I12 = packed[i, IBAR + 3], packed[i, IBAR + 4], packed[i, IBAR + 5]
+        I20, I21, I22 = packed[i, IBAR + 6], packed[i, IBAR + 7], packed[i, IBAR + 8]
         # f = I a + v ×* (I v)
         x0, x1, x2 = cross3(l0, l1, l2, h0, h1, h2)
         fl0 = m * c0 + x0
@@ -99,11 +100,11 @@ def rnea_core(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
         W[i, 16] = fa1 + x1 + y1
         W[i, 17] = fa2 + x2 + y2
     for i in range(n - 1, -1, -1):
-        a0, a1, a2 = packed[i, 12], packed[i, 13], packed[i, 14]
-        if packed[i, 15] == 0.0:
-            tau[i] = a0 * W[i, 15] + a1 * W[i, 16] + a2 * W[i, 17] + packed[i, 29] * qdd[i]
+        a0, a1, a2 = packed[i, AXIS], packed[i, AXIS + 1], packed[i, AXIS + 2]
+        if packed[i, JTYPE] == 0.0:
+            tau[i] = a0 * W[i, 15] + a1 * W[i, 16] + a2 * W[i, 17] + packed[i, ARMATURE] * qdd[i]
         else:
-            tau[i] = a0 * W[i, 12] + a1 * W[i, 13] + a2 * W[i, 14] + packed[i, 29] * qdd[i]
+            tau[i] = a0 * W[i, 12] + a1 * W[i, 13] + a2 * W[i, 14] + packed[i, ARMATURE] * qdd[i]
         if i > 0:
             f0, f1, f2 = W[i, 12], W[i, 13], W[i, 14]
             g0, g1, g2 = W[i, 15], W[i, 16], W[i, 17]

@@ -15,6 +15,7 @@ import numpy as np
 from numba import njit
 
 import armdyn._jit  # noqa: F401  (registers the cache locator before the decorators run)
+from armdyn.model.packed import AXIS, JTYPE, POS, ROT
 
 
 
@@ -119,14 +120,14 @@ def joint_rp(packed, i, q, W):  # pragma: no cover - compiled
 @njit(cache=True, inline="always")
 def joint_local(packed, i, q):  # pragma: no cover - compiled
     """Joint i's transform J_{i-1} <- J_i at q as a 12-tuple: R row-major (9), then p (3)."""
-    ax = packed[i, 12]
-    ay = packed[i, 13]
-    az = packed[i, 14]
-    b00, b01, b02 = packed[i, 0], packed[i, 1], packed[i, 2]
-    b10, b11, b12 = packed[i, 3], packed[i, 4], packed[i, 5]
-    b20, b21, b22 = packed[i, 6], packed[i, 7], packed[i, 8]
-    p0, p1, p2 = packed[i, 9], packed[i, 10], packed[i, 11]
-    if packed[i, 15] == 0.0:
+    ax = packed[i, AXIS]
+    ay = packed[i, AXIS + 1]
+    az = packed[i, AXIS + 2]
+    b00, b01, b02 = packed[i, ROT], packed[i, ROT + 1], packed[i, ROT + 2]
+    b10, b11, b12 = packed[i, ROT + 3], packed[i, ROT + 4], packed[i, ROT + 5]
+    b20, b21, b22 = packed[i, ROT + 6], packed[i, ROT + 7], packed[i, ROT + 8]
+    p0, p1, p2 = packed[i, POS], packed[i, POS + 1], packed[i, POS + 2]
+    if packed[i, JTYPE] == 0.0:
         c = math.cos(q)
         s = math.sin(q)
         if ax == 0.0 and ay == 0.0:

@@ -6,6 +6,7 @@ import numpy as np
 from numba import njit, prange
 
 from armdyn._jit import kernel
+from armdyn.model.packed import END_POS, END_ROT
 
 from armdyn.kinematics._spatial import chain_poses, compose, finite_batch, finite_vector
 
@@ -23,8 +24,8 @@ def end_pose_scalars(packed, q):  # pragma: no cover - compiled
             A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2, packed, i, q[i])
     # the end offset, stored in the extended row like a fixed joint's R_pre, p_pre
     E = packed[n]
-    e00, e01, e02, e10, e11, e12, e20, e21, e22 = E[3], E[4], E[5], E[6], E[7], E[8], E[9], E[10], E[11]
-    e0, e1, e2 = E[12], E[13], E[14]
+    e00, e01, e02, e10, e11, e12, e20, e21, e22 = E[END_ROT], E[END_ROT + 1], E[END_ROT + 2], E[END_ROT + 3], E[END_ROT + 4], E[END_ROT + 5], E[END_ROT + 6], E[END_ROT + 7], E[END_ROT + 8]
+    e0, e1, e2 = E[END_POS], E[END_POS + 1], E[END_POS + 2]
     return (A00 * e00 + A01 * e10 + A02 * e20, A00 * e01 + A01 * e11 + A02 * e21,
             A00 * e02 + A01 * e12 + A02 * e22,
             A10 * e00 + A11 * e10 + A12 * e20, A10 * e01 + A11 * e11 + A12 * e21,
@@ -41,7 +42,7 @@ def end_pose_core(packed, q, T):  # pragma: no cover - compiled
     """Write into T (4,4) the pose of the end frame in the base frame.
 
     Args:
-        packed: (n + 1, 32) extended packed model; q: (n,).
+        packed: (n + 1, ROW) extended packed model; q: (n,).
     """
     (T[0, 0], T[0, 1], T[0, 2], T[1, 0], T[1, 1], T[1, 2], T[2, 0], T[2, 1], T[2, 2],
      T[0, 3], T[1, 3], T[2, 3]) = end_pose_scalars(packed, q)

@@ -12,6 +12,7 @@ import numpy as np
 from numba import njit, prange
 
 from armdyn._jit import kernel
+from armdyn.model.packed import AXIS, END_POS, JTYPE
 
 from armdyn.kinematics._spatial import compose, finite_batch, finite_vector
 
@@ -25,7 +26,7 @@ def finish_columns(packed, pe0, pe1, pe2, J):  # pragma: no cover - compiled
         z0 = J[3, i]
         z1 = J[4, i]
         z2 = J[5, i]
-        if packed[i, 15] == 0.0:
+        if packed[i, JTYPE] == 0.0:
             d0 = pe0 - J[0, i]
             d1 = pe1 - J[1, i]
             d2 = pe2 - J[2, i]
@@ -55,14 +56,14 @@ def jacobian_core(packed, q, J):  # pragma: no cover - compiled
     for i in range(n):
         A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2 = compose(
             A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2, packed, i, q[i])
-        a0, a1, a2 = packed[i, 12], packed[i, 13], packed[i, 14]
+        a0, a1, a2 = packed[i, AXIS], packed[i, AXIS + 1], packed[i, AXIS + 2]
         J[0, i] = t0
         J[1, i] = t1
         J[2, i] = t2
         J[3, i] = A00 * a0 + A01 * a1 + A02 * a2
         J[4, i] = A10 * a0 + A11 * a1 + A12 * a2
         J[5, i] = A20 * a0 + A21 * a1 + A22 * a2
-    e0, e1, e2 = packed[n, 12], packed[n, 13], packed[n, 14]
+    e0, e1, e2 = packed[n, END_POS], packed[n, END_POS + 1], packed[n, END_POS + 2]
     finish_columns(packed, t0 + A00 * e0 + A01 * e1 + A02 * e2,
                    t1 + A10 * e0 + A11 * e1 + A12 * e2,
                    t2 + A20 * e0 + A21 * e1 + A22 * e2, J)

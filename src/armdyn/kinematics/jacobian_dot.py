@@ -14,6 +14,7 @@ import numpy as np
 from numba import njit, prange
 
 from armdyn._jit import kernel
+from armdyn.model.packed import AXIS, END_POS, JTYPE
 
 from armdyn.kinematics._spatial import (compose, cross3, finite_states2, finite_vector,
                                         store_pose)
@@ -33,7 +34,7 @@ def _world_rates(packed, q, qd, Rw, pw, z, w, pdot):  # pragma: no cover - compi
         o0, o1, o2 = t0, t1, t2
         A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2 = compose(
             A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2, packed, i, q[i])
-        a0, a1, a2 = packed[i, 12], packed[i, 13], packed[i, 14]
+        a0, a1, a2 = packed[i, AXIS], packed[i, AXIS + 1], packed[i, AXIS + 2]
         z0 = A00 * a0 + A01 * a1 + A02 * a2
         z1 = A10 * a0 + A11 * a1 + A12 * a2
         z2 = A20 * a0 + A21 * a1 + A22 * a2
@@ -42,7 +43,7 @@ def _world_rates(packed, q, qd, Rw, pw, z, w, pdot):  # pragma: no cover - compi
         v1 += x1
         v2 += x2
         qdi = qd[i]
-        if packed[i, 15] == 0.0:
+        if packed[i, JTYPE] == 0.0:
             w0 += z0 * qdi
             w1 += z1 * qdi
             w2 += z2 * qdi
@@ -74,7 +75,7 @@ def jacobian_dot_core(packed, q, qd, Jd):  # pragma: no cover - compiled
     pdot = V[3]
     _world_rates(packed, q, qd, Rw, pw, z, w, pdot)
     L = n - 1
-    e0, e1, e2 = packed[n, 12], packed[n, 13], packed[n, 14]
+    e0, e1, e2 = packed[n, END_POS], packed[n, END_POS + 1], packed[n, END_POS + 2]
     r0 = Rw[L, 0, 0] * e0 + Rw[L, 0, 1] * e1 + Rw[L, 0, 2] * e2
     r1 = Rw[L, 1, 0] * e0 + Rw[L, 1, 1] * e1 + Rw[L, 1, 2] * e2
     r2 = Rw[L, 2, 0] * e0 + Rw[L, 2, 1] * e1 + Rw[L, 2, 2] * e2
@@ -87,7 +88,7 @@ def jacobian_dot_core(packed, q, qd, Jd):  # pragma: no cover - compiled
     ve2 = pdot[L, 2] + x2
     for i in range(n):
         zd0, zd1, zd2 = cross3(w[i, 0], w[i, 1], w[i, 2], z[i, 0], z[i, 1], z[i, 2])
-        if packed[i, 15] == 0.0:
+        if packed[i, JTYPE] == 0.0:
             x0, x1, x2 = cross3(zd0, zd1, zd2, pe0 - pw[i, 0], pe1 - pw[i, 1], pe2 - pw[i, 2])
             y0, y1, y2 = cross3(z[i, 0], z[i, 1], z[i, 2],
                                 ve0 - pdot[i, 0], ve1 - pdot[i, 1], ve2 - pdot[i, 2])
@@ -184,16 +185,16 @@ def jdqd_core(packed, q, qd, out):  # pragma: no cover - compiled
         o0, o1, o2 = t0, t1, t2
         A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2 = compose(
             A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2, packed, i, q[i])
-        a0, a1, a2 = packed[i, 12], packed[i, 13], packed[i, 14]
+        a0, a1, a2 = packed[i, AXIS], packed[i, AXIS + 1], packed[i, AXIS + 2]
         qdi = qd[i]
         z0 = (A00 * a0 + A01 * a1 + A02 * a2) * qdi
         z1 = (A10 * a0 + A11 * a1 + A12 * a2) * qdi
         z2 = (A20 * a0 + A21 * a1 + A22 * a2) * qdi
         (w0, w1, w2, v0, v1, v2, s10, s11, s12, s20, s21, s22, s40, s41, s42,
-         l0, l1, l2) = rate_step(packed[i, 15] == 0.0, z0, z1, z2, o0, o1, o2, t0, t1, t2,
+         l0, l1, l2) = rate_step(packed[i, JTYPE] == 0.0, z0, z1, z2, o0, o1, o2, t0, t1, t2,
                                  w0, w1, w2, v0, v1, v2, s10, s11, s12, s20, s21, s22,
                                  s40, s41, s42, l0, l1, l2)
-    e0, e1, e2 = packed[n, 12], packed[n, 13], packed[n, 14]
+    e0, e1, e2 = packed[n, END_POS], packed[n, END_POS + 1], packed[n, END_POS + 2]
     r0 = A00 * e0 + A01 * e1 + A02 * e2
     r1 = A10 * e0 + A11 * e1 + A12 * e2
     r2 = A20 * e0 + A21 * e1 + A22 * e2

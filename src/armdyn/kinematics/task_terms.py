@@ -12,6 +12,7 @@ import numpy as np
 from numba import njit, prange
 
 from armdyn._jit import kernel
+from armdyn.model.packed import AXIS, JTYPE
 
 from armdyn.kinematics._spatial import compose, finite_states2, finite_vector
 from armdyn.kinematics.jacobian import finish_columns
@@ -40,7 +41,7 @@ def task_terms_core(packed, q, qd, T, J, jdqd):  # pragma: no cover - compiled
         o0, o1, o2 = t0, t1, t2
         A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2 = compose(
             A00, A01, A02, A10, A11, A12, A20, A21, A22, t0, t1, t2, packed, i, q[i])
-        a0, a1, a2 = packed[i, 12], packed[i, 13], packed[i, 14]
+        a0, a1, a2 = packed[i, AXIS], packed[i, AXIS + 1], packed[i, AXIS + 2]
         z0 = A00 * a0 + A01 * a1 + A02 * a2
         z1 = A10 * a0 + A11 * a1 + A12 * a2
         z2 = A20 * a0 + A21 * a1 + A22 * a2
@@ -55,7 +56,7 @@ def task_terms_core(packed, q, qd, T, J, jdqd):  # pragma: no cover - compiled
         z1 *= qdi
         z2 *= qdi
         (w0, w1, w2, v0, v1, v2, s10, s11, s12, s20, s21, s22, s40, s41, s42,
-         l0, l1, l2) = rate_step(packed[i, 15] == 0.0, z0, z1, z2, o0, o1, o2, t0, t1, t2,
+         l0, l1, l2) = rate_step(packed[i, JTYPE] == 0.0, z0, z1, z2, o0, o1, o2, t0, t1, t2,
                                  w0, w1, w2, v0, v1, v2, s10, s11, s12, s20, s21, s22,
                                  s40, s41, s42, l0, l1, l2)
     E = packed[n]
