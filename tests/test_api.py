@@ -79,7 +79,8 @@ def test_each_argument_is_named(robot: armdyn.Robot, bad) -> None:
         (lambda: robot.inverse_dynamics(z, z, z, f_ext=bad), "f_ext"),
         (lambda: robot.kinetic_energy(z, bad), "qd"),
         (lambda: robot.kinetic_energy(bad, z), "q"),
-        (lambda: robot.kinetic_energy(np.zeros((2, 6)), z), "q"),  # was a TypeError
+        (lambda: robot.kinetic_energy(np.zeros((2, 5)), z), "q"),  # was a TypeError
+        (lambda: robot.kinetic_energy(np.zeros((2, 6)), z), "qd"),  # a batch q, one qd
         (lambda: robot.potential_energy(bad), "q"),
         (lambda: robot.center_of_mass(bad), "q"),
         (lambda: robot.joint_poses(bad), "q"),

@@ -2,16 +2,27 @@
 algorithms as methods (the API of DESIGN.md).
 
 Every method takes one state as 1-D arrays, or a batch with a leading axis (N, n), and checks
-its inputs cheaply: a wrong length or a NaN raises ValueError naming the argument. Frames:
-poses and Jacobians are of the end frame (DH frame n, then the tool), in the base frame;
-spatial vectors are [linear; angular].
+its inputs cheaply: a wrong length, a NaN, a complex or non-numeric entry raises ValueError
+naming the argument, and so does a result that is not finite (inputs too large). Lists,
+other real dtypes, Fortran-order, strided and read-only arrays are accepted and give results
+bit-identical to C-contiguous float64. Frames: poses and Jacobians are of the end frame (DH
+frame n, then the tool), in the base frame, unless a method takes a ``frame``; spatial
+vectors are [linear; angular].
+
+``out=``: every array-returning method writes into a given C-contiguous writable float64
+array of the result's shape and returns it; with the arrays of :meth:`Robot.data` a control
+loop allocates nothing per tick.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Any, Callable
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+import armdyn._jit  # noqa: F401  (the kernel cache locator, before any kernel module)
 from armdyn import _checks
 from armdyn.dynamics import aba as _aba
 from armdyn.dynamics import coriolis as _cor
@@ -26,6 +37,30 @@ from armdyn.model.packed import pack_extended
 
 FloatArray = NDArray[np.float64]
 
+REFERENCE_FRAMES = ("local", "world", "local_world_aligned")
+
+
+@dataclass
+class RobotData:
+    """Preallocated outputs for one state (Pinocchio's ``Data``): pass them as ``out=``.
+
+    Attributes (float64, C-contiguous): ``tau`` (n,), ``qdd`` (n,), ``B`` (n, n), ``C`` (n, n),
+    ``T`` (4, 4), ``J`` (6, n), ``Jd`` (6, n), ``jdqd`` (6,).
+    """
+
+    tau: FloatArray
+    qdd: FloatArray
+    B: FloatArray
+    C: FloatArray
+    T: FloatArray
+    J: FloatArray
+    Jd: FloatArray
+    jdqd: FloatArray
+
+
+class _Singular(Exception):
+    """ABA met a non-positive pivot (internal: turned into a ValueError)."""
+
 
 class Robot:
     """A serial arm: its model plus the algorithms over it.
@@ -37,11 +72,13 @@ class Robot:
         model: the model.
         dof: number of joints n.
         joint_names: names of the moving joints, base to tip.
+        packed: the read-only (n + 1, ROW) packed model the kernels read
+            (:mod:`armdyn.model.packed`).
 
-    Each method first tries the compiled kernel on the arrays as given (C-contiguous float64
-    of the right size: no conversion, a few hundred ns); anything else (lists, batches, other
-    dtypes, wrong sizes, NaN) goes through the checked path, which converts what it can and
-    raises ValueError naming the argument otherwise.
+    Each method first tries the compiled kernel on the arrays as given (one state,
+    C-contiguous writable float64 of the right size: no conversion); anything else goes
+    through :meth:`_dispatch`'s checked path, which converts what it can and raises ValueError
+    naming the argument otherwise.
     """
 
     def __init__(self, model: Model) -> None:
@@ -50,8 +87,11 @@ class Robot:
         # extended packed models indexed by 2 * gravity + armature
         self._pk = [pack_extended(model, gravity=bool(g), armature=bool(a))
                     for g in (0, 1) for a in (0, 1)]
-        self._pk_full = self._pk[3]
+        self._pk_full = self._pk[3]      # kept for callers that read it; use ``packed``
+        self._packed_view = self._pk_full.view()
+        self._packed_view.flags.writeable = False
         self._zeros = np.zeros(self._n)   # read-only by convention: passed as q̇ = 0 or q̈ = 0
+        self._zeros.flags.writeable = True
 
     # ----------------------------------------------------------------- description
     @property
@@ -71,6 +111,19 @@ class Robot:
         """(3,) gravity in the base frame [m/s²]."""
         return np.array(self.model.gravity, dtype=float)
 
+    @property
+    def packed(self) -> FloatArray:
+        """(n + 1, ROW) read-only packed model (gravity and armature on); a kernel takes a
+        writable copy: ``robot.packed.copy()``."""
+        return self._packed_view
+
+    def data(self) -> RobotData:
+        """Fresh preallocated outputs for one state, to pass as ``out=``."""
+        n = self._n
+        return RobotData(tau=np.empty(n), qdd=np.empty(n), B=np.empty((n, n)),
+                         C=np.empty((n, n)), T=np.empty((4, 4)), J=np.empty((6, n)),
+                         Jd=np.empty((6, n)), jdqd=np.empty(6))
+
     def __repr__(self) -> str:
         return f"Robot({self.model.name!r}, dof={self._n})"
 
@@ -88,98 +141,246 @@ class Robot:
             raise ValueError(f"{name}: shape {arr.shape} does not match q's {ref.shape}")
         return arr
 
-    # --------------------------------------------------------------- kinematics
-    def forward_kinematics(self, q: ArrayLike) -> FloatArray:
-        """(4, 4) pose of the end frame in the base frame, or (N, 4, 4) for a batch."""
-        T = np.empty((4, 4))
-        try:
-            _fk.end_pose(self._pk_full, q, T)
-            return T
-        except (TypeError, ValueError):
-            pass
-        qa = self._q(q)
-        if qa.ndim == 1:
-            _fk.end_pose(self._pk_full, qa, T)
-            return T
-        return _fk.end_pose_batch(self._pk_full, qa)
+    def _states(self, args: tuple[ArrayLike, ...], names: tuple[str, ...]
+                ) -> list[FloatArray]:
+        """Checked states: the first names q (n,) or (N, n); the others match its shape."""
+        first = self._q(args[0], names[0])
+        return [first] + [self._same(first, a, nm) for a, nm in zip(args[1:], names[1:])]
 
-    def joint_poses(self, q: ArrayLike) -> FloatArray:
-        """(n, 4, 4) poses of the joint frames J_i (the frames the joint axes live in)."""
-        qa = _checks.vector(q, self._n, "q")
-        return _fk.joint_frame_poses(self._pk_full, qa)
-
-    def link_poses(self, q: ArrayLike) -> FloatArray:
-        """(n + 1, 4, 4): the base frame (frame 0), then each link frame 1..n in the base frame
-        (for DH robots these are DH frames 0..n)."""
-        J = self.joint_poses(q)
-        out = np.empty((self._n + 1, 4, 4))
-        out[0] = np.eye(4)
-        out[1:] = J @ self.model.link_offset
+    @staticmethod
+    def _out(out: Any, shape: tuple[int, ...]) -> FloatArray:
+        if not (isinstance(out, np.ndarray) and out.dtype == np.float64 and out.shape == shape
+                and out.flags.c_contiguous and out.flags.writeable):
+            what = (f"{out.dtype} array of shape {out.shape}" if isinstance(out, np.ndarray)
+                    else type(out).__name__)
+            raise ValueError(f"out: expected a writable C-contiguous float64 array of shape "
+                             f"{shape}, got {what}")
         return out
 
-    def jacobian(self, q: ArrayLike) -> FloatArray:
+    @staticmethod
+    def _not_finite(method: str, arrays: list[FloatArray], names: tuple[str, ...]
+                    ) -> ValueError:
+        sizes = [float(np.max(np.abs(a))) if a.size else 0.0 for a in arrays]
+        k = int(np.argmax(sizes))
+        return ValueError(f"{method}: the result is not finite: the inputs are too large "
+                          f"(largest |{names[k]}| = {sizes[k]:.3g})")
+
+    def _dispatch(self, method: str, single: Callable[..., Any], batch: Callable[..., Any],
+                  pk: FloatArray, args: tuple[ArrayLike, ...], names: tuple[str, ...],
+                  shape: tuple[int, ...], out: Any) -> FloatArray:
+        """Run ``single(pk, *args, out)`` on the arrays as given; on any refusal check the
+        states (q first, then the others of the same shape), run ``single`` per state or
+        ``batch(pk, *states)`` (returning (N, *shape)) and name a non-finite result."""
+        if out is None:
+            res = np.empty(shape)
+            try:
+                single(pk, *args, res)
+                return res
+            except (TypeError, ValueError):
+                pass
+        states = self._states(args, names)
+        if states[0].ndim == 1:
+            res = np.empty(shape) if out is None else self._out(out, shape)
+            try:
+                single(pk, *states, res)
+            except ValueError:
+                raise self._not_finite(method, states, names) from None
+            return res
+        full = (states[0].shape[0], *shape)
+        target = None if out is None else self._out(out, full)
+        try:
+            res = batch(pk, *states)
+        except ValueError:
+            raise self._not_finite(method, states, names) from None
+        if not np.isfinite(res).all():
+            raise self._not_finite(method, states, names)
+        if target is None:
+            return res
+        target[...] = res
+        return target
+
+    def _per_state(self, method: str, fn: Callable[..., FloatArray], args: tuple[ArrayLike, ...],
+                   names: tuple[str, ...], out: Any) -> FloatArray:
+        """``fn(*states)`` for one state, stacked over a batch (methods without a batched
+        kernel), with the same checks as :meth:`_dispatch`."""
+        states = self._states(args, names)
+        try:
+            if states[0].ndim == 1:
+                res = fn(*states)
+            else:
+                res = np.stack([fn(*row) for row in zip(*states)]) if len(states[0]) else \
+                    np.empty((0, *fn(*[np.zeros(self._n)] * len(states)).shape))
+        except ValueError:
+            raise self._not_finite(method, states, names) from None
+        if not np.isfinite(res).all():
+            raise self._not_finite(method, states, names)
+        if out is None:
+            return res
+        target = self._out(out, res.shape)
+        target[...] = res
+        return target
+
+    def _frame_index(self, frame: int | str) -> int:
+        """Link frame index 0..n (0 the base, k the link frame moved by joints 1..k), or
+        n + 1 for the end frame; ``frame`` may be an index, a link name, "base" or "end"."""
+        n = self._n
+        if isinstance(frame, str):
+            if frame == "base":
+                return 0
+            if frame == "end":
+                return n + 1
+            names = list(self.model.link_names)
+            if frame in names:
+                return names.index(frame) + 1
+            raise ValueError(f"frame: unknown frame {frame!r}; expected 'base', 'end', an index "
+                             f"0..{n} or one of {names}")
+        if isinstance(frame, (bool, np.bool_)) or not isinstance(frame, (int, np.integer)):
+            raise ValueError(f"frame: expected an index 0..{n} or a link name, got {frame!r}")
+        if not 0 <= int(frame) <= n:
+            raise ValueError(f"frame: index must be in 0..{n}, got {frame}")
+        return int(frame)
+
+    # --------------------------------------------------------------- kinematics
+    def forward_kinematics(self, q: ArrayLike, *, out: FloatArray | None = None) -> FloatArray:
+        """(4, 4) pose of the end frame in the base frame, or (N, 4, 4) for a batch."""
+        return self._dispatch("forward_kinematics", _fk.end_pose, _fk.end_pose_batch,
+                              self._pk_full, (q,), ("q",), (4, 4), out)
+
+    def _joint_poses1(self, q: FloatArray) -> FloatArray:
+        T = _fk.joint_frame_poses(self._pk_full, q)
+        return T
+
+    def joint_poses(self, q: ArrayLike, *, out: FloatArray | None = None) -> FloatArray:
+        """(n, 4, 4) poses of the joint frames J_i (the frames the joint axes live in) in the
+        base frame; (N, n, 4, 4) for a batch."""
+        return self._per_state("joint_poses", self._joint_poses1, (q,), ("q",), out)
+
+    def _link_poses1(self, q: FloatArray) -> FloatArray:
+        J = _fk.joint_frame_poses(self._pk_full, q)
+        res = np.empty((self._n + 1, 4, 4))
+        res[0] = np.eye(4)
+        res[1:] = J @ self.model.link_offset
+        return res
+
+    def link_poses(self, q: ArrayLike, *, out: FloatArray | None = None) -> FloatArray:
+        """(n + 1, 4, 4): the base frame (frame 0), then each link frame 1..n in the base frame
+        (for DH robots these are DH frames 0..n); (N, n + 1, 4, 4) for a batch."""
+        return self._per_state("link_poses", self._link_poses1, (q,), ("q",), out)
+
+    def frame_pose(self, q: ArrayLike, frame: int | str, *,
+                   out: FloatArray | None = None) -> FloatArray:
+        """(4, 4) pose in the base frame of one frame: a link frame (index 0..n as in
+        :meth:`link_poses`, or a link name), "base" or "end"; (N, 4, 4) for a batch."""
+        k = self._frame_index(frame)
+        if k == self._n + 1:
+            return self.forward_kinematics(q, out=out)
+        return self._per_state("frame_pose", lambda qa: self._link_poses1(qa)[k], (q,), ("q",),
+                               out)
+
+    def _frame_jacobian1(self, q: FloatArray, k: int, reference: str) -> FloatArray:
+        n = self._n
+        Jp = _fk.joint_frame_poses(self._pk_full, q)
+        if k == n + 1:
+            F = np.empty((4, 4))
+            _fk.end_pose(self._pk_full, q, F)
+            moved = n
+        elif k == 0:
+            F = np.eye(4)
+            moved = 0
+        else:
+            F = Jp[k - 1] @ self.model.link_offset[k - 1]
+            moved = k
+        J = np.zeros((6, n))
+        z = np.einsum("nij,nj->ni", Jp[:, :3, :3], self.model.axis)
+        origin = np.zeros(3) if reference == "world" else F[:3, 3]
+        for j in range(moved):
+            if self.model.joint_types[j] == 0:
+                J[:3, j] = np.cross(z[j], origin - Jp[j, :3, 3])
+                J[3:, j] = z[j]
+            else:
+                J[:3, j] = z[j]
+        if reference == "local":
+            R = F[:3, :3]
+            J[:3] = R.T @ J[:3]
+            J[3:] = R.T @ J[3:]
+        return J
+
+    def frame_jacobian(self, q: ArrayLike, frame: int | str, *,
+                       reference: str = "local_world_aligned",
+                       out: FloatArray | None = None) -> FloatArray:
+        """(6, n) Jacobian [J_v; J_ω] of a frame (as in :meth:`frame_pose`), in Pinocchio's
+        reference frames: "local_world_aligned" (velocity of the frame's origin, base axes:
+        :meth:`jacobian` for "end"), "world" (spatial velocity at the base origin, base axes)
+        or "local" (velocity of the frame's origin in the frame's own axes); (N, 6, n) for a
+        batch."""
+        k = self._frame_index(frame)
+        ref = str(reference).lower()
+        if ref not in REFERENCE_FRAMES:
+            raise ValueError(f"reference: must be one of {', '.join(REFERENCE_FRAMES)}, "
+                             f"got {reference!r}")
+        return self._per_state("frame_jacobian", lambda qa: self._frame_jacobian1(qa, k, ref),
+                               (q,), ("q",), out)
+
+    def jacobian(self, q: ArrayLike, *, out: FloatArray | None = None) -> FloatArray:
         """(6, n) geometric Jacobian [J_P; J_O] of the end frame's origin in the base frame
         (v = J_P q̇ [m/s], ω = J_O q̇ [rad/s]); (N, 6, n) for a batch."""
-        J = np.empty((6, self._n))
-        try:
-            _jac.jacobian(self._pk_full, q, J)
-            return J
-        except (TypeError, ValueError):
-            pass
-        qa = self._q(q)
-        if qa.ndim == 1:
-            _jac.jacobian(self._pk_full, qa, J)
-            return J
-        return _jac.jacobian_batch(self._pk_full, qa)
+        return self._dispatch("jacobian", _jac.jacobian, _jac.jacobian_batch, self._pk_full,
+                              (q,), ("q",), (6, self._n), out)
 
-    def jacobian_dot(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
-        """(6, n) time derivative J̇(q, q̇) of :meth:`jacobian`."""
-        qa = _checks.vector(q, self._n, "q")
-        qda = _checks.vector(qd, self._n, "qd")
-        return _jdot.jacobian_dot(self._pk_full, qa, qda)
+    def jacobian_dot(self, q: ArrayLike, qd: ArrayLike, *,
+                     out: FloatArray | None = None) -> FloatArray:
+        """(6, n) time derivative J̇(q, q̇) of :meth:`jacobian`; (N, 6, n) for a batch."""
+        return self._per_state("jacobian_dot",
+                               lambda qa, qda: _jdot.jacobian_dot(self._pk_full, qa, qda),
+                               (q, qd), ("q", "qd"), out)
 
-    def jacobian_dot_qdot(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
+    def jacobian_dot_qdot(self, q: ArrayLike, qd: ArrayLike, *,
+                          out: FloatArray | None = None) -> FloatArray:
         """(6,) J̇(q, q̇) q̇: the end frame's classical linear [m/s²] and angular [rad/s²]
         acceleration at q̈ = 0, base frame (computed recursively); (N, 6) for a batch."""
-        out = np.empty(6)
-        try:
-            _jdot.jdqd(self._pk_full, q, qd, out)
-            return out
-        except (TypeError, ValueError):
-            pass
-        qa = self._q(q)
-        qda = self._same(qa, qd, "qd")
-        if qa.ndim == 1:
-            _jdot.jdqd(self._pk_full, qa, qda, out)
-            return out
-        return _jdot.jdqd_batch(self._pk_full, qa, qda)
+        return self._dispatch("jacobian_dot_qdot", _jdot.jdqd, _jdot.jdqd_batch, self._pk_full,
+                              (q, qd), ("q", "qd"), (6,), out)
 
-    def task_terms(self, q: ArrayLike, qd: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+    def task_terms(self, q: ArrayLike, qd: ArrayLike, *,
+                   out: tuple[FloatArray, FloatArray, FloatArray] | None = None
+                   ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """End pose (4, 4), Jacobian (6, n) and J̇q̇ (6,) — base frame — in one compiled pass:
         what a task-space controller needs each tick (with :meth:`inverse_dynamics` for
-        B(q) y + N(q, q̇) = RNEA(q, q̇, y)); (N, 4, 4), (N, 6, n), (N, 6) for a batch."""
-        T = np.empty((4, 4))
-        J = np.empty((6, self._n))
-        a = np.empty(6)
+        B(q) y + N(q, q̇) = RNEA(q, q̇, y)); (N, 4, 4), (N, 6, n), (N, 6) for a batch.
+        ``out``: a tuple of the three output arrays."""
+        n = self._n
+        if out is None:
+            T, J, a = np.empty((4, 4)), np.empty((6, n)), np.empty(6)
+            try:
+                _tt.task_terms(self._pk_full, q, qd, T, J, a)
+                return T, J, a
+            except (TypeError, ValueError):
+                pass
+        qa, qda = self._states((q, qd), ("q", "qd"))
+        lead = () if qa.ndim == 1 else (qa.shape[0],)
+        shapes = ((*lead, 4, 4), (*lead, 6, n), (*lead, 6))
+        if out is None:
+            T, J, a = (np.empty(s) for s in shapes)
+        else:
+            if not (isinstance(out, tuple) and len(out) == 3):
+                raise ValueError("out: expected a tuple (T, J, jdqd) of three arrays")
+            T, J, a = (self._out(o, s) for o, s in zip(out, shapes))
         try:
-            _tt.task_terms(self._pk_full, q, qd, T, J, a)
-            return T, J, a
-        except (TypeError, ValueError):
-            pass
-        qa = self._q(q)
-        qda = self._same(qa, qd, "qd")
-        if qa.ndim == 1:
-            _tt.task_terms(self._pk_full, qa, qda, T, J, a)
-            return T, J, a
-        N = qa.shape[0]
-        T, J, a = np.empty((N, 4, 4)), np.empty((N, 6, self._n)), np.empty((N, 6))
-        _tt.task_terms_batch(self._pk_full, qa, qda, T, J, a)
+            if qa.ndim == 1:
+                _tt.task_terms(self._pk_full, qa, qda, T, J, a)
+            else:
+                _tt.task_terms_batch(self._pk_full, qa, qda, T, J, a)
+                if not (np.isfinite(T).all() and np.isfinite(J).all() and np.isfinite(a).all()):
+                    raise ValueError
+        except ValueError:
+            raise self._not_finite("task_terms", [qa, qda], ("q", "qd")) from None
         return T, J, a
 
     # ----------------------------------------------------------------- dynamics
     def inverse_dynamics(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, *,
                          gravity: bool = True, armature: bool = True,
-                         friction: bool = False, f_ext: ArrayLike | None = None) -> FloatArray:
+                         friction: bool = False, f_ext: ArrayLike | None = None,
+                         out: FloatArray | None = None) -> FloatArray:
         """(n,) joint torques τ = B q̈ + C q̇ + g [N·m or N] by RNEA; (N, n) for a batch.
 
         Args:
@@ -187,26 +388,18 @@ class Robot:
             armature: include the armature (reflected rotor inertia) · q̈.
             friction: add the description's viscous and Coulomb friction torques
                 f_v q̇ + f_c sign(q̇) (what the motors must overcome).
-            f_ext: (6,) wrench [f; μ] that the environment applies to the end link, in the
-                base frame, moment about the end frame's origin [N, N·m]; τ −= Jᵀ f_ext.
+            f_ext: (6,) or (N, 6) wrench [f; μ] that the environment applies to the end link,
+                in the base frame, moment about the end frame's origin [N, N·m];
+                τ −= Jᵀ f_ext.
         """
         pk = self._pk_full if (gravity is True and armature is True) else \
             self._pk[2 * bool(gravity) + bool(armature)]
         if not friction and f_ext is None:
-            tau = np.empty(self._n)
-            try:
-                _rnea.rnea(pk, q, qd, qdd, tau)
-                return tau
-            except (TypeError, ValueError):
-                pass
-        qa = self._q(q)
-        qda = self._same(qa, qd, "qd")
-        qdda = self._same(qa, qdd, "qdd")
-        if qa.ndim == 1:
-            tau = np.empty(self._n)
-            _rnea.rnea(pk, qa, qda, qdda, tau)
-        else:
-            tau = _rnea.rnea_batch(pk, qa, qda, qdda)
+            return self._dispatch("inverse_dynamics", _rnea.rnea, _rnea.rnea_batch, pk,
+                                  (q, qd, qdd), ("q", "qd", "qdd"), (self._n,), out)
+        qa, qda, qdda = self._states((q, qd, qdd), ("q", "qd", "qdd"))
+        tau = self._dispatch("inverse_dynamics", _rnea.rnea, _rnea.rnea_batch, pk,
+                             (qa, qda, qdda), ("q", "qd", "qdd"), (self._n,), None)
         if friction:
             tau += self.friction_torques(qda)
         if f_ext is not None:
@@ -214,82 +407,85 @@ class Robot:
                 w = _checks.vector(f_ext, 6, "f_ext")
                 tau -= self.jacobian(qa).T @ w
             else:
-                w = np.ascontiguousarray(f_ext, dtype=float)
+                w = _checks.as_float_array(f_ext, "f_ext", "6 numbers per state")
                 if w.shape != (qa.shape[0], 6) or not np.isfinite(w).all():
                     raise ValueError(f"f_ext: expected finite shape ({qa.shape[0]}, 6), "
                                      f"got {w.shape}")
                 tau -= np.einsum("bki,bk->bi", self.jacobian(qa), w)
-        return tau
+        if not np.isfinite(tau).all():
+            raise self._not_finite("inverse_dynamics", [qa, qda, qdda], ("q", "qd", "qdd"))
+        if out is None:
+            return tau
+        target = self._out(out, tau.shape)
+        target[...] = tau
+        return target
 
-    def friction_torques(self, qd: ArrayLike) -> FloatArray:
-        """(n,) viscous + Coulomb friction torques f_v q̇ + f_c sign(q̇) of the description."""
+    def friction_torques(self, qd: ArrayLike, *, out: FloatArray | None = None) -> FloatArray:
+        """(n,) viscous + Coulomb friction torques f_v q̇ + f_c sign(q̇) of the description;
+        (N, n) for a batch."""
         qda = self._q(qd, "qd")
-        return self.model.viscous * qda + self.model.coulomb * np.sign(qda)
+        res = self.model.viscous * qda + self.model.coulomb * np.sign(qda)
+        if not np.isfinite(res).all():
+            raise self._not_finite("friction_torques", [qda], ("qd",))
+        if out is None:
+            return res
+        target = self._out(out, res.shape)
+        target[...] = res
+        return target
 
-    def mass_matrix(self, q: ArrayLike, *, armature: bool = True) -> FloatArray:
+    def mass_matrix(self, q: ArrayLike, *, armature: bool = True,
+                    out: FloatArray | None = None) -> FloatArray:
         """(n, n) joint-space mass matrix B(q) [kg·m²], symmetric and filled whole, armature on
         the diagonal; (N, n, n) for a batch."""
         pk = self._pk_full if armature is True else self._pk[2]
-        B = np.empty((self._n, self._n))
-        try:
-            _crba.crba(pk, q, B)
-            return B
-        except (TypeError, ValueError):
-            pass
-        qa = self._q(q)
-        if qa.ndim == 1:
-            _crba.crba(pk, qa, B)
-            return B
-        return _crba.crba_batch(pk, qa)
+        return self._dispatch("mass_matrix", _crba.crba, _crba.crba_batch, pk, (q,), ("q",),
+                              (self._n, self._n), out)
 
-    def gravity_torques(self, q: ArrayLike) -> FloatArray:
+    def _gravity1(self, pk: FloatArray, q: Any, tau: FloatArray) -> None:
+        _rnea.rnea(pk, q, self._zeros, self._zeros, tau)
+
+    def _gravity_batch(self, pk: FloatArray, q: FloatArray) -> FloatArray:
+        zero = np.zeros_like(q)
+        return _rnea.rnea_batch(pk, q, zero, zero)
+
+    def gravity_torques(self, q: ArrayLike, *, out: FloatArray | None = None) -> FloatArray:
         """(n,) gravity torques g(q) [N·m]; (N, n) for a batch."""
-        tau = np.empty(self._n)
-        try:
-            _rnea.rnea(self._pk[2], q, self._zeros, self._zeros, tau)
-            return tau
-        except (TypeError, ValueError):
-            pass
-        qa = self._q(q)
-        if qa.ndim == 1:
-            _rnea.rnea(self._pk[2], qa, self._zeros, self._zeros, tau)
-            return tau
-        zero = np.zeros_like(qa)
-        return _rnea.rnea_batch(self._pk[2], qa, zero, zero)
+        return self._dispatch("gravity_torques", self._gravity1, self._gravity_batch,
+                              self._pk[2], (q,), ("q",), (self._n,), out)
 
-    def nonlinear_effects(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
-        """(n,) N(q, q̇) = C(q, q̇) q̇ + g(q) (thesis eq. 4.12)."""
-        tau = np.empty(self._n)
-        try:
-            _rnea.rnea(self._pk[2], q, qd, self._zeros, tau)
-            return tau
-        except (TypeError, ValueError):
-            pass
-        qa = self._q(q)
-        qda = self._same(qa, qd, "qd")
-        if qa.ndim == 1:
-            _rnea.rnea(self._pk[2], qa, qda, self._zeros, tau)
-            return tau
-        return _rnea.rnea_batch(self._pk[2], qa, qda, np.zeros_like(qa))
+    def _nle1(self, pk: FloatArray, q: Any, qd: Any, tau: FloatArray) -> None:
+        _rnea.rnea(pk, q, qd, self._zeros, tau)
 
-    def coriolis_matrix(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
+    def _nle_batch(self, pk: FloatArray, q: FloatArray, qd: FloatArray) -> FloatArray:
+        return _rnea.rnea_batch(pk, q, qd, np.zeros_like(q))
+
+    def nonlinear_effects(self, q: ArrayLike, qd: ArrayLike, *,
+                          out: FloatArray | None = None) -> FloatArray:
+        """(n,) N(q, q̇) = C(q, q̇) q̇ + g(q) (thesis eq. 4.12); (N, n) for a batch."""
+        return self._dispatch("nonlinear_effects", self._nle1, self._nle_batch, self._pk[2],
+                              (q, qd), ("q", "qd"), (self._n,), out)
+
+    def coriolis_matrix(self, q: ArrayLike, qd: ArrayLike, *,
+                        out: FloatArray | None = None) -> FloatArray:
         """(n, n) C(q, q̇) with C q̇ the velocity-product torques and Ḃ − 2C skew-symmetric
         (the Christoffel-consistent factorisation); (N, n, n) for a batch."""
-        C = np.empty((self._n, self._n))
-        try:
-            _cor.coriolis(self._pk_full, q, qd, C)
-            return C
-        except (TypeError, ValueError):
-            pass
-        qa = self._q(q)
-        qda = self._same(qa, qd, "qd")
-        if qa.ndim == 1:
-            _cor.coriolis(self._pk_full, qa, qda, C)
-            return C
-        return _cor.coriolis_batch(self._pk_full, qa, qda)
+        return self._dispatch("coriolis_matrix", _cor.coriolis, _cor.coriolis_batch,
+                              self._pk_full, (q, qd), ("q", "qd"), (self._n, self._n), out)
+
+    def _aba1(self, pk: FloatArray, q: Any, qd: Any, tau: Any, qdd: FloatArray) -> None:
+        if not _aba.aba(pk, q, qd, tau, qdd):
+            raise _Singular
+
+    def _aba_batch(self, pk: FloatArray, q: FloatArray, qd: FloatArray, tau: FloatArray
+                   ) -> FloatArray:
+        qdd, ok = _aba.aba_batch(pk, q, qd, tau)
+        if not ok:
+            raise _Singular
+        return qdd
 
     def forward_dynamics(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike, *,
-                         gravity: bool = True, armature: bool = True) -> FloatArray:
+                         gravity: bool = True, armature: bool = True,
+                         out: FloatArray | None = None) -> FloatArray:
         """(n,) joint accelerations q̈ = B⁻¹(τ − C q̇ − g); (N, n) for a batch.
 
         Computed by the articulated-body algorithm (:mod:`armdyn.dynamics.aba`, O(n));
@@ -300,39 +496,42 @@ class Robot:
         """
         pk = self._pk_full if (gravity is True and armature is True) else \
             self._pk[2 * bool(gravity) + bool(armature)]
-        qdd = np.empty(self._n)
         try:
-            ok = _aba.aba(pk, q, qd, tau, qdd)
-        except (TypeError, ValueError):
-            qa = self._q(q)
-            qda = self._same(qa, qd, "qd")
-            taua = self._same(qa, tau, "tau")
-            if qa.ndim == 1:
-                ok = _aba.aba(pk, qa, qda, taua, qdd)
-            else:
-                qdd, ok = _aba.aba_batch(pk, qa, qda, taua)
-        if not ok:
+            return self._dispatch("forward_dynamics", self._aba1, self._aba_batch, pk,
+                                  (q, qd, tau), ("q", "qd", "tau"), (self._n,), out)
+        except _Singular:
             raise ValueError("forward_dynamics: the mass matrix is singular at q "
-                             "(a joint moves no mass or inertia)")
-        return qdd
+                             "(a joint moves no mass or inertia)") from None
 
     # ------------------------------------------------------------------- energy
-    def kinetic_energy(self, q: ArrayLike, qd: ArrayLike, *, armature: bool = True) -> float:
-        """½ q̇ᵀ B(q) q̇ [J]."""
-        qda = _checks.vector(qd, self._n, "qd")
-        B = self.mass_matrix(_checks.vector(q, self._n, "q"), armature=armature)
-        return float(0.5 * qda @ B @ qda)
+    def kinetic_energy(self, q: ArrayLike, qd: ArrayLike, *,
+                       armature: bool = True) -> float | FloatArray:
+        """½ q̇ᵀ B(q) q̇ [J]; (N,) for a batch."""
+        qa, qda = self._states((q, qd), ("q", "qd"))
+        B = self.mass_matrix(qa, armature=armature)
+        e = 0.5 * np.einsum("...i,...ij,...j->...", qda, B, qda)
+        if not np.isfinite(e).all():
+            raise self._not_finite("kinetic_energy", [qa, qda], ("q", "qd"))
+        return float(e) if qa.ndim == 1 else e
 
-    def potential_energy(self, q: ArrayLike) -> float:
+    def _link_coms(self, q: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        qa = self._q(q)
+        J = self.joint_poses(qa)
+        c = np.einsum("...nij,nj->...ni", J[..., :3, :3], self.model.com) + J[..., :3, 3]
+        return qa, c
+
+    def potential_energy(self, q: ArrayLike) -> float | FloatArray:
         """−Σ m_i gᵀ c_i(q) [J], c_i the centre of mass of link i in the base frame (zero at
-        the base origin's height)."""
-        J = self.joint_poses(q)
-        c = np.einsum("nij,nj->ni", J[:, :3, :3], self.model.com) + J[:, :3, 3]
-        return float(-np.sum(self.model.mass * (c @ self.model.gravity)))
+        the base origin's height); (N,) for a batch."""
+        qa, c = self._link_coms(q)
+        e = -np.sum(self.model.mass * (c @ self.model.gravity), axis=-1)
+        return float(e) if qa.ndim == 1 else e
 
     def center_of_mass(self, q: ArrayLike) -> FloatArray:
-        """(3,) centre of mass of the moving links in the base frame [m]."""
-        J = self.joint_poses(q)
-        c = np.einsum("nij,nj->ni", J[:, :3, :3], self.model.com) + J[:, :3, 3]
+        """(3,) centre of mass of the moving links in the base frame [m]; (N, 3) for a
+        batch."""
+        qa, c = self._link_coms(q)
         mt = float(self.model.mass.sum())
-        return (self.model.mass @ c) / mt if mt > 0 else np.zeros(3)
+        if mt <= 0:
+            return np.zeros(c.shape[:-2] + (3,))
+        return np.einsum("n,...ni->...i", self.model.mass, c) / mt

@@ -17,7 +17,7 @@ from numba import njit, prange
 from armdyn._jit import kernel
 from armdyn.model.packed import ARMATURE, AXIS, GRAVITY, H, IBAR, JTYPE, MASS
 
-from armdyn.kinematics._spatial import (cross3, finite_states3, finite_vector, joint_rp,
+from armdyn.kinematics._spatial import (finite_all, cross3, finite_states3, finite_vector, joint_rp,
                                         motion_to_child)
 
 # Column layout of the work array W (one row per joint, row n is scratch):
@@ -273,7 +273,10 @@ def aba(packed, q, qd, tau, qdd):  # pragma: no cover - compiled
     if not (finite_vector(q, n) and finite_vector(qd, n) and finite_vector(tau, n)
             and qdd.shape[0] == n):
         raise ValueError("forward_dynamics: bad input")
-    return aba_core(packed, q, qd, tau, qdd)
+    ok = aba_core(packed, q, qd, tau, qdd)
+    if ok and not finite_all(qdd):
+        raise ValueError("forward_dynamics: result not finite")
+    return ok
 
 
 @kernel(_SIG2, parallel=True)

@@ -21,7 +21,7 @@ from numba import njit, prange
 from armdyn._jit import kernel
 from armdyn.model.packed import AXIS, H, IBAR, JTYPE, MASS
 
-from armdyn.kinematics._spatial import chain_poses, finite_states2, finite_vector
+from armdyn.kinematics._spatial import finite_all, chain_poses, finite_states2, finite_vector
 
 
 @njit(cache=True, inline="always")
@@ -191,6 +191,8 @@ def coriolis(packed, q, qd, C):  # pragma: no cover - compiled
     if not (finite_vector(q, n) and finite_vector(qd, n)):
         raise ValueError("coriolis_matrix: bad input")
     coriolis_core(packed, q, qd, C)
+    if not finite_all(C):
+        raise ValueError("coriolis_matrix: result not finite")
 
 
 @kernel("float64[:, :, ::1](float64[:, ::1], float64[:, ::1], float64[:, ::1])", parallel=True)

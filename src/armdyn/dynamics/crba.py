@@ -13,7 +13,7 @@ from numba import njit, prange
 from armdyn._jit import kernel
 from armdyn.model.packed import ARMATURE, AXIS, JTYPE, MASS
 
-from armdyn.kinematics._spatial import cross3, finite_batch, finite_vector, joint_rp
+from armdyn.kinematics._spatial import finite_all, cross3, finite_batch, finite_vector, joint_rp
 
 
 @njit(cache=True)
@@ -99,6 +99,8 @@ def crba(packed, q, B):  # pragma: no cover - compiled
     if not finite_vector(q, n):
         raise ValueError("crba: bad input")
     crba_core(packed, q, B)
+    if not finite_all(B):
+        raise ValueError("mass_matrix: result not finite")
 
 
 @kernel("float64[:, :, ::1](float64[:, ::1], float64[:, ::1])", parallel=True)

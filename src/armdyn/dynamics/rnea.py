@@ -13,7 +13,7 @@ from numba import njit, prange
 from armdyn._jit import kernel
 from armdyn.model.packed import ARMATURE, AXIS, GRAVITY, H, IBAR, JTYPE, MASS
 
-from armdyn.kinematics._spatial import (cross3, finite_states3, finite_vector, joint_rp,
+from armdyn.kinematics._spatial import (finite_all, cross3, finite_states3, finite_vector, joint_rp,
                                         motion_to_child)
 
 
@@ -133,6 +133,8 @@ def rnea(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
             and tau.shape[0] == n):
         raise ValueError("rnea: bad input")
     rnea_core(packed, q, qd, qdd, tau)
+    if not finite_all(tau):
+        raise ValueError("inverse_dynamics: result not finite")
 
 
 @kernel(_SIG2, parallel=True)

@@ -76,6 +76,17 @@ def finite_vector(x, n):  # pragma: no cover - compiled
 
 
 @njit(cache=True, inline="always")
+def finite_all(x):  # pragma: no cover - compiled
+    """True if every entry of the C-contiguous array x is finite."""
+    f = x.reshape(x.size)
+    for k in range(f.size):
+        v = f[k]
+        if not (v - v == 0.0):
+            return False
+    return True
+
+
+@njit(cache=True, inline="always")
 def finite_batch(x, n):  # pragma: no cover - compiled
     """True if x has shape (N, n) and every entry is finite."""
     if x.shape[1] != n:

@@ -8,7 +8,7 @@ from numba import njit, prange
 from armdyn._jit import kernel
 from armdyn.model.packed import END_POS, END_ROT
 
-from armdyn.kinematics._spatial import chain_poses, compose, finite_batch, finite_vector
+from armdyn.kinematics._spatial import chain_poses, compose, finite_all, finite_batch, finite_vector
 
 
 @njit(cache=True, inline="always")
@@ -59,6 +59,8 @@ def end_pose(packed, q, T):  # pragma: no cover - compiled
     if not finite_vector(q, packed.shape[0] - 1):
         raise ValueError("forward_kinematics: bad input")
     end_pose_core(packed, q, T)
+    if not finite_all(T):
+        raise ValueError("forward_kinematics: result not finite")
 
 
 @kernel("float64[:, :, ::1](float64[:, ::1], float64[:, ::1])", parallel=True)

@@ -14,7 +14,7 @@ from numba import njit, prange
 from armdyn._jit import kernel
 from armdyn.model.packed import AXIS, END_POS, JTYPE
 
-from armdyn.kinematics._spatial import compose, finite_batch, finite_vector
+from armdyn.kinematics._spatial import finite_all, compose, finite_batch, finite_vector
 
 
 @njit(cache=True, inline="always")
@@ -77,6 +77,8 @@ def jacobian(packed, q, J):  # pragma: no cover - compiled
     if not finite_vector(q, n):
         raise ValueError("jacobian: bad input")
     jacobian_core(packed, q, J)
+    if not finite_all(J):
+        raise ValueError("jacobian: result not finite")
 
 
 @kernel("float64[:, :, ::1](float64[:, ::1], float64[:, ::1])", parallel=True)

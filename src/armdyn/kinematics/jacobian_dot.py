@@ -16,7 +16,7 @@ from numba import njit, prange
 from armdyn._jit import kernel
 from armdyn.model.packed import AXIS, END_POS, JTYPE
 
-from armdyn.kinematics._spatial import (compose, cross3, finite_states2, finite_vector,
+from armdyn.kinematics._spatial import (finite_all, compose, cross3, finite_states2, finite_vector,
                                         store_pose)
 
 
@@ -213,6 +213,8 @@ def jdqd(packed, q, qd, out):  # pragma: no cover - compiled
     if not (finite_vector(q, n) and finite_vector(qd, n)):
         raise ValueError("jacobian_dot_qdot: bad input")
     jdqd_core(packed, q, qd, out)
+    if not finite_all(out):
+        raise ValueError("jacobian_dot_qdot: result not finite")
 
 
 @kernel("float64[:, ::1](float64[:, ::1], float64[:, ::1], float64[:, ::1])", parallel=True)
@@ -235,4 +237,6 @@ def jacobian_dot(packed, q, qd):  # pragma: no cover - compiled
         raise ValueError("jacobian_dot: bad input")
     Jd = np.empty((6, n))
     jacobian_dot_core(packed, q, qd, Jd)
+    if not finite_all(Jd):
+        raise ValueError("jacobian_dot: result not finite")
     return Jd

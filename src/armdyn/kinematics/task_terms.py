@@ -14,7 +14,7 @@ from numba import njit, prange
 from armdyn._jit import kernel
 from armdyn.model.packed import AXIS, JTYPE
 
-from armdyn.kinematics._spatial import compose, finite_states2, finite_vector
+from armdyn.kinematics._spatial import finite_all, compose, finite_states2, finite_vector
 from armdyn.kinematics.jacobian import finish_columns
 from armdyn.kinematics.jacobian_dot import jdqd_sum, rate_step
 
@@ -91,6 +91,8 @@ def task_terms(packed, q, qd, T, J, jdqd):  # pragma: no cover - compiled
     if not (finite_vector(q, n) and finite_vector(qd, n)):
         raise ValueError("task_terms: bad input")
     task_terms_core(packed, q, qd, T, J, jdqd)
+    if not (finite_all(T) and finite_all(J) and finite_all(jdqd)):
+        raise ValueError("task_terms: result not finite")
 
 
 @kernel("void(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, :, ::1], "
