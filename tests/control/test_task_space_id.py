@@ -361,3 +361,56 @@ def test_fused_path_applies_where_it_can_and_falls_back_cleanly():
     bad[2] = np.nan
     with pytest.raises(ValueError, match="q: contains NaN"):
         ctrl.torques(0.0, bad, np.zeros(6), ref)
+
+
+FIELDS = ("tau", "tau_command", "position_error", "orientation_error",
+          "commanded_acceleration", "task_acceleration", "task_velocity_error")
+
+
+def _fused_vs_composed_error(robot, options, states):
+    """Largest |fused − composed| over ``states``, each field relative to max(1, its size)."""
+    fast = TaskSpaceInverseDynamics(robot, TaskSpaceIDConfig(**options))
+    slow = TaskSpaceInverseDynamics(robot, TaskSpaceIDConfig(**options, fused=False))
+    assert fast.fused and not slow.fused
+    worst = 0.0
+    for q, qd, ref in states:
+        fast.torques(0.1, q, qd, ref)
+        slow.torques(0.1, q, qd, ref)
+        a, b = fast.last, slow.last
+        for name in FIELDS:
+            x, y = getattr(a, name), getattr(b, name)
+            worst = max(worst, float(np.max(np.abs(x - y))) / max(1.0, float(np.max(np.abs(y)))))
+        np.testing.assert_array_equal(a.saturated, b.saturated)
+    return worst
+
+
+def _option_sets():
+    for kind in ("euler", "quaternion", "axis_angle"):
+        for seq in (("ZYZ", "XYZ", "ZYX") if kind == "euler" else ("ZYZ",)):
+            for inverse in ("inverse", "pinv", "dls"):
+                for rcond in ((1e-10, 0.3) if inverse == "pinv" else (1e-10,)):
+                    for saturate in (True, False):
+                        yield dict(**THESIS, orientation_error=kind, euler_sequence=seq,
+                                   inverse=inverse, pinv_rcond=rcond, saturate=saturate,
+                                   dls_epsilon=0.1, dls_lambda_max=0.05)
+
+
+def test_fused_and_composed_paths_agree_for_every_option():
+    """Every option of TaskSpaceIDConfig that the fused tick takes (orientation error, Euler
+    sequence, inverse, pinv_rcond including a cut-off that drops singular values, DLS
+    damping active at some states, saturation): both paths to 1e-12."""
+    robot = itech()
+    rng = np.random.default_rng(20)
+    joints = sine_joints(Q_ITECH, 0.3, seed=21)
+    states = []
+    for k in range(6):
+        js = joints(0.13 * k)
+        states.append((js.q + rng.uniform(-0.2, 0.2, 6), rng.uniform(-1.0, 1.0, 6),
+                       task_of(robot, js)))
+    report = {}
+    for options in _option_sets():
+        key = (options["orientation_error"], options["euler_sequence"], options["inverse"],
+               options["pinv_rcond"], options["saturate"])
+        report[key] = _fused_vs_composed_error(robot, options, states)
+    bad = {k: v for k, v in report.items() if not v <= 1e-12}
+    assert not bad, bad

@@ -11,7 +11,8 @@ Array layouts (all float64 unless noted):
     gains (12,): K_P position (3) | K_D position (3) | K_P orientation (3) | K_D orientation (3)
     opts (int64, 3,): orientation error (0 axis-angle, 1 quaternion, 2 Euler) |
                       Euler sequence (0 ZYZ, 1 XYZ, 2 ZYX) | inverse (0 exact, 1 pinv, 2 DLS)
-    params (4,): DLS ε (σ_min threshold) | DLS λ_max | saturate (1/0) | unused
+    params (4,): DLS ε (σ_min threshold) | DLS λ_max | saturate (1/0) | pinv rcond (relative
+                 to σ_max)
     effort (n,): effort limits [N·m]
     out (3n + 19,): τ applied | τ commanded | y | e_p (3) | e_o (3) | ė_p (3) | ė_o (3) | σ_min |
                     a (6): the resolved acceleration [a_p; a_o] before J̇q̇ is taken off
@@ -242,25 +243,32 @@ def _matvec(A, x):  # pragma: no cover - compiled
 
 
 @njit(cache=True, error_model="numpy")
-def _solve_task(J, b, mode, eps, lam_max, y):  # pragma: no cover - compiled
-    """y from J y ≈ b: exact (LU, square J), pinv, or DLS y = Jᵀ(JJᵀ + λ²I)⁻¹b with
+def _solve_task(J, b, mode, eps, lam_max, rcond, y):  # pragma: no cover - compiled
+    """y from J y ≈ b (J (m, n), m <= n): exact (LU, square J), pinv (J⁺ b, singular values
+    at or below rcond·σ_max treated as zero) or DLS y = Jᵀ(JJᵀ + λ²I)⁻¹b with
     λ² = λ_max²(1 − (σ_min/ε)²) when σ_min < ε, else 0. Returns σ_min (NaN if not computed)."""
-    m, n = J.shape
+    m = J.shape[0]
     if mode == 0:
         y[:] = lu_solve(J, b)
         return np.nan
-    if mode == 1 and n < m:
-        y[:] = lu_solve(J.T @ J, J.T @ b)
-        return np.nan
     A = J @ J.T
-    sigma = np.nan
+    ev = np.linalg.eigvalsh(A)
+    sigma = math.sqrt(max(ev[0], 0.0))
     if mode == 2:
-        ev = np.linalg.eigvalsh(A)
-        sigma = math.sqrt(max(ev[0], 0.0))
         if sigma < eps:
             lam2 = lam_max * lam_max * (1.0 - (sigma / eps) ** 2)
             for k in range(m):
                 A[k, k] += lam2
+    elif not (sigma > rcond * math.sqrt(max(ev[m - 1], 0.0))):
+        # rank-deficient within rcond: J⁺ b = Jᵀ U Λ⁺ Uᵀ b over the kept eigenpairs of JJᵀ
+        lam, U = np.linalg.eigh(A)
+        smax = math.sqrt(max(lam[m - 1], 0.0))
+        c = U.T @ b
+        for k in range(m):
+            s = math.sqrt(max(lam[k], 0.0))
+            c[k] = c[k] / lam[k] if s > rcond * smax else 0.0
+        y[:] = J.T @ (U @ c)
+        return sigma
     y[:] = J.T @ lu_solve(A, b)
     return sigma
 
@@ -330,7 +338,7 @@ def tsid_tick(packed, q, qd, ref, gains, opts, params, effort, out):  # pragma: 
         out[3 * n + 13 + k] = a[k]
         a[k] -= jdqd[k]
     y = out[2 * n:3 * n]
-    out[3 * n + 12] = _solve_task(J, a, opts[2], params[0], params[1], y)
+    out[3 * n + 12] = _solve_task(J, a, opts[2], params[0], params[1], params[3], y)
     tau_cmd = out[n:2 * n]
     rnea_core(packed, q, qd, y, tau_cmd)
     saturated = 0

@@ -206,7 +206,7 @@ class TaskSpaceInverseDynamics(ControllerBase):
                                _fused.EULER_CODES[cfg.euler_sequence],
                                _fused.INVERSE_CODES[cfg.inverse]], dtype=np.int64)
         self._params = np.array([cfg.dls_epsilon, cfg.dls_lambda_max,
-                                 1.0 if self._saturate else 0.0, 0.0])
+                                 1.0 if self._saturate else 0.0, cfg.pinv_rcond])
         self._effort = np.ascontiguousarray(self._limit, dtype=np.float64).copy()
         self._ref24 = np.empty(24)
 
