@@ -102,6 +102,13 @@ def bench_itech(quick: bool) -> dict:
         lambda: pin.aba(pm, pd, q, qd, qdd))
     row("coriolis_matrix", lambda: robot.coriolis_matrix(q, qd),
         lambda: pin.computeCoriolisMatrix(pm, pd, q, qd))
+    d = robot.data()
+    row("inverse_dynamics (rnea, out=)", lambda: robot.inverse_dynamics(q, qd, qdd, out=d.tau),
+        lambda: pin.rnea(pm, pd, q, qd, qdd))
+    row("mass_matrix (crba, out=)", lambda: robot.mass_matrix(q, out=d.B),
+        lambda: pin.crba(pm, pd, q))
+    row("coriolis_matrix (out=)", lambda: robot.coriolis_matrix(q, qd, out=d.C),
+        lambda: pin.computeCoriolisMatrix(pm, pd, q, qd))
     row("gravity_torques", lambda: robot.gravity_torques(q),
         lambda: pin.computeGeneralizedGravity(pm, pd, q))
 
@@ -127,7 +134,7 @@ def bench_itech(quick: bool) -> dict:
     params = np.array([0.04, 0.04, 1.0, 0.0])
     out = np.empty(3 * 6 + 19)
     eff = model.effort_limit.copy()
-    pk = robot._pk_full
+    pk = robot.packed.copy()
     a_des = rng.normal(size=6)
     row("control tick (fused TSID) vs pinocchio-composed",
         lambda: tsid_tick(pk, q, qd, ref, gains, opts, params, eff, out),
@@ -227,6 +234,10 @@ def bench_startup() -> dict:
 TARGETS = [
     ("inverse_dynamics (rnea)", "ratio", 1.0),
     ("mass_matrix (crba)", "ratio", 1.0),
+    ("coriolis_matrix", "ratio", 1.0),
+    ("inverse_dynamics (rnea, out=)", "ratio", 1.0),
+    ("mass_matrix (crba, out=)", "ratio", 1.0),
+    ("coriolis_matrix (out=)", "ratio", 1.0),
     ("forward_dynamics (aba)", "ratio", 1.0),
     ("control tick (fused TSID) vs pinocchio-composed", "ratio", 0.25),
 ]

@@ -34,7 +34,7 @@ from numba.core import caching
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 
-NOTICE = ("armdyn: compiling the numerical kernels on first use (about 10-20 s, once; later "
+NOTICE = ("armdyn: compiling the numerical kernels on first use (up to about a minute, once; later "
           "runs load them from the cache) ...")
 
 
