@@ -1,16 +1,23 @@
 """Coriolis matrix C(q, q̇) with C q̇ the velocity-product torques and Ḃ − 2C skew-symmetric.
 
 This is the Christoffel-consistent factorisation (C_ij = Σ_k Γ_ijk q̇_k, Γ the Christoffel
-symbols of B), the one Pinocchio's computeCoriolisMatrix returns. In world-frame spatial
-coordinates (at the base origin), with S_k the axis of joint k, V_k the velocity of link k
-and I_i the inertia of link i:
+symbols of B), the one Pinocchio's computeCoriolisMatrix returns, computed the same recursive
+way. In world-frame spatial coordinates (at the base origin, [linear; angular]), with S_k the
+axis of joint k, V_k the velocity of link k, J̇_k = V_k × S_k and Y_i the inertia of link i:
 
-    C_jk = S_jᵀ [ Ic_m (V_k × S_k) + Dc_m S_k ],   m = max(j, k),
-    Ic_m = Σ_{i≥m} I_i,   Dc_m = Σ_{i≥m} ½[(V_i ×*) I_i − I_i (V_i ×) + (I_i V_i) ×̄*],
+    C_jk = S_jᵀ [ Yc_m J̇_k + Bc_m S_k ],   m = max(j, k),
+    Yc_m = Σ_{i≥m} Y_i,   Bc_m = Σ_{i≥m} B_i,   B_i = ½[(V_i ×*) Y_i − Y_i (V_i ×) + (Y_i V_i) ×̄*],
 
-where (f ×̄*) m = m ×* f. The bracket is the body term I J̇ + B(V) J of Σ J_iᵀ(...)J_i with the
-skew choice B(V) = ½[(V×*)I + I(V×)] + ½(IV)×̄* moved to the world frame (Featherstone 2008;
-Echeandia & Wensing 2021). Cost O(n²) with 6x6 blocks.
+where (f ×̄*) μ = μ ×* f (Featherstone 2008; Echeandia & Wensing 2021). With Y = [[m 1,
+−[h]×], [[h]×, Ī]] (h the first moment, Ī the rotational inertia, both about the base origin),
+V = [v; ω] and the momentum [p; L] = Y V, B has the closed form
+
+    B = [[0, −[p]×], [0, (v·h) 1 − ½(v hᵀ + h vᵀ) + ½([ω]× Ī − Ī [ω]×) − ½[L]×]],
+
+linear in Y, so the composites Yc, Bc are running sums of (m, h, Ī) and (p, lower-right
+block). One inward pass then fills column i above the diagonal (S_jᵀ F_i, F_i = Yc_i J̇_i +
+Bc_i S_i) and row i left of it ((Yc_i S_i)·J̇_k + (Bc_iᵀ S_i)·S_k): O(n) 6-vector work per joint
+plus O(1) per entry of C.
 """
 
 from __future__ import annotations
@@ -21,29 +28,16 @@ from numba import njit, prange
 from armdyn._jit import kernel
 from armdyn.model.packed import AXIS, H, IBAR, JTYPE, MASS
 
-from armdyn.kinematics._spatial import finite_all, chain_poses, finite_states2, finite_vector
+from armdyn.kinematics._spatial import chain_poses, finite_all, finite_states2, finite_vector
 
-
-@njit(cache=True, inline="always")
-def _crm(V, M):  # pragma: no cover - compiled
-    """M (6,6) = V× for a motion vector V = [v; ω] ([linear; angular] order)."""
-    for r in range(6):
-        for c in range(6):
-            M[r, c] = 0.0
-    v0, v1, v2, w0, w1, w2 = V[0], V[1], V[2], V[3], V[4], V[5]
-    for o in (0, 3):
-        M[o + 0, o + 1] = -w2
-        M[o + 0, o + 2] = w1
-        M[o + 1, o + 0] = w2
-        M[o + 1, o + 2] = -w0
-        M[o + 2, o + 0] = -w1
-        M[o + 2, o + 1] = w0
-    M[0, 4] = -v2
-    M[0, 5] = v1
-    M[1, 3] = v2
-    M[1, 5] = -v0
-    M[2, 3] = -v1
-    M[2, 4] = v0
+# columns of the work array (one row per joint)
+_S = 0        # S_i, world motion of joint i's axis (6)
+_DJ = 6       # J̇_i = V_i × S_i (6)
+_V = 12       # V_i (6)
+_M = 18       # m_i
+_HW = 19      # h_i about the base origin, base axes (3)
+_IW = 22      # Ī_i about the base origin, base axes, row-major (9)
+CORIOLIS_WIDTH = 31
 
 
 @njit(cache=True)
@@ -53,134 +47,151 @@ def coriolis_core(packed, q, qd, C):  # pragma: no cover - compiled
     Rw = np.empty((n, 3, 3))
     pw = np.empty((n, 3))
     chain_poses(packed, q, Rw, pw)
-    S = np.zeros((n, 6))
-    V = np.zeros((n, 6))
-    Ic = np.zeros((n, 6, 6))
-    Dc = np.zeros((n, 6, 6))
-    X = np.empty((6, 6))
-    Iw = np.empty((6, 6))
-    Vk = np.zeros(6)
-    z = np.empty(3)
+    W = np.empty((n, CORIOLIS_WIDTH))
+    v0 = v1 = v2 = w0 = w1 = w2 = 0.0
     for i in range(n):
-        a = packed[i, AXIS:AXIS + 3]
-        for r in range(3):
-            z[r] = Rw[i, r, 0] * a[0] + Rw[i, r, 1] * a[1] + Rw[i, r, 2] * a[2]
-        p = pw[i]
-        if packed[i, JTYPE] == 0.0:
-            # revolute axis through p: [p × z ... ] as a motion at the world origin: v = -z × p
-            S[i, 0] = p[1] * z[2] - p[2] * z[1]
-            S[i, 1] = p[2] * z[0] - p[0] * z[2]
-            S[i, 2] = p[0] * z[1] - p[1] * z[0]
-            S[i, 3] = z[0]
-            S[i, 4] = z[1]
-            S[i, 5] = z[2]
-        else:
-            S[i, 0] = z[0]
-            S[i, 1] = z[1]
-            S[i, 2] = z[2]
-        for k in range(6):
-            Vk[k] += S[i, k] * qd[i]
-            V[i, k] = Vk[k]
-    # world inertias and their D terms, accumulated from the tip
-    h = np.empty(3)
-    hw = np.empty(3)
-    RI = np.empty((3, 3))
-    f = np.empty(6)
-    D = np.empty((6, 6))
-    for i in range(n - 1, -1, -1):
         R = Rw[i]
-        p = pw[i]
+        p0, p1, p2 = pw[i, 0], pw[i, 1], pw[i, 2]
+        a0, a1, a2 = packed[i, AXIS], packed[i, AXIS + 1], packed[i, AXIS + 2]
+        z0 = R[0, 0] * a0 + R[0, 1] * a1 + R[0, 2] * a2
+        z1 = R[1, 0] * a0 + R[1, 1] * a1 + R[1, 2] * a2
+        z2 = R[2, 0] * a0 + R[2, 1] * a1 + R[2, 2] * a2
+        if packed[i, JTYPE] == 0.0:
+            # a revolute axis through p, as a motion at the base origin: [p × z; z]
+            s0, s1, s2 = p1 * z2 - p2 * z1, p2 * z0 - p0 * z2, p0 * z1 - p1 * z0
+            s3, s4, s5 = z0, z1, z2
+        else:
+            s0, s1, s2 = z0, z1, z2
+            s3 = s4 = s5 = 0.0
+        qdi = qd[i]
+        v0 += s0 * qdi
+        v1 += s1 * qdi
+        v2 += s2 * qdi
+        w0 += s3 * qdi
+        w1 += s4 * qdi
+        w2 += s5 * qdi
+        W[i, _S], W[i, _S + 1], W[i, _S + 2] = s0, s1, s2
+        W[i, _S + 3], W[i, _S + 4], W[i, _S + 5] = s3, s4, s5
+        W[i, _V], W[i, _V + 1], W[i, _V + 2] = v0, v1, v2
+        W[i, _V + 3], W[i, _V + 4], W[i, _V + 5] = w0, w1, w2
+        # J̇_i = V × S = [ω × s_l + v × s_a; ω × s_a]
+        W[i, _DJ] = w1 * s2 - w2 * s1 + v1 * s5 - v2 * s4
+        W[i, _DJ + 1] = w2 * s0 - w0 * s2 + v2 * s3 - v0 * s5
+        W[i, _DJ + 2] = w0 * s1 - w1 * s0 + v0 * s4 - v1 * s3
+        W[i, _DJ + 3] = w1 * s5 - w2 * s4
+        W[i, _DJ + 4] = w2 * s3 - w0 * s5
+        W[i, _DJ + 5] = w0 * s4 - w1 * s3
+        # link inertia about the base origin, base axes
         m = packed[i, MASS]
+        hl0, hl1, hl2 = packed[i, H], packed[i, H + 1], packed[i, H + 2]
+        h0 = R[0, 0] * hl0 + R[0, 1] * hl1 + R[0, 2] * hl2
+        h1 = R[1, 0] * hl0 + R[1, 1] * hl1 + R[1, 2] * hl2
+        h2 = R[2, 0] * hl0 + R[2, 1] * hl1 + R[2, 2] * hl2
+        pp = p0 * p0 + p1 * p1 + p2 * p2
+        ph = p0 * h0 + p1 * h1 + p2 * h2
+        pv = (p0, p1, p2)
+        hv = (h0, h1, h2)
         for r in range(3):
-            h[r] = R[r, 0] * packed[i, H] + R[r, 1] * packed[i, H + 1] + R[r, 2] * packed[i, H + 2]
-        for r in range(3):
+            t0 = (R[r, 0] * packed[i, IBAR] + R[r, 1] * packed[i, IBAR + 3]
+                  + R[r, 2] * packed[i, IBAR + 6])
+            t1 = (R[r, 0] * packed[i, IBAR + 1] + R[r, 1] * packed[i, IBAR + 4]
+                  + R[r, 2] * packed[i, IBAR + 7])
+            t2 = (R[r, 0] * packed[i, IBAR + 2] + R[r, 1] * packed[i, IBAR + 5]
+                  + R[r, 2] * packed[i, IBAR + 8])
             for c in range(3):
-                RI[r, c] = (R[r, 0] * packed[i, IBAR + c] + R[r, 1] * packed[i, IBAR + 3 + c]
-                            + R[r, 2] * packed[i, IBAR + 6 + c])
-        pp = p[0] * p[0] + p[1] * p[1] + p[2] * p[2]
-        ph = p[0] * h[0] + p[1] * h[1] + p[2] * h[2]
-        for r in range(6):
-            for c in range(6):
-                Iw[r, c] = 0.0
-        for r in range(3):
-            for c in range(3):
-                val = RI[r, 0] * R[c, 0] + RI[r, 1] * R[c, 1] + RI[r, 2] * R[c, 2]
-                val -= m * p[r] * p[c] + h[r] * p[c] + p[r] * h[c]
+                val = t0 * R[c, 0] + t1 * R[c, 1] + t2 * R[c, 2]
+                val -= m * pv[r] * pv[c] + hv[r] * pv[c] + pv[r] * hv[c]
                 if r == c:
                     val += m * pp + 2.0 * ph
-                Iw[3 + r, 3 + c] = val
-            Iw[r, r] = m
-            hw[r] = h[r] + m * p[r]
-        # lin/ang coupling: f_lin = m a_lin − hw × a_ang, f_ang = hw × a_lin + Ī a_ang
-        Iw[0, 4] = hw[2]
-        Iw[0, 5] = -hw[1]
-        Iw[1, 3] = -hw[2]
-        Iw[1, 5] = hw[0]
-        Iw[2, 3] = hw[1]
-        Iw[2, 4] = -hw[0]
-        for r in range(3):
-            for c in range(3):
-                Iw[3 + r, c] = Iw[c, 3 + r]
-        # f = I V
-        for r in range(6):
-            acc = 0.0
-            for c in range(6):
-                acc += Iw[r, c] * V[i, c]
-            f[r] = acc
-        _crm(V[i], X)
-        # D = ½ (V×*) I − ½ I (V×) + ½ K,  V×* = −(V×)ᵀ,  K m = m ×* f
-        for r in range(6):
-            for c in range(6):
-                acc = 0.0
-                for k in range(6):
-                    acc += X[k, r] * Iw[k, c] + Iw[r, k] * X[k, c]
-                D[r, c] = -0.5 * acc
-        fl0, fl1, fl2, n0, n1, n2 = f[0], f[1], f[2], f[3], f[4], f[5]
-        # K = −[[0, [f_lin]×], [[f_lin]×, [n]×]]
-        D[0, 4] += 0.5 * fl2
-        D[0, 5] += -0.5 * fl1
-        D[1, 3] += -0.5 * fl2
-        D[1, 5] += 0.5 * fl0
-        D[2, 3] += 0.5 * fl1
-        D[2, 4] += -0.5 * fl0
-        D[3, 1] += 0.5 * fl2
-        D[3, 2] += -0.5 * fl1
-        D[4, 0] += -0.5 * fl2
-        D[4, 2] += 0.5 * fl0
-        D[5, 0] += 0.5 * fl1
-        D[5, 1] += -0.5 * fl0
-        D[3, 4] += 0.5 * n2
-        D[3, 5] += -0.5 * n1
-        D[4, 3] += -0.5 * n2
-        D[4, 5] += 0.5 * n0
-        D[5, 3] += 0.5 * n1
-        D[5, 4] += -0.5 * n0
-        for r in range(6):
-            for c in range(6):
-                if i < n - 1:
-                    Ic[i, r, c] = Ic[i + 1, r, c] + Iw[r, c]
-                    Dc[i, r, c] = Dc[i + 1, r, c] + D[r, c]
-                else:
-                    Ic[i, r, c] = Iw[r, c]
-                    Dc[i, r, c] = D[r, c]
-    VxS = np.empty(6)
-    x = np.empty(6)
-    for k in range(n):
-        _crm(V[k], X)
-        for r in range(6):
-            s = 0.0
-            for c in range(6):
-                s += X[r, c] * S[k, c]
-            VxS[r] = s
-        for j in range(n):
-            mm = j if j > k else k
-            for r in range(6):
-                s = 0.0
-                for c in range(6):
-                    s += Ic[mm, r, c] * VxS[c] + Dc[mm, r, c] * S[k, c]
-                x[r] = s
-            C[j, k] = (S[j, 0] * x[0] + S[j, 1] * x[1] + S[j, 2] * x[2]
-                       + S[j, 3] * x[3] + S[j, 4] * x[4] + S[j, 5] * x[5])
+                W[i, _IW + 3 * r + c] = val
+        W[i, _M] = m
+        W[i, _HW] = h0 + m * p0
+        W[i, _HW + 1] = h1 + m * p1
+        W[i, _HW + 2] = h2 + m * p2
+    # inward: composites Yc = (mc, hc, Ic) and Bc = (pc, BRc)
+    mc = 0.0
+    hc = np.zeros(3)
+    Ic = np.zeros(9)
+    pc = np.zeros(3)
+    BR = np.zeros(9)
+    for i in range(n - 1, -1, -1):
+        m = W[i, _M]
+        h0, h1, h2 = W[i, _HW], W[i, _HW + 1], W[i, _HW + 2]
+        v0, v1, v2 = W[i, _V], W[i, _V + 1], W[i, _V + 2]
+        w0, w1, w2 = W[i, _V + 3], W[i, _V + 4], W[i, _V + 5]
+        I00, I01, I02 = W[i, _IW], W[i, _IW + 1], W[i, _IW + 2]
+        I10, I11, I12 = W[i, _IW + 3], W[i, _IW + 4], W[i, _IW + 5]
+        I20, I21, I22 = W[i, _IW + 6], W[i, _IW + 7], W[i, _IW + 8]
+        # momentum p = m v − h × ω, L = h × v + Ī ω
+        pl0 = m * v0 - (h1 * w2 - h2 * w1)
+        pl1 = m * v1 - (h2 * w0 - h0 * w2)
+        pl2 = m * v2 - (h0 * w1 - h1 * w0)
+        L0 = h1 * v2 - h2 * v1 + I00 * w0 + I01 * w1 + I02 * w2
+        L1 = h2 * v0 - h0 * v2 + I10 * w0 + I11 * w1 + I12 * w2
+        L2 = h0 * v1 - h1 * v0 + I20 * w0 + I21 * w1 + I22 * w2
+        # ½([ω]× Ī − Ī [ω]×): ([ω]× Ī)_rc = (ω × Ī_:c)_r ;  (Ī [ω]×)_rc = −(ω × Ī_r:)_c
+        A00 = w1 * I20 - w2 * I10
+        A01 = w1 * I21 - w2 * I11
+        A02 = w1 * I22 - w2 * I12
+        A10 = w2 * I00 - w0 * I20
+        A11 = w2 * I01 - w0 * I21
+        A12 = w2 * I02 - w0 * I22
+        A20 = w0 * I10 - w1 * I00
+        A21 = w0 * I11 - w1 * I01
+        A22 = w0 * I12 - w1 * I02
+        # Ī symmetric: Ī[ω]× = −([ω]× Ī)ᵀ, so [ω]×Ī − Ī[ω]× = A + Aᵀ
+        vh = v0 * h0 + v1 * h1 + v2 * h2
+        BR[0] += vh - v0 * h0 + A00
+        BR[4] += vh - v1 * h1 + A11
+        BR[8] += vh - v2 * h2 + A22
+        BR[1] += -0.5 * (v0 * h1 + h0 * v1) + 0.5 * (A01 + A10) + 0.5 * L2
+        BR[3] += -0.5 * (v1 * h0 + h1 * v0) + 0.5 * (A10 + A01) - 0.5 * L2
+        BR[2] += -0.5 * (v0 * h2 + h0 * v2) + 0.5 * (A02 + A20) - 0.5 * L1
+        BR[6] += -0.5 * (v2 * h0 + h2 * v0) + 0.5 * (A20 + A02) + 0.5 * L1
+        BR[5] += -0.5 * (v1 * h2 + h1 * v2) + 0.5 * (A12 + A21) + 0.5 * L0
+        BR[7] += -0.5 * (v2 * h1 + h2 * v1) + 0.5 * (A21 + A12) - 0.5 * L0
+        pc[0] += pl0
+        pc[1] += pl1
+        pc[2] += pl2
+        mc += m
+        hc[0] += h0
+        hc[1] += h1
+        hc[2] += h2
+        for k in range(9):
+            Ic[k] += W[i, _IW + k]
+        s0, s1, s2 = W[i, _S], W[i, _S + 1], W[i, _S + 2]
+        s3, s4, s5 = W[i, _S + 3], W[i, _S + 4], W[i, _S + 5]
+        d0, d1, d2 = W[i, _DJ], W[i, _DJ + 1], W[i, _DJ + 2]
+        d3, d4, d5 = W[i, _DJ + 3], W[i, _DJ + 4], W[i, _DJ + 5]
+        # F = Yc J̇_i + Bc S_i
+        F0 = mc * d0 - (hc[1] * d5 - hc[2] * d4) - (pc[1] * s5 - pc[2] * s4)
+        F1 = mc * d1 - (hc[2] * d3 - hc[0] * d5) - (pc[2] * s3 - pc[0] * s5)
+        F2 = mc * d2 - (hc[0] * d4 - hc[1] * d3) - (pc[0] * s4 - pc[1] * s3)
+        F3 = (hc[1] * d2 - hc[2] * d1 + Ic[0] * d3 + Ic[1] * d4 + Ic[2] * d5
+              + BR[0] * s3 + BR[1] * s4 + BR[2] * s5)
+        F4 = (hc[2] * d0 - hc[0] * d2 + Ic[3] * d3 + Ic[4] * d4 + Ic[5] * d5
+              + BR[3] * s3 + BR[4] * s4 + BR[5] * s5)
+        F5 = (hc[0] * d1 - hc[1] * d0 + Ic[6] * d3 + Ic[7] * d4 + Ic[8] * d5
+              + BR[6] * s3 + BR[7] * s4 + BR[8] * s5)
+        for j in range(i + 1):
+            C[j, i] = (W[j, _S] * F0 + W[j, _S + 1] * F1 + W[j, _S + 2] * F2
+                       + W[j, _S + 3] * F3 + W[j, _S + 4] * F4 + W[j, _S + 5] * F5)
+        if i == 0:
+            break
+        # r1 = Yc S_i;  r2 = Bcᵀ S_i = [0; pc × s_l + BRcᵀ s_a]
+        r0 = mc * s0 - (hc[1] * s5 - hc[2] * s4)
+        r1 = mc * s1 - (hc[2] * s3 - hc[0] * s5)
+        r2 = mc * s2 - (hc[0] * s4 - hc[1] * s3)
+        r3 = hc[1] * s2 - hc[2] * s1 + Ic[0] * s3 + Ic[1] * s4 + Ic[2] * s5
+        r4 = hc[2] * s0 - hc[0] * s2 + Ic[3] * s3 + Ic[4] * s4 + Ic[5] * s5
+        r5 = hc[0] * s1 - hc[1] * s0 + Ic[6] * s3 + Ic[7] * s4 + Ic[8] * s5
+        u3 = pc[1] * s2 - pc[2] * s1 + BR[0] * s3 + BR[3] * s4 + BR[6] * s5
+        u4 = pc[2] * s0 - pc[0] * s2 + BR[1] * s3 + BR[4] * s4 + BR[7] * s5
+        u5 = pc[0] * s1 - pc[1] * s0 + BR[2] * s3 + BR[5] * s4 + BR[8] * s5
+        for k in range(i):
+            C[i, k] = (r0 * W[k, _DJ] + r1 * W[k, _DJ + 1] + r2 * W[k, _DJ + 2]
+                       + r3 * W[k, _DJ + 3] + r4 * W[k, _DJ + 4] + r5 * W[k, _DJ + 5]
+                       + u3 * W[k, _S + 3] + u4 * W[k, _S + 4] + u5 * W[k, _S + 5])
 
 
 @kernel("void(float64[:, ::1], float64[::1], float64[::1], float64[:, ::1])")
