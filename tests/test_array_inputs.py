@@ -215,3 +215,22 @@ def test_fuzz_api_arrays_give_a_value_error_or_a_finite_result(call, a, b, c, va
         except ValueError:
             return
     assert np.isfinite(np.asarray(res, dtype=float)).all()
+
+
+@pytest.mark.parametrize("call,shape", [
+    (lambda o: ROBOT.mass_matrix(Q, out=o), (N + 1, N + 1)),
+    (lambda o: ROBOT.mass_matrix(Q, out=o), (N - 1, N)),
+    (lambda o: ROBOT.coriolis_matrix(Q, QD, out=o), (N, N - 1)),
+    (lambda o: ROBOT.forward_kinematics(Q, out=o), (3, 4)),
+    (lambda o: ROBOT.jacobian(Q, out=o), (6, N + 1)),
+    (lambda o: ROBOT.jacobian_dot_qdot(Q, QD, out=o), (7,)),
+    (lambda o: ROBOT.forward_dynamics(Q, QD, QDD, out=o), (N - 1,)),
+    (lambda o: ROBOT.task_terms(Q, QD, out=(np.empty((4, 4)), np.empty((6, N)), np.empty(5))),
+     None),
+])
+def test_an_out_of_the_wrong_size_is_refused_before_anything_is_written(call, shape) -> None:
+    o = None if shape is None else np.full(shape, 7.0)
+    with pytest.raises(ValueError, match=r"^out: "):
+        call(o)
+    if o is not None:
+        assert (o == 7.0).all()

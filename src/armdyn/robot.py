@@ -171,13 +171,12 @@ class Robot:
         """Run ``single(pk, *args, out)`` on the arrays as given; on any refusal check the
         states (q first, then the others of the same shape), run ``single`` per state or
         ``batch(pk, *states)`` (returning (N, *shape)) and name a non-finite result."""
-        if out is None:
-            res = np.empty(shape)
-            try:
-                single(pk, *args, res)
-                return res
-            except (TypeError, ValueError):
-                pass
+        res = np.empty(shape) if out is None else out
+        try:
+            single(pk, *args, res)      # the kernel checks every size, out's included
+            return res
+        except (TypeError, ValueError):
+            pass
         states = self._states(args, names)
         if states[0].ndim == 1:
             res = np.empty(shape) if out is None else self._out(out, shape)
@@ -349,13 +348,12 @@ class Robot:
         B(q) y + N(q, q̇) = RNEA(q, q̇, y)); (N, 4, 4), (N, 6, n), (N, 6) for a batch.
         ``out``: a tuple of the three output arrays."""
         n = self._n
-        if out is None:
-            T, J, a = np.empty((4, 4)), np.empty((6, n)), np.empty(6)
-            try:
-                _tt.task_terms(self._pk_full, q, qd, T, J, a)
-                return T, J, a
-            except (TypeError, ValueError):
-                pass
+        try:
+            T, J, a = (np.empty((4, 4)), np.empty((6, n)), np.empty(6)) if out is None else out
+            _tt.task_terms(self._pk_full, q, qd, T, J, a)
+            return T, J, a
+        except (TypeError, ValueError):
+            pass
         qa, qda = self._states((q, qd), ("q", "qd"))
         lead = () if qa.ndim == 1 else (qa.shape[0],)
         shapes = ((*lead, 4, 4), (*lead, 6, n), (*lead, 6))

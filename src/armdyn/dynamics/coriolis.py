@@ -199,7 +199,8 @@ def coriolis(packed, q, qd, C):  # pragma: no cover - compiled
     """Write into C (n, n) the Coriolis matrix; raises ValueError on a wrong length or a
     non-finite value."""
     n = packed.shape[0] - 1
-    if not (finite_vector(q, n) and finite_vector(qd, n)):
+    if not (finite_vector(q, n) and finite_vector(qd, n) and C.shape[0] == n
+            and C.shape[1] == n):
         raise ValueError("coriolis_matrix: bad input")
     coriolis_core(packed, q, qd, C)
     if not finite_all(C):

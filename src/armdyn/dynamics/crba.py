@@ -96,7 +96,7 @@ def crba(packed, q, B):  # pragma: no cover - compiled
     """Write into B (n, n) the mass matrix; raises ValueError on a wrong length or a
     non-finite value."""
     n = packed.shape[0] - 1
-    if not finite_vector(q, n):
+    if not (finite_vector(q, n) and B.shape[0] == n and B.shape[1] == n):
         raise ValueError("crba: bad input")
     crba_core(packed, q, B)
     if not finite_all(B):

@@ -56,7 +56,7 @@ def end_pose_core(packed, q, T):  # pragma: no cover - compiled
 def end_pose(packed, q, T):  # pragma: no cover - compiled
     """Write into T (4, 4) the end-frame pose; raises ValueError on a wrong length or a
     non-finite value."""
-    if not finite_vector(q, packed.shape[0] - 1):
+    if not (finite_vector(q, packed.shape[0] - 1) and T.shape[0] == 4 and T.shape[1] == 4):
         raise ValueError("forward_kinematics: bad input")
     end_pose_core(packed, q, T)
     if not finite_all(T):

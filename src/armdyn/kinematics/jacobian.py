@@ -74,7 +74,7 @@ def jacobian(packed, q, J):  # pragma: no cover - compiled
     """Write into J (6, n) the Jacobian; raises ValueError on a wrong length or a non-finite
     value."""
     n = packed.shape[0] - 1
-    if not finite_vector(q, n):
+    if not (finite_vector(q, n) and J.shape[0] == 6 and J.shape[1] == n):
         raise ValueError("jacobian: bad input")
     jacobian_core(packed, q, J)
     if not finite_all(J):

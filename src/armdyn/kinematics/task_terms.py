@@ -88,7 +88,8 @@ def task_terms_core(packed, q, qd, T, J, jdqd):  # pragma: no cover - compiled
 def task_terms(packed, q, qd, T, J, jdqd):  # pragma: no cover - compiled
     """Checked :func:`task_terms_core`; raises ValueError on a wrong length or a NaN."""
     n = packed.shape[0] - 1
-    if not (finite_vector(q, n) and finite_vector(qd, n)):
+    if not (finite_vector(q, n) and finite_vector(qd, n) and T.shape[0] == 4
+            and T.shape[1] == 4 and J.shape[0] == 6 and J.shape[1] == n and jdqd.shape[0] == 6):
         raise ValueError("task_terms: bad input")
     task_terms_core(packed, q, qd, T, J, jdqd)
     if not (finite_all(T) and finite_all(J) and finite_all(jdqd)):
