@@ -75,10 +75,12 @@ class Robot:
         packed: the read-only (n + 1, ROW) packed model the kernels read
             (:mod:`armdyn.model.packed`).
 
-    Each method first tries the compiled kernel on the arrays as given (one state,
-    C-contiguous writable float64 of the right size: no conversion); anything else goes
-    through :meth:`_dispatch`'s checked path, which converts what it can and raises ValueError
-    naming the argument otherwise.
+    Each kernel-backed method first calls its compiled kernel on the arrays as given (one
+    state, C-contiguous writable float64: no conversion; the kernel checks every size and
+    value, ``out``'s included); whatever the kernel refuses goes to :meth:`_dispatch`, the one
+    checked path, which converts what it can and raises ValueError naming the argument
+    otherwise. The fast path is written out in each method (three lines) because a shared
+    helper would cost more than the kernel's own work on a 6-joint arm.
     """
 
     def __init__(self, model: Model) -> None:
@@ -168,15 +170,11 @@ class Robot:
     def _dispatch(self, method: str, single: Callable[..., Any], batch: Callable[..., Any],
                   pk: FloatArray, args: tuple[ArrayLike, ...], names: tuple[str, ...],
                   shape: tuple[int, ...], out: Any) -> FloatArray:
-        """Run ``single(pk, *args, out)`` on the arrays as given; on any refusal check the
-        states (q first, then the others of the same shape), run ``single`` per state or
-        ``batch(pk, *states)`` (returning (N, *shape)) and name a non-finite result."""
-        res = np.empty(shape) if out is None else out
-        try:
-            single(pk, *args, res)      # the kernel checks every size, out's included
-            return res
-        except (TypeError, ValueError):
-            pass
+        """The checked path of every kernel-backed method, after its fast path (the kernel on
+        the arrays as given) refused them: check the states (q first, then the others of the
+        same shape) and ``out``, run ``single(pk, *states, out)`` for one state or
+        ``batch(pk, *states)`` (returning (N, *shape)) for a batch, and turn a non-finite
+        result into a ValueError naming the largest input."""
         states = self._states(args, names)
         if states[0].ndim == 1:
             res = np.empty(shape) if out is None else self._out(out, shape)
@@ -242,6 +240,12 @@ class Robot:
     # --------------------------------------------------------------- kinematics
     def forward_kinematics(self, q: ArrayLike, *, out: FloatArray | None = None) -> FloatArray:
         """(4, 4) pose of the end frame in the base frame, or (N, 4, 4) for a batch."""
+        res = np.empty((4, 4)) if out is None else out
+        try:
+            _fk.end_pose(self._pk_full, q, res)
+            return res
+        except (TypeError, ValueError):
+            pass
         return self._dispatch("forward_kinematics", _fk.end_pose, _fk.end_pose_batch,
                               self._pk_full, (q,), ("q",), (4, 4), out)
 
@@ -323,6 +327,12 @@ class Robot:
     def jacobian(self, q: ArrayLike, *, out: FloatArray | None = None) -> FloatArray:
         """(6, n) geometric Jacobian [J_P; J_O] of the end frame's origin in the base frame
         (v = J_P q̇ [m/s], ω = J_O q̇ [rad/s]); (N, 6, n) for a batch."""
+        res = np.empty((6, self._n)) if out is None else out
+        try:
+            _jac.jacobian(self._pk_full, q, res)
+            return res
+        except (TypeError, ValueError):
+            pass
         return self._dispatch("jacobian", _jac.jacobian, _jac.jacobian_batch, self._pk_full,
                               (q,), ("q",), (6, self._n), out)
 
@@ -337,6 +347,12 @@ class Robot:
                           out: FloatArray | None = None) -> FloatArray:
         """(6,) J̇(q, q̇) q̇: the end frame's classical linear [m/s²] and angular [rad/s²]
         acceleration at q̈ = 0, base frame (computed recursively); (N, 6) for a batch."""
+        res = np.empty(6) if out is None else out
+        try:
+            _jdot.jdqd(self._pk_full, q, qd, res)
+            return res
+        except (TypeError, ValueError):
+            pass
         return self._dispatch("jacobian_dot_qdot", _jdot.jdqd, _jdot.jdqd_batch, self._pk_full,
                               (q, qd), ("q", "qd"), (6,), out)
 
@@ -392,6 +408,13 @@ class Robot:
         """
         pk = self._pk_full if (gravity is True and armature is True) else \
             self._pk[2 * bool(gravity) + bool(armature)]
+        if friction is False and f_ext is None:
+            res = np.empty(self._n) if out is None else out
+            try:
+                _rnea.rnea(pk, q, qd, qdd, res)
+                return res
+            except (TypeError, ValueError):
+                pass
         if not friction and f_ext is None:
             return self._dispatch("inverse_dynamics", _rnea.rnea, _rnea.rnea_batch, pk,
                                   (q, qd, qdd), ("q", "qd", "qdd"), (self._n,), out)
@@ -436,6 +459,12 @@ class Robot:
         """(n, n) joint-space mass matrix B(q) [kg·m²], symmetric and filled whole, armature on
         the diagonal; (N, n, n) for a batch."""
         pk = self._pk_full if armature is True else self._pk[2]
+        res = np.empty((self._n, self._n)) if out is None else out
+        try:
+            _crba.crba(pk, q, res)
+            return res
+        except (TypeError, ValueError):
+            pass
         return self._dispatch("mass_matrix", _crba.crba, _crba.crba_batch, pk, (q,), ("q",),
                               (self._n, self._n), out)
 
@@ -448,6 +477,12 @@ class Robot:
 
     def gravity_torques(self, q: ArrayLike, *, out: FloatArray | None = None) -> FloatArray:
         """(n,) gravity torques g(q) [N·m]; (N, n) for a batch."""
+        res = np.empty(self._n) if out is None else out
+        try:
+            _rnea.rnea(self._pk[2], q, self._zeros, self._zeros, res)
+            return res
+        except (TypeError, ValueError):
+            pass
         return self._dispatch("gravity_torques", self._gravity1, self._gravity_batch,
                               self._pk[2], (q,), ("q",), (self._n,), out)
 
@@ -460,6 +495,12 @@ class Robot:
     def nonlinear_effects(self, q: ArrayLike, qd: ArrayLike, *,
                           out: FloatArray | None = None) -> FloatArray:
         """(n,) N(q, q̇) = C(q, q̇) q̇ + g(q) (thesis eq. 4.12); (N, n) for a batch."""
+        res = np.empty(self._n) if out is None else out
+        try:
+            _rnea.rnea(self._pk[2], q, qd, self._zeros, res)
+            return res
+        except (TypeError, ValueError):
+            pass
         return self._dispatch("nonlinear_effects", self._nle1, self._nle_batch, self._pk[2],
                               (q, qd), ("q", "qd"), (self._n,), out)
 
@@ -467,6 +508,12 @@ class Robot:
                         out: FloatArray | None = None) -> FloatArray:
         """(n, n) C(q, q̇) with C q̇ the velocity-product torques and Ḃ − 2C skew-symmetric
         (the Christoffel-consistent factorisation); (N, n, n) for a batch."""
+        res = np.empty((self._n, self._n)) if out is None else out
+        try:
+            _cor.coriolis(self._pk_full, q, qd, res)
+            return res
+        except (TypeError, ValueError):
+            pass
         return self._dispatch("coriolis_matrix", _cor.coriolis, _cor.coriolis_batch,
                               self._pk_full, (q, qd), ("q", "qd"), (self._n, self._n), out)
 
@@ -494,6 +541,12 @@ class Robot:
         """
         pk = self._pk_full if (gravity is True and armature is True) else \
             self._pk[2 * bool(gravity) + bool(armature)]
+        res = np.empty(self._n) if out is None else out
+        try:
+            if _aba.aba(pk, q, qd, tau, res):
+                return res
+        except (TypeError, ValueError):
+            pass
         try:
             return self._dispatch("forward_dynamics", self._aba1, self._aba_batch, pk,
                                   (q, qd, tau), ("q", "qd", "tau"), (self._n,), out)
