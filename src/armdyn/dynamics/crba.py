@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit, prange
 
 from armdyn._jit import kernel
-from armdyn.model.packed import ARMATURE, AXIS, JTYPE, MASS
+from armdyn.model.packed import ARMATURE, AXIS, INERTIA_WIDTH, JTYPE, MASS
 
 from armdyn.kinematics._spatial import finite_all, cross3, finite_batch, finite_vector, joint_rp
 
@@ -24,8 +24,9 @@ def crba_core(packed, q, B):  # pragma: no cover - compiled
     i..n-1 about J_i: m (0), h (1:4), Ī (4:13, row-major).
     """
     n = packed.shape[0] - 1
-    W = np.empty((n, 12))
-    K = np.empty((n, 13))
+    WK = np.empty((n, 12 + INERTIA_WIDTH))     # one allocation for both work arrays
+    W = WK[:, :12]
+    K = WK[:, 12:]
     for i in range(n):
         joint_rp(packed, i, q[i], W)
         for k in range(13):
