@@ -4,7 +4,6 @@ configuration parsing (options by name, with clear errors)."""
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Any, Mapping, TypeVar
 
 import numpy as np
@@ -15,12 +14,12 @@ from armdyn.control.saturation import effort_limits, saturate
 from armdyn.errors import ControlError
 from armdyn.model.model import Model
 from armdyn.robot import Robot
+from armdyn.kinematics.so3 import wrap_angles
 from armdyn.trajectory.base import JointSample, TaskSample
 
 FloatArray = NDArray[np.float64]
 C = TypeVar("C")
 
-_TWO_PI = 2.0 * math.pi
 
 
 def check_option(name: str, value: object, valid: tuple[str, ...]) -> str:
@@ -58,8 +57,8 @@ def config_from_mapping(cls: type[C], options: Mapping[str, Any] | None) -> C:
 
 
 def wrap_angle(x: FloatArray) -> FloatArray:
-    """Angles ``x`` wrapped to (−π, π] [rad]."""
-    return math.pi - np.mod(math.pi - x, _TWO_PI)
+    """Angles ``x`` wrapped to (−π, π] [rad] (:func:`armdyn.kinematics.so3.wrap_angles`)."""
+    return wrap_angles(x)
 
 
 def solve3(M: FloatArray, v: FloatArray, what: str) -> FloatArray:

@@ -31,48 +31,13 @@ from armdyn._jit import kernel
 
 from armdyn.dynamics.rnea import rnea_core
 from armdyn.kinematics._spatial import finite_vector
+from armdyn.kinematics.so3 import (EULER_CODES, dls_damping, euler_from_rotation,
+                                   quaternion_from_rotation, wrap_angle)
 from armdyn.kinematics.task_terms import task_terms_core
 
 ORIENTATION_MODES = {"axis_angle": 0, "quaternion": 1, "euler": 2}
-EULER_CODES = {"ZYZ": 0, "XYZ": 1, "ZYX": 2}
 INVERSE_CODES = {"inverse": 0, "pinv": 1, "dls": 2}
 _AXES = np.array([[2, 1, 2], [0, 1, 2], [2, 1, 0]], dtype=np.int64)
-
-
-@njit(cache=True)
-def euler_from_rotation(R, seq, phi):  # pragma: no cover - compiled
-    """Euler angles of R for sequence code seq (0 ZYZ, θ ∈ [0, π]; 1 XYZ and 2 ZYX,
-    θ ∈ [−π/2, π/2]); at a singularity the first angle takes the whole rotation."""
-    if seq == 0:
-        st = math.sqrt(R[0, 2] ** 2 + R[1, 2] ** 2)
-        phi[1] = math.atan2(st, R[2, 2])
-        if st > 1e-12:
-            phi[0] = math.atan2(R[1, 2], R[0, 2])
-            phi[2] = math.atan2(R[2, 1], -R[2, 0])
-        else:
-            phi[2] = 0.0
-            if R[2, 2] > 0:
-                phi[0] = math.atan2(R[1, 0], R[0, 0])
-            else:
-                phi[0] = math.atan2(-R[0, 1], -R[0, 0])
-    elif seq == 1:
-        ct = math.sqrt(R[0, 0] ** 2 + R[0, 1] ** 2)
-        phi[1] = math.atan2(R[0, 2], ct)
-        if ct > 1e-12:
-            phi[0] = math.atan2(-R[1, 2], R[2, 2])
-            phi[2] = math.atan2(-R[0, 1], R[0, 0])
-        else:
-            phi[2] = 0.0
-            phi[0] = math.atan2(R[2, 1], R[1, 1])
-    else:
-        ct = math.sqrt(R[2, 1] ** 2 + R[2, 2] ** 2)
-        phi[1] = math.atan2(-R[2, 0], ct)
-        if ct > 1e-12:
-            phi[0] = math.atan2(R[1, 0], R[0, 0])
-            phi[2] = math.atan2(R[2, 1], R[2, 2])
-        else:
-            phi[2] = 0.0
-            phi[0] = math.atan2(-R[0, 1], R[1, 1])
 
 
 @njit(cache=True, inline="always")
@@ -138,49 +103,14 @@ def euler_rate_terms(phi, phid, seq, T, Td):  # pragma: no cover - compiled
     Td[2, 2] = wab0 * T[1, 2] - wab1 * T[0, 2]
 
 
-@njit(cache=True, inline="always")
-def _wrap(x):  # pragma: no cover - compiled
-    """x wrapped to (−π, π]."""
-    two_pi = 2.0 * math.pi
-    y = x - two_pi * math.floor((x + math.pi) / two_pi)   # in [−π, π)
-    if y == -math.pi:
-        y = math.pi
-    return y
-
-
 @njit(cache=True)
 def _error_rotation_vector(Rd, Re, out, quaternion):  # pragma: no cover - compiled
     """Orientation error of Rd Reᵀ (base frame): its rotation vector (axis·angle, angle in
     [0, π]) or, with ``quaternion``, the vector part of its unit quaternion taken with w ≥ 0."""
     E = Rd @ Re.T
-    tr = E[0, 0] + E[1, 1] + E[2, 2]
-    # Shepperd's method
-    if tr > E[0, 0] and tr > E[1, 1] and tr > E[2, 2]:
-        w = 0.5 * math.sqrt(max(1.0 + tr, 0.0))
-        f = 0.25 / w
-        x = (E[2, 1] - E[1, 2]) * f
-        y = (E[0, 2] - E[2, 0]) * f
-        z = (E[1, 0] - E[0, 1]) * f
-    elif E[0, 0] >= E[1, 1] and E[0, 0] >= E[2, 2]:
-        x = 0.5 * math.sqrt(max(1.0 + 2.0 * E[0, 0] - tr, 0.0))
-        f = 0.25 / x
-        w = (E[2, 1] - E[1, 2]) * f
-        y = (E[0, 1] + E[1, 0]) * f
-        z = (E[0, 2] + E[2, 0]) * f
-    elif E[1, 1] >= E[2, 2]:
-        y = 0.5 * math.sqrt(max(1.0 + 2.0 * E[1, 1] - tr, 0.0))
-        f = 0.25 / y
-        w = (E[0, 2] - E[2, 0]) * f
-        x = (E[0, 1] + E[1, 0]) * f
-        z = (E[1, 2] + E[2, 1]) * f
-    else:
-        z = 0.5 * math.sqrt(max(1.0 + 2.0 * E[2, 2] - tr, 0.0))
-        f = 0.25 / z
-        w = (E[1, 0] - E[0, 1]) * f
-        x = (E[0, 2] + E[2, 0]) * f
-        y = (E[1, 2] + E[2, 1]) * f
-    if w < 0.0:
-        w, x, y, z = -w, -x, -y, -z
+    qv = np.empty(4)
+    quaternion_from_rotation(E, qv)
+    w, x, y, z = qv[0], qv[1], qv[2], qv[3]
     if quaternion:
         out[0] = x
         out[1] = y
@@ -256,7 +186,7 @@ def _solve_task(J, b, mode, eps, lam_max, rcond, y):  # pragma: no cover - compi
     sigma = math.sqrt(max(ev[0], 0.0))
     if mode == 2:
         if sigma < eps:
-            lam2 = lam_max * lam_max * (1.0 - (sigma / eps) ** 2)
+            lam2 = dls_damping(sigma, eps, lam_max)
             for k in range(m):
                 A[k, k] += lam2
     elif not (sigma > rcond * math.sqrt(max(ev[m - 1], 0.0))):
@@ -323,7 +253,7 @@ def tsid_tick(packed, q, qd, ref, gains, opts, params, effort, out):  # pragma: 
         euler_rate_terms(phd, phdd, seq, Td, Tdd)
         phddd = lu_solve(Td, ref[21:24] - _matvec(Tdd, phdd))
         for k in range(3):
-            eo[k] = _wrap(phd[k] - phe[k])
+            eo[k] = wrap_angle(phd[k] - phe[k])
             deo[k] = phdd[k] - phed[k]
             u[k] = phddd[k] + gains[9 + k] * deo[k] + gains[6 + k] * eo[k]
         ao = _matvec(Te, u) + _matvec(Tde, phed)

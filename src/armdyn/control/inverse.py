@@ -30,6 +30,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from armdyn.errors import ControlError
+from armdyn.kinematics.so3 import dls_damping as _dls_compiled
+
+_dls_damping = _dls_compiled.py_func   # the shared rule, run by Python (no dispatch)
 
 FloatArray = NDArray[np.float64]
 
@@ -57,10 +60,7 @@ def dls_damping(sigma_min: float, epsilon: float, lambda_max: float) -> float:
     Returns:
         λ² = λ_max² (1 − (σ_min/ε)²) if σ_min < ε, else 0.
     """
-    if sigma_min >= epsilon:
-        return 0.0
-    r = sigma_min / epsilon
-    return lambda_max * lambda_max * (1.0 - r * r)
+    return float(_dls_damping(float(sigma_min), float(epsilon), float(lambda_max)))
 
 
 class JacobianInverse:

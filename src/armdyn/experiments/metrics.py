@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from armdyn.kinematics import rotations as rot
+from armdyn.kinematics.so3 import wrap_angles
 
 FloatArray = NDArray[np.float64]
 
@@ -43,9 +44,8 @@ __all__ = [
 
 
 def wrap_angle(a: ArrayLike) -> FloatArray:
-    """Angles [rad] wrapped to (−π, π]."""
-    x = np.asarray(a, dtype=np.float64)
-    return -((-x + math.pi) % (2.0 * math.pi) - math.pi)
+    """Angles [rad] wrapped to (−π, π] (:func:`armdyn.kinematics.so3.wrap_angles`)."""
+    return wrap_angles(a)
 
 
 def integral_absolute_error(e: ArrayLike, t: ArrayLike) -> float:

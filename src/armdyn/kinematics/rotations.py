@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from armdyn import _checks
+from armdyn.kinematics import so3 as _so3
 
 FloatArray = NDArray[np.float64]
 
@@ -36,7 +37,7 @@ SUPPORTED_EULER_SEQUENCES: Final[tuple[str, ...]] = ("ZYZ", "XYZ", "ZYX")
 
 # Below this value of the "gimbal" quantity (|sin θ| for ZYZ, |cos θ| for XYZ/ZYX) Euler angles
 # are treated as singular by rotation_to_euler.
-_EULER_SINGULAR_EPS: Final[float] = 1e-10
+_EULER_SINGULAR_EPS: Final[float] = _so3.EULER_SINGULAR_TOL
 _SMALL_ANGLE: Final[float] = 1e-6
 
 __all__ = [
@@ -200,34 +201,9 @@ def rotation_to_euler(R: ArrayLike, seq: str = "ZYZ") -> FloatArray:
     """
     s = check_euler_sequence(seq)
     M = _checks.matrix(R, (3, 3), "R")
-    if s == "ZYZ":
-        sin_t = math.hypot(M[0, 2], M[1, 2])
-        theta = math.atan2(sin_t, M[2, 2])
-        if sin_t > _EULER_SINGULAR_EPS:
-            phi = math.atan2(M[1, 2], M[0, 2])
-            psi = math.atan2(M[2, 1], -M[2, 0])
-        else:  # R = Rz(φ ± ψ) Ry(0 or π): column 2 is (−sin φ, cos φ, 0) with ψ = 0
-            phi = math.atan2(-M[0, 1], M[1, 1])
-            psi = 0.0
-    elif s == "XYZ":
-        cos_t = math.hypot(M[0, 0], M[0, 1])
-        theta = math.atan2(M[0, 2], cos_t)
-        if cos_t > _EULER_SINGULAR_EPS:
-            phi = math.atan2(-M[1, 2], M[2, 2])
-            psi = math.atan2(-M[0, 1], M[0, 0])
-        else:  # R = Rx(φ) Ry(±π/2) with ψ = 0: column 2 is (0, cos φ, sin φ)
-            phi = math.atan2(M[2, 1], M[1, 1])
-            psi = 0.0
-    else:  # ZYX
-        cos_t = math.hypot(M[0, 0], M[1, 0])
-        theta = math.atan2(-M[2, 0], cos_t)
-        if cos_t > _EULER_SINGULAR_EPS:
-            phi = math.atan2(M[1, 0], M[0, 0])
-            psi = math.atan2(M[2, 1], M[2, 2])
-        else:  # R = Rz(φ) Ry(±π/2) with ψ = 0: column 2 is (−sin φ, cos φ, 0)
-            phi = math.atan2(-M[0, 1], M[1, 1])
-            psi = 0.0
-    return np.array([phi, theta, psi])
+    out = np.empty(3)
+    _so3.euler_from_rotation.py_func(M, _so3.EULER_CODES[s], out)   # the shared code, in Python
+    return out
 
 
 def euler_rate_matrix(phi: ArrayLike, seq: str = "ZYZ") -> FloatArray:
@@ -391,28 +367,10 @@ def euler_rate_matrix_dot_many(phi: ArrayLike, phid: ArrayLike, seq: str = "ZYZ"
 
 
 def _quaternion_of(M: FloatArray) -> FloatArray:
-    """Shepperd's method on a checked (3, 3) matrix; returns a unit quaternion with w ≥ 0."""
-    tr = M[0, 0] + M[1, 1] + M[2, 2]
-    diag = (tr, M[0, 0], M[1, 1], M[2, 2])
-    k = max(range(4), key=lambda i: diag[i])
-    if k == 0:
-        w = 0.5 * math.sqrt(max(1.0 + tr, 0.0))
-        f = 0.25 / w
-        q = np.array([w, (M[2, 1] - M[1, 2]) * f, (M[0, 2] - M[2, 0]) * f, (M[1, 0] - M[0, 1]) * f])
-    elif k == 1:
-        x = 0.5 * math.sqrt(max(1.0 + 2.0 * M[0, 0] - tr, 0.0))
-        f = 0.25 / x
-        q = np.array([(M[2, 1] - M[1, 2]) * f, x, (M[0, 1] + M[1, 0]) * f, (M[0, 2] + M[2, 0]) * f])
-    elif k == 2:
-        y = 0.5 * math.sqrt(max(1.0 + 2.0 * M[1, 1] - tr, 0.0))
-        f = 0.25 / y
-        q = np.array([(M[0, 2] - M[2, 0]) * f, (M[0, 1] + M[1, 0]) * f, y, (M[1, 2] + M[2, 1]) * f])
-    else:
-        z = 0.5 * math.sqrt(max(1.0 + 2.0 * M[2, 2] - tr, 0.0))
-        f = 0.25 / z
-        q = np.array([(M[1, 0] - M[0, 1]) * f, (M[0, 2] + M[2, 0]) * f, (M[1, 2] + M[2, 1]) * f, z])
-    if q[0] < 0.0:
-        q = -q
+    """Shepperd's method (:func:`armdyn.kinematics.so3.quaternion_from_rotation`) on a checked
+    (3, 3) matrix, renormalised; a unit quaternion with w ≥ 0."""
+    q = np.empty(4)
+    _so3.quaternion_from_rotation.py_func(M, q)
     return q / np.linalg.norm(q)
 
 

@@ -34,6 +34,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from armdyn import _checks
+from armdyn.kinematics.so3 import dls_damping as _dls_compiled
+
+_dls_damping = _dls_compiled.py_func   # the shared rule, run by Python (no dispatch)
 
 if TYPE_CHECKING:
     from armdyn.robot import Robot
@@ -53,10 +56,9 @@ __all__ = ["DLS_EPSILON", "DLS_LAMBDA_MAX", "METHODS", "Method", "dls_damping",
 
 def dls_damping(sigma_min: float, epsilon: float = DLS_EPSILON,
                 lambda_max: float = DLS_LAMBDA_MAX) -> float:
-    """λ² of the damping rule: λ_max² (1 − (σ_min/ε)²) for σ_min < ε, else 0."""
-    if sigma_min >= epsilon:
-        return 0.0
-    return lambda_max**2 * (1.0 - (sigma_min / epsilon) ** 2)
+    """λ² of the damping rule: λ_max² (1 − (σ_min/ε)²) for σ_min < ε, else 0
+    (:func:`armdyn.kinematics.so3.dls_damping`)."""
+    return float(_dls_damping(float(sigma_min), float(epsilon), float(lambda_max)))
 
 
 def _gain_matrix(gain: float | ArrayLike, m: int) -> FloatArray:
