@@ -56,7 +56,7 @@ def _rotate_block(W, i, base, n, dst, sym):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def aba_core(packed, q, qd, tau, qdd):  # pragma: no cover - compiled
+def aba_core(packed, q, qd, tau, qdd, W):  # pragma: no cover - compiled
     """Write into qdd (n,) the joint accelerations (extended packed model, no input checks).
 
     Args:
@@ -64,18 +64,13 @@ def aba_core(packed, q, qd, tau, qdd):  # pragma: no cover - compiled
             column is zero when armature is off).
         q, qd, tau: (n,) joint positions, velocities and torques [N·m or N].
         qdd: (n,) output [rad/s² or m/s²].
+        W: (n + 1, ABA_WIDTH) work array, overwritten (allocate it once per simulation:
+            ``np.empty((n + 1, ABA_WIDTH))``).
 
     Returns:
         False if some pivot d_i = S_iᵀ I^A_i S_i + armature_i is not positive (a joint that
         moves no mass or inertia: B(q) singular); qdd is then not meaningful.
     """
-    return aba_core_work(packed, q, qd, tau, qdd, np.empty((packed.shape[0], ABA_WIDTH)))
-
-
-@njit(cache=True)
-def aba_core_work(packed, q, qd, tau, qdd, W):  # pragma: no cover - compiled
-    """:func:`aba_core` with its work array W (n + 1, ABA_WIDTH) given, for callers that
-    run many steps (the simulator's integrator) and allocate it once."""
     n = packed.shape[0] - 1
     # ---- pass 1, outward: velocities, c_i, bias forces, I^A_i = I_i
     w0 = w1 = w2 = 0.0
@@ -265,6 +260,10 @@ _SIG2 = ("Tuple((float64[:, ::1], boolean))"
          "(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1])")
 
 
+aba_core_work = aba_core
+"""The name the simulator's integrators call (the same function)."""
+
+
 @kernel(_SIG1)
 def aba(packed, q, qd, tau, qdd):  # pragma: no cover - compiled
     """Write into qdd (n,) the accelerations for one state by the ABA; returns False if B(q)
@@ -273,7 +272,7 @@ def aba(packed, q, qd, tau, qdd):  # pragma: no cover - compiled
     if not (finite_vector(q, n) and finite_vector(qd, n) and finite_vector(tau, n)
             and qdd.shape[0] == n):
         raise ValueError("forward_dynamics: bad input")
-    ok = aba_core(packed, q, qd, tau, qdd)
+    ok = aba_core(packed, q, qd, tau, qdd, np.empty((n + 1, ABA_WIDTH)))
     if ok and not finite_all(qdd):
         raise ValueError("forward_dynamics: result not finite")
     return ok
@@ -289,5 +288,6 @@ def aba_batch(packed, q, qd, tau):  # pragma: no cover - compiled
     qdd = np.empty((N, n))
     good = np.empty(N, dtype=np.bool_)
     for b in prange(N):
-        good[b] = aba_core(packed, q[b], qd[b], tau[b], qdd[b])
+        W = np.empty((n + 1, ABA_WIDTH))
+        good[b] = aba_core(packed, q[b], qd[b], tau[b], qdd[b], W)
     return qdd, good.all()
