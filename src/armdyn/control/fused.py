@@ -107,7 +107,10 @@ def euler_rate_terms(phi, phid, seq, T, Td):  # pragma: no cover - compiled
 def _error_rotation_vector(Rd, Re, out, quaternion):  # pragma: no cover - compiled
     """Orientation error of Rd Reᵀ (base frame): its rotation vector (axis·angle, angle in
     [0, π]) or, with ``quaternion``, the vector part of its unit quaternion taken with w ≥ 0."""
-    E = Rd @ Re.T
+    E = np.empty((3, 3))
+    for r in range(3):
+        for c in range(3):
+            E[r, c] = Rd[r, 0] * Re[c, 0] + Rd[r, 1] * Re[c, 1] + Rd[r, 2] * Re[c, 2]
     qv = np.empty(4)
     quaternion_from_rotation(E, qv)
     w, x, y, z = qv[0], qv[1], qv[2], qv[3]
@@ -172,34 +175,110 @@ def _matvec(A, x):  # pragma: no cover - compiled
     return y
 
 
+@njit(cache=True)
+def symmetric_eigen(A, lam, U):  # pragma: no cover - compiled
+    """Eigenvalues lam (m,), ascending, and orthonormal eigenvectors U (m, m) (columns) of the
+    symmetric matrix A (m, m) by cyclic Jacobi rotations (A is not changed). Plain loops:
+    cheap to compile and, for the m ≤ 6 of a task Jacobian, as fast as LAPACK."""
+    m = A.shape[0]
+    D = A.copy()
+    for r in range(m):
+        for c in range(m):
+            U[r, c] = 1.0 if r == c else 0.0
+    for _sweep in range(64):
+        off = 0.0
+        scale = 0.0
+        for r in range(m):
+            scale += D[r, r] * D[r, r]
+            for c in range(r + 1, m):
+                off += D[r, c] * D[r, c]
+        if off <= 1e-34 * scale or off == 0.0:
+            break
+        for p in range(m - 1):
+            for q in range(p + 1, m):
+                apq = D[p, q]
+                if apq == 0.0:
+                    continue
+                theta = (D[q, q] - D[p, p]) / (2.0 * apq)
+                t = (1.0 if theta >= 0.0 else -1.0) / (abs(theta) + math.sqrt(theta * theta + 1.0))
+                c = 1.0 / math.sqrt(t * t + 1.0)
+                sn = t * c
+                for k in range(m):
+                    dkp = D[k, p]
+                    dkq = D[k, q]
+                    D[k, p] = c * dkp - sn * dkq
+                    D[k, q] = sn * dkp + c * dkq
+                for k in range(m):
+                    dpk = D[p, k]
+                    dqk = D[q, k]
+                    D[p, k] = c * dpk - sn * dqk
+                    D[q, k] = sn * dpk + c * dqk
+                for k in range(m):
+                    ukp = U[k, p]
+                    ukq = U[k, q]
+                    U[k, p] = c * ukp - sn * ukq
+                    U[k, q] = sn * ukp + c * ukq
+    for k in range(m):
+        lam[k] = D[k, k]
+    # ascending order (insertion sort, columns of U with them)
+    for k in range(1, m):
+        j = k
+        while j > 0 and lam[j - 1] > lam[j]:
+            lam[j - 1], lam[j] = lam[j], lam[j - 1]
+            for r in range(m):
+                U[r, j - 1], U[r, j] = U[r, j], U[r, j - 1]
+            j -= 1
+
+
 @njit(cache=True, error_model="numpy")
 def _solve_task(J, b, mode, eps, lam_max, rcond, y):  # pragma: no cover - compiled
     """y from J y ≈ b (J (m, n), m <= n): exact (LU, square J), pinv (J⁺ b, singular values
     at or below rcond·σ_max treated as zero) or DLS y = Jᵀ(JJᵀ + λ²I)⁻¹b with
-    λ² = λ_max²(1 − (σ_min/ε)²) when σ_min < ε, else 0. Returns σ_min (NaN if not computed)."""
-    m = J.shape[0]
+    λ² = λ_max²(1 − (σ_min/ε)²) when σ_min < ε, else 0 (σ from the eigenvalues of JJᵀ).
+    Returns σ_min (NaN if not computed)."""
+    m, n = J.shape
     if mode == 0:
         y[:] = lu_solve(J, b)
         return np.nan
-    A = J @ J.T
-    ev = np.linalg.eigvalsh(A)
-    sigma = math.sqrt(max(ev[0], 0.0))
-    if mode == 2:
-        if sigma < eps:
+    A = np.empty((m, m))
+    for r in range(m):
+        for c in range(r, m):
+            acc = 0.0
+            for k in range(n):
+                acc += J[r, k] * J[c, k]
+            A[r, c] = acc
+            A[c, r] = acc
+    lam = np.empty(m)
+    U = np.empty((m, m))
+    symmetric_eigen(A, lam, U)
+    sigma = math.sqrt(max(lam[0], 0.0))
+    smax = math.sqrt(max(lam[m - 1], 0.0))
+    x = np.empty(m)
+    if mode == 1 and not (sigma > rcond * smax):
+        # rank-deficient within rcond: J⁺ b = Jᵀ U Λ⁺ Uᵀ b over the kept eigenpairs of JJᵀ
+        c = np.empty(m)
+        for k in range(m):
+            acc = 0.0
+            for r in range(m):
+                acc += U[r, k] * b[r]
+            s = math.sqrt(max(lam[k], 0.0))
+            c[k] = acc / lam[k] if s > rcond * smax else 0.0
+        for r in range(m):
+            acc = 0.0
+            for k in range(m):
+                acc += U[r, k] * c[k]
+            x[r] = acc
+    else:
+        if mode == 2 and sigma < eps:
             lam2 = dls_damping(sigma, eps, lam_max)
             for k in range(m):
                 A[k, k] += lam2
-    elif not (sigma > rcond * math.sqrt(max(ev[m - 1], 0.0))):
-        # rank-deficient within rcond: J⁺ b = Jᵀ U Λ⁺ Uᵀ b over the kept eigenpairs of JJᵀ
-        lam, U = np.linalg.eigh(A)
-        smax = math.sqrt(max(lam[m - 1], 0.0))
-        c = U.T @ b
-        for k in range(m):
-            s = math.sqrt(max(lam[k], 0.0))
-            c[k] = c[k] / lam[k] if s > rcond * smax else 0.0
-        y[:] = J.T @ (U @ c)
-        return sigma
-    y[:] = J.T @ lu_solve(A, b)
+        x[:] = lu_solve(A, b)
+    for k in range(n):
+        acc = 0.0
+        for r in range(m):
+            acc += J[r, k] * x[r]
+        y[k] = acc
     return sigma
 
 
