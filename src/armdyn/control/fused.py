@@ -238,7 +238,9 @@ def _solve_task(J, b, mode, eps, lam_max, rcond, y):  # pragma: no cover - compi
     Returns σ_min (NaN if not computed)."""
     m, n = J.shape
     if mode == 0:
-        y[:] = lu_solve(J, b)
+        x = lu_solve(J, b)
+        for k in range(n):
+            y[k] = x[k]
         return np.nan
     A = np.empty((m, m))
     for r in range(m):
@@ -253,10 +255,10 @@ def _solve_task(J, b, mode, eps, lam_max, rcond, y):  # pragma: no cover - compi
     symmetric_eigen(A, lam, U)
     sigma = math.sqrt(max(lam[0], 0.0))
     smax = math.sqrt(max(lam[m - 1], 0.0))
-    x = np.empty(m)
     if mode == 1 and not (sigma > rcond * smax):
         # rank-deficient within rcond: J⁺ b = Jᵀ U Λ⁺ Uᵀ b over the kept eigenpairs of JJᵀ
         c = np.empty(m)
+        x = np.empty(m)
         for k in range(m):
             acc = 0.0
             for r in range(m):
@@ -273,7 +275,7 @@ def _solve_task(J, b, mode, eps, lam_max, rcond, y):  # pragma: no cover - compi
             lam2 = dls_damping(sigma, eps, lam_max)
             for k in range(m):
                 A[k, k] += lam2
-        x[:] = lu_solve(A, b)
+        x = lu_solve(A, b)
     for k in range(n):
         acc = 0.0
         for r in range(m):
@@ -330,14 +332,18 @@ def tsid_tick(packed, q, qd, ref, gains, opts, params, effort, out):  # pragma: 
         phdd = lu_solve(Td, ref[15:18])
         euler_rate_terms(phe, phed, seq, Te, Tde)
         euler_rate_terms(phd, phdd, seq, Td, Tdd)
-        phddd = lu_solve(Td, ref[21:24] - _matvec(Tdd, phdd))
+        rhs = _matvec(Tdd, phdd)             # element loops, no array expressions: those
+        for k in range(3):                   # compile numba's shape-error machinery
+            rhs[k] = ref[21 + k] - rhs[k]
+        phddd = lu_solve(Td, rhs)
         for k in range(3):
             eo[k] = wrap_angle(phd[k] - phe[k])
             deo[k] = phdd[k] - phed[k]
             u[k] = phddd[k] + gains[9 + k] * deo[k] + gains[6 + k] * eo[k]
-        ao = _matvec(Te, u) + _matvec(Tde, phed)
+        ao = _matvec(Te, u)
+        ao2 = _matvec(Tde, phed)
         for k in range(3):
-            a[3 + k] = ao[k]
+            a[3 + k] = ao[k] + ao2[k]
     else:
         _error_rotation_vector(Rd, np.ascontiguousarray(T[:3, :3]), eo, mode == 1)
         for k in range(3):

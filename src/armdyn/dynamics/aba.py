@@ -278,7 +278,7 @@ def aba(packed, q, qd, tau, qdd):  # pragma: no cover - compiled
     return ok
 
 
-@kernel(_SIG2, parallel=True)
+@kernel(_SIG2, parallel=False)
 def aba_batch(packed, q, qd, tau):  # pragma: no cover - compiled
     """((N, n) q̈, ok) for a batch by the ABA; ok is False if any B(q) is singular."""
     n = packed.shape[0] - 1

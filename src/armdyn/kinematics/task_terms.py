@@ -97,7 +97,7 @@ def task_terms(packed, q, qd, T, J, jdqd):  # pragma: no cover - compiled
 
 
 @kernel("void(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, :, ::1], "
-        "float64[:, :, ::1], float64[:, ::1])", parallel=True)
+        "float64[:, :, ::1], float64[:, ::1])", parallel=False)
 def task_terms_batch(packed, q, qd, T, J, jdqd):  # pragma: no cover - compiled
     """:func:`task_terms_core` over a batch: q, qd (N, n) -> T (N, 4, 4), J (N, 6, n),
     jdqd (N, 6); raises ValueError on a wrong shape or a NaN."""
