@@ -193,13 +193,13 @@ class TaskSpaceInverseDynamics(ControllerBase):
 
     def _setup_fused(self, cfg: TaskSpaceIDConfig, rows: int) -> None:
         n = self._n
-        packed = getattr(self._robot, "_pk_full", None)
+        packed = getattr(self._robot, "packed", None)
         self._fused = bool(cfg.fused and packed is not None and rows == 6 and self._idx is None
                            and not self._null and n >= 6
                            and (cfg.inverse != "inverse" or n == 6))
         if not self._fused:
             return
-        self._pk = packed
+        self._pk = np.array(packed, dtype=np.float64, order="C")   # writable: the kernel's type
         self._gains24 = np.ascontiguousarray(np.concatenate(
             (self._kpp, self._kdp, self._kpo, self._kdo)))
         self._opts = np.array([_fused.ORIENTATION_MODES[cfg.orientation_error],
