@@ -28,7 +28,7 @@ def as_float_array(value: ArrayLike, name: str, expected: str) -> FloatArray:
     except (TypeError, ValueError, OverflowError) as exc:
         raise ValueError(f"{name}: expected {expected}, got {_short(value)}") from exc
     if raw.dtype.kind == "c" or (raw.dtype.kind == "O" and any(
-            isinstance(x, complex) for x in raw.ravel()[:10_000])):
+            isinstance(x, (complex, np.complexfloating)) for x in raw.ravel()[:10_000])):
         raise ValueError(f"{name}: expected real numbers, got a complex array")
     if raw.dtype.kind not in "biuf" and raw.dtype.kind != "O":
         raise ValueError(f"{name}: expected {expected}, got an array of {raw.dtype}")
