@@ -11,7 +11,8 @@ Array layouts (all float64 unless noted):
     gains (12,): K_P position (3) | K_D position (3) | K_P orientation (3) | K_D orientation (3)
     opts (int64, 3,): orientation error (0 axis-angle, 1 quaternion, 2 Euler) |
                       Euler sequence (0 ZYZ, 1 XYZ, 2 ZYX) | inverse (0 exact, 1 pinv, 2 DLS)
-    params (4,): DLS ε (σ_min threshold) | DLS λ_max | saturate (1/0) | unused
+    params (4,): DLS ε (σ_min threshold) | DLS λ_max | saturate (1/0) | pinv rcond (relative
+                 to σ_max)
     effort (n,): effort limits [N·m]
     out (3n + 19,): τ applied | τ commanded | y | e_p (3) | e_o (3) | ė_p (3) | ė_o (3) | σ_min |
                     a (6): the resolved acceleration [a_p; a_o] before J̇q̇ is taken off
@@ -30,48 +31,13 @@ from armdyn._jit import kernel
 
 from armdyn.dynamics.rnea import rnea_core
 from armdyn.kinematics._spatial import finite_vector
+from armdyn.kinematics.so3 import (EULER_CODES, dls_damping, euler_from_rotation,
+                                   quaternion_from_rotation, wrap_angle)
 from armdyn.kinematics.task_terms import task_terms_core
 
 ORIENTATION_MODES = {"axis_angle": 0, "quaternion": 1, "euler": 2}
-EULER_CODES = {"ZYZ": 0, "XYZ": 1, "ZYX": 2}
 INVERSE_CODES = {"inverse": 0, "pinv": 1, "dls": 2}
 _AXES = np.array([[2, 1, 2], [0, 1, 2], [2, 1, 0]], dtype=np.int64)
-
-
-@njit(cache=True)
-def euler_from_rotation(R, seq, phi):  # pragma: no cover - compiled
-    """Euler angles of R for sequence code seq (0 ZYZ, θ ∈ [0, π]; 1 XYZ and 2 ZYX,
-    θ ∈ [−π/2, π/2]); at a singularity the first angle takes the whole rotation."""
-    if seq == 0:
-        st = math.sqrt(R[0, 2] ** 2 + R[1, 2] ** 2)
-        phi[1] = math.atan2(st, R[2, 2])
-        if st > 1e-12:
-            phi[0] = math.atan2(R[1, 2], R[0, 2])
-            phi[2] = math.atan2(R[2, 1], -R[2, 0])
-        else:
-            phi[2] = 0.0
-            if R[2, 2] > 0:
-                phi[0] = math.atan2(R[1, 0], R[0, 0])
-            else:
-                phi[0] = math.atan2(-R[0, 1], -R[0, 0])
-    elif seq == 1:
-        ct = math.sqrt(R[0, 0] ** 2 + R[0, 1] ** 2)
-        phi[1] = math.atan2(R[0, 2], ct)
-        if ct > 1e-12:
-            phi[0] = math.atan2(-R[1, 2], R[2, 2])
-            phi[2] = math.atan2(-R[0, 1], R[0, 0])
-        else:
-            phi[2] = 0.0
-            phi[0] = math.atan2(R[2, 1], R[1, 1])
-    else:
-        ct = math.sqrt(R[2, 1] ** 2 + R[2, 2] ** 2)
-        phi[1] = math.atan2(-R[2, 0], ct)
-        if ct > 1e-12:
-            phi[0] = math.atan2(R[1, 0], R[0, 0])
-            phi[2] = math.atan2(R[2, 1], R[2, 2])
-        else:
-            phi[2] = 0.0
-            phi[0] = math.atan2(-R[0, 1], R[1, 1])
 
 
 @njit(cache=True, inline="always")
@@ -137,49 +103,17 @@ def euler_rate_terms(phi, phid, seq, T, Td):  # pragma: no cover - compiled
     Td[2, 2] = wab0 * T[1, 2] - wab1 * T[0, 2]
 
 
-@njit(cache=True, inline="always")
-def _wrap(x):  # pragma: no cover - compiled
-    """x wrapped to (−π, π]."""
-    two_pi = 2.0 * math.pi
-    y = x - two_pi * math.floor((x + math.pi) / two_pi)   # in [−π, π)
-    if y == -math.pi:
-        y = math.pi
-    return y
-
-
 @njit(cache=True)
 def _error_rotation_vector(Rd, Re, out, quaternion):  # pragma: no cover - compiled
     """Orientation error of Rd Reᵀ (base frame): its rotation vector (axis·angle, angle in
     [0, π]) or, with ``quaternion``, the vector part of its unit quaternion taken with w ≥ 0."""
-    E = Rd @ Re.T
-    tr = E[0, 0] + E[1, 1] + E[2, 2]
-    # Shepperd's method
-    if tr > E[0, 0] and tr > E[1, 1] and tr > E[2, 2]:
-        w = 0.5 * math.sqrt(max(1.0 + tr, 0.0))
-        f = 0.25 / w
-        x = (E[2, 1] - E[1, 2]) * f
-        y = (E[0, 2] - E[2, 0]) * f
-        z = (E[1, 0] - E[0, 1]) * f
-    elif E[0, 0] >= E[1, 1] and E[0, 0] >= E[2, 2]:
-        x = 0.5 * math.sqrt(max(1.0 + 2.0 * E[0, 0] - tr, 0.0))
-        f = 0.25 / x
-        w = (E[2, 1] - E[1, 2]) * f
-        y = (E[0, 1] + E[1, 0]) * f
-        z = (E[0, 2] + E[2, 0]) * f
-    elif E[1, 1] >= E[2, 2]:
-        y = 0.5 * math.sqrt(max(1.0 + 2.0 * E[1, 1] - tr, 0.0))
-        f = 0.25 / y
-        w = (E[0, 2] - E[2, 0]) * f
-        x = (E[0, 1] + E[1, 0]) * f
-        z = (E[1, 2] + E[2, 1]) * f
-    else:
-        z = 0.5 * math.sqrt(max(1.0 + 2.0 * E[2, 2] - tr, 0.0))
-        f = 0.25 / z
-        w = (E[1, 0] - E[0, 1]) * f
-        x = (E[0, 2] + E[2, 0]) * f
-        y = (E[1, 2] + E[2, 1]) * f
-    if w < 0.0:
-        w, x, y, z = -w, -x, -y, -z
+    E = np.empty((3, 3))
+    for r in range(3):
+        for c in range(3):
+            E[r, c] = Rd[r, 0] * Re[c, 0] + Rd[r, 1] * Re[c, 1] + Rd[r, 2] * Re[c, 2]
+    qv = np.empty(4)
+    quaternion_from_rotation(E, qv)
+    w, x, y, z = qv[0], qv[1], qv[2], qv[3]
     if quaternion:
         out[0] = x
         out[1] = y
@@ -241,27 +175,112 @@ def _matvec(A, x):  # pragma: no cover - compiled
     return y
 
 
+@njit(cache=True)
+def symmetric_eigen(A, lam, U):  # pragma: no cover - compiled
+    """Eigenvalues lam (m,), ascending, and orthonormal eigenvectors U (m, m) (columns) of the
+    symmetric matrix A (m, m) by cyclic Jacobi rotations (A is not changed). Plain loops:
+    cheap to compile and, for the m ≤ 6 of a task Jacobian, as fast as LAPACK."""
+    m = A.shape[0]
+    D = A.copy()
+    for r in range(m):
+        for c in range(m):
+            U[r, c] = 1.0 if r == c else 0.0
+    for _sweep in range(64):
+        off = 0.0
+        scale = 0.0
+        for r in range(m):
+            scale += D[r, r] * D[r, r]
+            for c in range(r + 1, m):
+                off += D[r, c] * D[r, c]
+        if off <= 1e-34 * scale or off == 0.0:
+            break
+        for p in range(m - 1):
+            for q in range(p + 1, m):
+                apq = D[p, q]
+                if apq == 0.0:
+                    continue
+                theta = (D[q, q] - D[p, p]) / (2.0 * apq)
+                t = (1.0 if theta >= 0.0 else -1.0) / (abs(theta) + math.sqrt(theta * theta + 1.0))
+                c = 1.0 / math.sqrt(t * t + 1.0)
+                sn = t * c
+                for k in range(m):
+                    dkp = D[k, p]
+                    dkq = D[k, q]
+                    D[k, p] = c * dkp - sn * dkq
+                    D[k, q] = sn * dkp + c * dkq
+                for k in range(m):
+                    dpk = D[p, k]
+                    dqk = D[q, k]
+                    D[p, k] = c * dpk - sn * dqk
+                    D[q, k] = sn * dpk + c * dqk
+                for k in range(m):
+                    ukp = U[k, p]
+                    ukq = U[k, q]
+                    U[k, p] = c * ukp - sn * ukq
+                    U[k, q] = sn * ukp + c * ukq
+    for k in range(m):
+        lam[k] = D[k, k]
+    # ascending order (insertion sort, columns of U with them)
+    for k in range(1, m):
+        j = k
+        while j > 0 and lam[j - 1] > lam[j]:
+            lam[j - 1], lam[j] = lam[j], lam[j - 1]
+            for r in range(m):
+                U[r, j - 1], U[r, j] = U[r, j], U[r, j - 1]
+            j -= 1
+
+
 @njit(cache=True, error_model="numpy")
-def _solve_task(J, b, mode, eps, lam_max, y):  # pragma: no cover - compiled
-    """y from J y ≈ b: exact (LU, square J), pinv, or DLS y = Jᵀ(JJᵀ + λ²I)⁻¹b with
-    λ² = λ_max²(1 − (σ_min/ε)²) when σ_min < ε, else 0. Returns σ_min (NaN if not computed)."""
+def _solve_task(J, b, mode, eps, lam_max, rcond, y):  # pragma: no cover - compiled
+    """y from J y ≈ b (J (m, n), m <= n): exact (LU, square J), pinv (J⁺ b, singular values
+    at or below rcond·σ_max treated as zero) or DLS y = Jᵀ(JJᵀ + λ²I)⁻¹b with
+    λ² = λ_max²(1 − (σ_min/ε)²) when σ_min < ε, else 0 (σ from the eigenvalues of JJᵀ).
+    Returns σ_min (NaN if not computed)."""
     m, n = J.shape
     if mode == 0:
-        y[:] = lu_solve(J, b)
+        x = lu_solve(J, b)
+        for k in range(n):
+            y[k] = x[k]
         return np.nan
-    if mode == 1 and n < m:
-        y[:] = lu_solve(J.T @ J, J.T @ b)
-        return np.nan
-    A = J @ J.T
-    sigma = np.nan
-    if mode == 2:
-        ev = np.linalg.eigvalsh(A)
-        sigma = math.sqrt(max(ev[0], 0.0))
-        if sigma < eps:
-            lam2 = lam_max * lam_max * (1.0 - (sigma / eps) ** 2)
+    A = np.empty((m, m))
+    for r in range(m):
+        for c in range(r, m):
+            acc = 0.0
+            for k in range(n):
+                acc += J[r, k] * J[c, k]
+            A[r, c] = acc
+            A[c, r] = acc
+    lam = np.empty(m)
+    U = np.empty((m, m))
+    symmetric_eigen(A, lam, U)
+    sigma = math.sqrt(max(lam[0], 0.0))
+    smax = math.sqrt(max(lam[m - 1], 0.0))
+    if mode == 1 and not (sigma > rcond * smax):
+        # rank-deficient within rcond: J⁺ b = Jᵀ U Λ⁺ Uᵀ b over the kept eigenpairs of JJᵀ
+        c = np.empty(m)
+        x = np.empty(m)
+        for k in range(m):
+            acc = 0.0
+            for r in range(m):
+                acc += U[r, k] * b[r]
+            s = math.sqrt(max(lam[k], 0.0))
+            c[k] = acc / lam[k] if s > rcond * smax else 0.0
+        for r in range(m):
+            acc = 0.0
+            for k in range(m):
+                acc += U[r, k] * c[k]
+            x[r] = acc
+    else:
+        if mode == 2 and sigma < eps:
+            lam2 = dls_damping(sigma, eps, lam_max)
             for k in range(m):
                 A[k, k] += lam2
-    y[:] = J.T @ lu_solve(A, b)
+        x = lu_solve(A, b)
+    for k in range(n):
+        acc = 0.0
+        for r in range(m):
+            acc += J[r, k] * x[r]
+        y[k] = acc
     return sigma
 
 
@@ -313,14 +332,18 @@ def tsid_tick(packed, q, qd, ref, gains, opts, params, effort, out):  # pragma: 
         phdd = lu_solve(Td, ref[15:18])
         euler_rate_terms(phe, phed, seq, Te, Tde)
         euler_rate_terms(phd, phdd, seq, Td, Tdd)
-        phddd = lu_solve(Td, ref[21:24] - _matvec(Tdd, phdd))
+        rhs = _matvec(Tdd, phdd)             # element loops, no array expressions: those
+        for k in range(3):                   # compile numba's shape-error machinery
+            rhs[k] = ref[21 + k] - rhs[k]
+        phddd = lu_solve(Td, rhs)
         for k in range(3):
-            eo[k] = _wrap(phd[k] - phe[k])
+            eo[k] = wrap_angle(phd[k] - phe[k])
             deo[k] = phdd[k] - phed[k]
             u[k] = phddd[k] + gains[9 + k] * deo[k] + gains[6 + k] * eo[k]
-        ao = _matvec(Te, u) + _matvec(Tde, phed)
+        ao = _matvec(Te, u)
+        ao2 = _matvec(Tde, phed)
         for k in range(3):
-            a[3 + k] = ao[k]
+            a[3 + k] = ao[k] + ao2[k]
     else:
         _error_rotation_vector(Rd, np.ascontiguousarray(T[:3, :3]), eo, mode == 1)
         for k in range(3):
@@ -330,7 +353,7 @@ def tsid_tick(packed, q, qd, ref, gains, opts, params, effort, out):  # pragma: 
         out[3 * n + 13 + k] = a[k]
         a[k] -= jdqd[k]
     y = out[2 * n:3 * n]
-    out[3 * n + 12] = _solve_task(J, a, opts[2], params[0], params[1], y)
+    out[3 * n + 12] = _solve_task(J, a, opts[2], params[0], params[1], params[3], y)
     tau_cmd = out[n:2 * n]
     rnea_core(packed, q, qd, y, tau_cmd)
     saturated = 0

@@ -193,20 +193,20 @@ class TaskSpaceInverseDynamics(ControllerBase):
 
     def _setup_fused(self, cfg: TaskSpaceIDConfig, rows: int) -> None:
         n = self._n
-        packed = getattr(self._robot, "_pk_full", None)
+        packed = getattr(self._robot, "packed", None)
         self._fused = bool(cfg.fused and packed is not None and rows == 6 and self._idx is None
                            and not self._null and n >= 6
                            and (cfg.inverse != "inverse" or n == 6))
         if not self._fused:
             return
-        self._pk = packed
+        self._pk = np.array(packed, dtype=np.float64, order="C")   # writable: the kernel's type
         self._gains24 = np.ascontiguousarray(np.concatenate(
             (self._kpp, self._kdp, self._kpo, self._kdo)))
         self._opts = np.array([_fused.ORIENTATION_MODES[cfg.orientation_error],
                                _fused.EULER_CODES[cfg.euler_sequence],
                                _fused.INVERSE_CODES[cfg.inverse]], dtype=np.int64)
         self._params = np.array([cfg.dls_epsilon, cfg.dls_lambda_max,
-                                 1.0 if self._saturate else 0.0, 0.0])
+                                 1.0 if self._saturate else 0.0, cfg.pinv_rcond])
         self._effort = np.ascontiguousarray(self._limit, dtype=np.float64).copy()
         self._ref24 = np.empty(24)
 

@@ -11,8 +11,9 @@ import numpy as np
 from numba import njit, prange
 
 from armdyn._jit import kernel
+from armdyn.model.packed import ARMATURE, AXIS, INERTIA_WIDTH, JTYPE, MASS
 
-from armdyn.kinematics._spatial import cross3, finite_batch, finite_vector, joint_rp
+from armdyn.kinematics._spatial import finite_all, cross3, finite_batch, finite_vector, joint_rp
 
 
 @njit(cache=True)
@@ -23,27 +24,28 @@ def crba_core(packed, q, B):  # pragma: no cover - compiled
     i..n-1 about J_i: m (0), h (1:4), Ī (4:13, row-major).
     """
     n = packed.shape[0] - 1
-    W = np.empty((n, 12))
-    K = np.empty((n, 13))
+    WK = np.empty((n, 12 + INERTIA_WIDTH))     # one allocation for both work arrays
+    W = WK[:, :12]
+    K = WK[:, 12:]
     for i in range(n):
         joint_rp(packed, i, q[i], W)
         for k in range(13):
-            K[i, k] = packed[i, 16 + k]
+            K[i, k] = packed[i, MASS + k]   # m, h, Ī (INERTIA_WIDTH columns)
     for i in range(n - 1, -1, -1):
-        a0, a1, a2 = packed[i, 12], packed[i, 13], packed[i, 14]
+        a0, a1, a2 = packed[i, AXIS], packed[i, AXIS + 1], packed[i, AXIS + 2]
         m = K[i, 0]
         h0, h1, h2 = K[i, 1], K[i, 2], K[i, 3]
         # F = Ic_i S_i
-        if packed[i, 15] == 0.0:
+        if packed[i, JTYPE] == 0.0:
             fl0, fl1, fl2 = cross3(a0, a1, a2, h0, h1, h2)
             fa0 = K[i, 4] * a0 + K[i, 5] * a1 + K[i, 6] * a2
             fa1 = K[i, 7] * a0 + K[i, 8] * a1 + K[i, 9] * a2
             fa2 = K[i, 10] * a0 + K[i, 11] * a1 + K[i, 12] * a2
-            B[i, i] = a0 * fa0 + a1 * fa1 + a2 * fa2 + packed[i, 29]
+            B[i, i] = a0 * fa0 + a1 * fa1 + a2 * fa2 + packed[i, ARMATURE]
         else:
             fl0, fl1, fl2 = m * a0, m * a1, m * a2
             fa0, fa1, fa2 = cross3(h0, h1, h2, a0, a1, a2)
-            B[i, i] = a0 * fl0 + a1 * fl1 + a2 * fl2 + packed[i, 29]
+            B[i, i] = a0 * fl0 + a1 * fl1 + a2 * fl2 + packed[i, ARMATURE]
         for j in range(i, 0, -1):
             # move F to J_{j-1}: f = R f;  μ = R μ + p × f
             t0 = W[j, 0] * fl0 + W[j, 1] * fl1 + W[j, 2] * fl2
@@ -54,8 +56,8 @@ def crba_core(packed, q, B):  # pragma: no cover - compiled
             u1 = W[j, 3] * fa0 + W[j, 4] * fa1 + W[j, 5] * fa2 + x1
             u2 = W[j, 6] * fa0 + W[j, 7] * fa1 + W[j, 8] * fa2 + x2
             fl0, fl1, fl2, fa0, fa1, fa2 = t0, t1, t2, u0, u1, u2
-            b0, b1, b2 = packed[j - 1, 12], packed[j - 1, 13], packed[j - 1, 14]
-            if packed[j - 1, 15] == 0.0:
+            b0, b1, b2 = packed[j - 1, AXIS], packed[j - 1, AXIS + 1], packed[j - 1, AXIS + 2]
+            if packed[j - 1, JTYPE] == 0.0:
                 val = b0 * fa0 + b1 * fa1 + b2 * fa2
             else:
                 val = b0 * fl0 + b1 * fl1 + b2 * fl2
@@ -95,9 +97,11 @@ def crba(packed, q, B):  # pragma: no cover - compiled
     """Write into B (n, n) the mass matrix; raises ValueError on a wrong length or a
     non-finite value."""
     n = packed.shape[0] - 1
-    if not finite_vector(q, n):
+    if not (finite_vector(q, n) and B.shape[0] == n and B.shape[1] == n):
         raise ValueError("crba: bad input")
     crba_core(packed, q, B)
+    if not finite_all(B):
+        raise ValueError("mass_matrix: result not finite")
 
 
 @kernel("float64[:, :, ::1](float64[:, ::1], float64[:, ::1])", parallel=True)
