@@ -21,7 +21,7 @@ from armdyn.trajectory.sampling import TaskSamples
 def _check(robot, q, tau, tbound, p_ref, ebound, effort, saturate):
     n = robot.dof
     tau_out, sat_out, err = np.empty(n), np.empty(n), np.empty(1)
-    code = tick_check(robot._pk_full, q, tau, tbound, p_ref, ebound, effort, saturate,
+    code = tick_check(robot.packed.copy(), q, tau, tbound, p_ref, ebound, effort, saturate,
                       tau_out, sat_out, err)
     return code, tau_out, sat_out, float(err[0])
 

@@ -260,8 +260,6 @@ _SIG2 = ("Tuple((float64[:, ::1], boolean))"
          "(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1])")
 
 
-aba_core_work = aba_core
-"""The name the simulator's integrators call (the same function)."""
 
 
 @kernel(_SIG1)

@@ -429,7 +429,7 @@ def run_compiled(run: Any, refs: FloatArray) -> Any:
     result = np.zeros(6, dtype=np.int64)
     out = np.empty(3 * n + 19)
     err = np.zeros(1)
-    robot_pk = robot._pk_full
+    robot_pk = robot.packed.copy()
     tbound = np.array(bounds.torque, dtype=np.float64)
     ebound = float(bounds.position_error)
     effort = np.array(robot.model.effort_limit, dtype=np.float64)

@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from armdyn.dynamics.aba import aba_core
+from armdyn.dynamics.aba import ABA_WIDTH, aba_core
 from armdyn.kinematics.task_terms import task_terms_core
 
 FloatArray = NDArray[np.float64]
@@ -44,8 +44,9 @@ def end_frame_terms(packed: FloatArray, Q: FloatArray,
 @njit(cache=True)
 def _accelerations(packed, Q, QD, TAU, qdd):  # pragma: no cover - compiled
     ok = True
+    W = np.empty((Q.shape[1] + 1, ABA_WIDTH))     # the ABA's work array, once for all rows
     for b in range(Q.shape[0]):
-        if not aba_core(packed, Q[b], QD[b], TAU[b], qdd[b]):
+        if not aba_core(packed, Q[b], QD[b], TAU[b], qdd[b], W):
             ok = False
     return ok
 

@@ -42,7 +42,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from armdyn.dynamics.aba import ABA_WIDTH, aba_core_work
+from armdyn.dynamics.aba import ABA_WIDTH, aba_core
 from armdyn.dynamics.crba import crba_core
 from armdyn.dynamics.forward import cholesky_solve_inplace
 from armdyn.dynamics.rnea import rnea_core
@@ -144,12 +144,12 @@ def _accel(packed, q, qd, tau, fv, fc, vs, mode, sdir, locked, nlocked,
     locked joints)."""
     if mode == FRICTION_NONE and nlocked == 0:
         # no friction: τ − 0 is τ itself, bit for bit; skip the copy
-        return aba_core_work(packed, q, qd, tau, qdd, aw)
+        return aba_core(packed, q, qd, tau, qdd, aw)
     _friction(qd, fv, fc, vs, mode, sdir, tw)
     for i in range(q.shape[0]):
         tw[i] = tau[i] - tw[i]
     if nlocked == 0:
-        return aba_core_work(packed, q, qd, tw, qdd, aw)
+        return aba_core(packed, q, qd, tw, qdd, aw)
     return _locked_solve(packed, q, qd, tw, locked, qdd, B, bias)
 
 

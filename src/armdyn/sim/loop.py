@@ -559,7 +559,7 @@ def _finish(robot: Robot, P: Plant, reference: TaskTrajectory | JointTrajectory,
     Q, QD, TAU, TAUC = Q[:rows], QD[:rows], TAU[:rows], TAUC[:rows]
     which = P.step_payload[:rows]
     if np.isfinite(Q).all() and np.isfinite(QD).all():
-        T, J, jd = end_frame_terms(robot._pk_full, Q, QD)
+        T, J, jd = end_frame_terms(robot.packed.copy(), Q, QD)
     else:
         T, J, jd = robot.task_terms(Q, QD)      # names the bad input
     if QDD is None or rows < 2:
