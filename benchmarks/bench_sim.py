@@ -80,7 +80,7 @@ def command_wall(args: list[str], repeats: int) -> float:
     with tempfile.TemporaryDirectory() as out:
         for _ in range(repeats):
             t0 = time.perf_counter()
-            subprocess.run(cmd + args + ["--out", out], check=True, capture_output=True,
+            subprocess.run(cmd + args + ["--out", out, "--overwrite"], check=True, capture_output=True,
                            env=env)
             walls.append(time.perf_counter() - t0)
     return statistics.median(walls)

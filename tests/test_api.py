@@ -1,4 +1,4 @@
-"""The Python API of DESIGN.md: loading, names, and input errors that name the argument."""
+"""The documented Python API: loading, names, and input errors that name the argument."""
 
 from __future__ import annotations
 

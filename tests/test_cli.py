@@ -1,4 +1,4 @@
-"""`armdyn`: the run command's table and JSON (DESIGN.md's keys), files, and exit codes."""
+"""`armdyn`: the run command's table and JSON (the documented keys), files, and exit codes."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import yaml
 from armdyn.cli import main
 from armdyn.experiments.scenario import bundled_scenario_path
 
-DESIGN_KEYS = ["scenario", "backend", "rate_hz", "kp", "kd", "payload_kg", "delay_s", "stable",
+DOCUMENTED_KEYS = ["scenario", "backend", "rate_hz", "kp", "kd", "payload_kg", "delay_s", "stable",
                "iae_position_mm_s", "max_position_error_mm", "iae_orientation_deg_s",
                "max_orientation_error_deg", "peak_speed_m_s", "peak_acceleration_m_s2",
                "duration_s"]
@@ -41,11 +41,11 @@ def test_run_circle_json_has_the_design_keys(circle_json):
     lines = out.splitlines()
     assert len(lines) == 1
     data = json.loads(lines[0])
-    assert list(data)[:len(DESIGN_KEYS)] == DESIGN_KEYS
+    assert list(data)[:len(DOCUMENTED_KEYS)] == DOCUMENTED_KEYS
     assert data["scenario"] == "circle" and data["backend"] == "builtin"
     assert (data["rate_hz"], data["kp"], data["kd"]) == (250.0, 1000.0, 50.0)
     assert (data["payload_kg"], data["delay_s"], data["stable"]) == (0.0, 0.0, True)
-    for k in DESIGN_KEYS[8:]:
+    for k in DOCUMENTED_KEYS[8:]:
         assert isinstance(data[k], float) and data[k] >= 0.0, k
     assert data["max_position_error_mm"] < 10.0
     assert data["peak_speed_m_s"] == pytest.approx(0.86, abs=0.03)
@@ -142,7 +142,7 @@ def test_subprocess_json_and_exit_codes(tmp_path):
     p = subprocess.run(_armdyn() + ["run", "circle", "--json", "--no-save"],
                        capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert p.returncode == 0, p.stderr
-    assert list(json.loads(p.stdout))[:len(DESIGN_KEYS)] == DESIGN_KEYS
+    assert list(json.loads(p.stdout))[:len(DOCUMENTED_KEYS)] == DOCUMENTED_KEYS
     assert p.stderr == ""            # not a TTY: no progress line
     p = subprocess.run(_armdyn() + ["run", "circle", "--backend", "foo"],
                        capture_output=True, text=True, timeout=120, cwd=tmp_path)

@@ -1,5 +1,5 @@
 """``Robot``: a constant :class:`~armdyn.model.model.Model` with the kinematics and dynamics
-algorithms as methods (the API of DESIGN.md).
+algorithms as methods (the API the README documents).
 
 Every method takes one state as 1-D arrays, or a batch with a leading axis (N, n), and checks
 its inputs cheaply: a wrong length, a NaN, a complex or non-numeric entry raises ValueError

@@ -1,4 +1,4 @@
-"""The bundled scenarios beyond the thesis (DESIGN.md "Where the thesis stops") and the issue's
+"""The bundled scenarios beyond the thesis (docs/adaptive-impedance.md) and the issue's
 acceptance figures:
 
 - ``armdyn run circle-adaptive --payload 2``: the estimate within 2 % of 2 kg within 0.5 s of

@@ -1,4 +1,4 @@
-"""The figures of the scenarios beyond the thesis (DESIGN.md "Where the thesis stops"): the
+"""The figures of the scenarios beyond the thesis (docs/adaptive-impedance.md): the
 push under impedance control and the circle with an online payload estimate. Each function
 returns the extra JSON keys of one run ({} when the run has no such part).
 

@@ -2,7 +2,7 @@
 
     from armdyn.experiments import load_scenario, run_scenario
     result = run_scenario(load_scenario("circle", {"rates.control_hz": 100}))
-    result.summary()            # the JSON-able figures (DESIGN.md keys and a few more)
+    result.summary()            # the JSON-able figures (the documented `--json` keys and a few more)
     result.save_log("results/") # log.npz (armdyn.sim.SimLog) and log.csv (pandas-friendly)
 """
 
@@ -27,7 +27,7 @@ from armdyn.sim.backends import missing_dependency_hint
 
 __all__ = ["RunResult", "missing_dependency_hint", "run_scenario", "write_csv"]
 
-#: the keys DESIGN.md fixes for `armdyn run --json`, in order
+#: the documented keys of `armdyn run --json`, in order
 JSON_KEYS = ("scenario", "backend", "rate_hz", "kp", "kd", "payload_kg", "delay_s", "stable",
              "iae_position_mm_s", "max_position_error_mm", "iae_orientation_deg_s",
              "max_orientation_error_deg", "peak_speed_m_s", "peak_acceleration_m_s2",
@@ -68,7 +68,7 @@ class RunResult:
         return bool(self.log.stable)
 
     def summary(self) -> dict[str, Any]:
-        """The figures as a JSON-able dict: DESIGN.md's keys first, then extras.
+        """The figures as a JSON-able dict: the documented keys first, then extras.
 
         An unstable run has ``"stable": false`` and every figure null.
         """

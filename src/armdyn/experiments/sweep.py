@@ -22,7 +22,7 @@ file is the same bit for bit whichever executor ran the cells and in whatever or
 finished. A cell that cannot be built or run (a bad option, a missing file) is a row with its
 ``error``; a run that diverges is a result (``stable: false``), not an error.
 
-Columns of ``results.csv``: ``run_id``, the ``armdyn run --json`` keys (DESIGN.md's first, then
+Columns of ``results.csv``: ``run_id``, the ``armdyn run --json`` keys (the documented ones first, then
 the extra figures; not the wall time, which differs between runs), ``overrides`` (the cell's
 overrides as JSON), ``error``. Floats are written with ``repr`` (they read back exactly).
 """
@@ -50,7 +50,7 @@ from armdyn.experiments.run import JSON_KEYS
 __all__ = ["COLUMNS", "Cell", "SweepSpec", "SweepSummary", "bundled_sweeps", "grid_cells",
            "load_sweep", "read_results", "run_cell", "run_cells", "run_sweep"]
 
-#: figures of :meth:`RunResult.summary` written after DESIGN.md's keys
+#: figures of :meth:`RunResult.summary` written after the documented keys
 EXTRA_KEYS = ("iae_geodesic_deg_s", "max_geodesic_error_deg", "rms_position_error_mm",
               "final_position_error_mm", "peak_tangential_acceleration_m_s2",
               "reference_peak_speed_m_s", "reference_peak_acceleration_m_s2",

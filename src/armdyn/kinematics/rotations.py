@@ -1,6 +1,6 @@
 """Rotations: elementary rotations, Euler angles, axis-angle, unit quaternions, orientation errors.
 
-Pure numpy. Conventions (see also docs in DESIGN.md):
+Pure numpy. Conventions (see also docs/conventions.md):
 
 - A rotation matrix ``R`` (3, 3) maps coordinates in the rotated frame to the reference (base)
   frame: its columns are the rotated frame's axes expressed in the base frame. Functions taking

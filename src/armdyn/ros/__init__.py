@@ -1,6 +1,6 @@
 """ROS 1 nodes: armdyn's controller and armdyn's (or MuJoCo's) physics over real topics — the
 thesis's architecture (a controller node talking to the simulator through ros_control effort
-controllers, §3.3, Figure 3.1). DESIGN.md "ROS 1" has the contract; ``docs/ros.md`` the details.
+controllers, §3.3, Figure 3.1). ``docs/ros.md`` has the contract and the details.
 
 - :mod:`armdyn.ros.sim_node` — the simulator node: the plant at the physics rate, publishes
   ``/joint_states`` and ``/clock``, takes effort commands on both ros_control forms, holds

@@ -1,4 +1,4 @@
-"""The safe state a node falls back to when it stops hearing its peer (DESIGN.md "ROS 1").
+"""The safe state a node falls back to when it stops hearing its peer (docs/ros.md).
 
 Both nodes use one law, on the model each of them has: gravity compensation with joint damping,
 

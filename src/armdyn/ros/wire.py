@@ -1,6 +1,6 @@
 """What travels between the nodes: topic names, messages, the command inbox, and joining a master.
 
-Topics (DESIGN.md "ROS 1", as ros_control's effort controllers have them):
+Topics (docs/ros.md, as ros_control's effort controllers have them):
 
 - ``/joint_states`` — sensor_msgs/JointState: the robot's joint names, measured position [rad],
   velocity [rad/s] and the effort in force [N·m]; ``header.stamp`` is the simulated time of the
