@@ -294,7 +294,6 @@ def _overrides(args: argparse.Namespace) -> dict[str, object]:
 def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     from armdyn.experiments.build import build
     from armdyn.experiments.output import RunFolder, default_out
-    from armdyn.experiments.report import format_report
     from armdyn.experiments.run import run_scenario
     from armdyn.experiments.scenario import load_scenario
 
@@ -323,16 +322,26 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
             progress.close()
     if args.video:                               # says where it went, on stderr
         write_run_video(result, args.video, err, fps=args.video_fps)
-    summary = result.summary()
-    if args.json:
+    print_run(result.summary(), written, as_json=args.json, out=out, err=err)
+    return 0
+
+
+def print_run(summary: dict[str, Any], written: list[Path], *, as_json: bool, out: TextIO,
+              err: TextIO, note: str = "") -> None:
+    """A run's figures: one JSON object on ``out`` (``as_json``), else the criteria table and
+    ``note`` (a line of its own after the table); then which files were written."""
+    from armdyn.experiments.report import format_report
+
+    if as_json:
         out.write(json.dumps(summary) + "\n")
         if written:
             err.write(f"wrote {len(written)} files to {written[0].parent}\n")
-    else:
-        out.write(format_report(summary))
-        if written:
-            out.write(f"\nwrote {', '.join(p.name for p in written)} to {written[0].parent}/\n")
-    return 0
+        return
+    out.write(format_report(summary))
+    if note:
+        out.write(f"\n{note}\n")
+    if written:
+        out.write(f"\nwrote {', '.join(p.name for p in written)} to {written[0].parent}/\n")
 
 
 def _cmd_scenarios(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:

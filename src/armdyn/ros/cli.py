@@ -157,7 +157,7 @@ def _interrupt(signum: int, frame: object) -> None:
 def cmd_ros(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     """``armdyn ros ...``; returns the exit status (2: bad options or no ROS, 1: a node
     failed)."""
-    from armdyn.cli import _overrides
+    from armdyn.cli import _overrides, print_run
 
     if getattr(args, "ros_command", None) != "run":
         err.write("armdyn: error: usage: armdyn ros run SCENARIO [options]\n")
@@ -204,19 +204,9 @@ def cmd_ros(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
             written = folder.commit()
     for e in summary["ros_events"]:
         err.write(f"[{e['node']}] t={e['t']:.3f} s: {e['event']}\n")
-    if args.json:
-        out.write(json.dumps(summary) + "\n")
-        if written:
-            err.write(f"wrote {len(written)} files to {written[0].parent}\n")
-    else:
-        from armdyn.experiments.report import format_report
-
-        out.write(format_report(summary))
-        rt = summary
-        out.write(f"\nROS: clock {rt['clock']}, commands {rt['command_form']}, "
-                  f"{rt['ticks']} ticks, {rt['messages_lost']} lost, round trip median "
-                  f"{rt['round_trip_median_ms']} ms / p99 {rt['round_trip_p99_ms']} ms, "
-                  f"{rt['real_time_factor']:g}x real time\n")
-        if written:
-            out.write(f"\nwrote {', '.join(p.name for p in written)} to {written[0].parent}/\n")
+    note = (f"ROS: clock {summary['clock']}, commands {summary['command_form']}, "
+            f"{summary['ticks']} ticks, {summary['messages_lost']} lost, round trip median "
+            f"{summary['round_trip_median_ms']} ms / p99 {summary['round_trip_p99_ms']} ms, "
+            f"{summary['real_time_factor']:g}x real time")
+    print_run(summary, written, as_json=args.json, out=out, err=err, note=note)
     return 0
