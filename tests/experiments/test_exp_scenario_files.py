@@ -293,3 +293,14 @@ def test_latency_in_controller_periods():
     assert s.delay_s == pytest.approx(0.001 + 2 / 250)
     with pytest.raises(ScenarioError, match="latency.delay_periods: must be >= 0"):
         load_scenario("circle", {"latency.delay_periods": -1})
+
+
+def test_a_delay_longer_than_a_second_is_judged_against_the_real_run_length():
+    # the sections are checked before the trajectory gives the duration: a 1.5 s delay fits the
+    # 6.6 s circle, 7 s does not (named with the run's own duration)
+    from armdyn.experiments.build import build
+
+    s = load_scenario("circle", {"latency.delay_s": 1.5})
+    assert s.delay_s == 1.5 and build(s).settings.delay_s == 1.5
+    with pytest.raises(ScenarioError, match=r"delay_s: must not exceed the run's duration_s \(6\.6"):
+        build(load_scenario("circle", {"latency.delay_s": 7.0}))

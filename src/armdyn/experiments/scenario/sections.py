@@ -21,7 +21,7 @@ from typing import Any
 from armdyn._fields import Fields, short
 from armdyn.errors import ScenarioError
 from armdyn.experiments.scenario.spec import (ControllerSpec, PayloadSpec, RobotSpec, Scenario,
-                                              StartSearch)
+                                              StartSearch, settings_without_duration)
 
 __all__ = ["TOP_FIELDS", "parse_fields"]
 
@@ -242,7 +242,7 @@ def parse_settings(m: dict[str, Any], f: Fields, controller: ControllerSpec) -> 
         data["joint_limits"] = f.boolean(m["joint_limits"], "joint_limits")
     data["saturate"] = controller.saturate
     try:
-        SimSettings.from_dict({"duration_s": 1.0, **data})
+        settings_without_duration(data)
     except (ValueError, TypeError, ArithmeticError) as exc:
         if isinstance(exc, ArithmeticError):
             raise f.fail(back.get("control_rate_hz", "rates.control_hz"),

@@ -217,7 +217,7 @@ class Scenario:
         if name in {f.name for f in dataclasses.fields(PlantSpec)}:
             return getattr(PlantSpec.from_dict(dict(self.plant)), name)
         if name in {f.name for f in dataclasses.fields(SimSettings)}:
-            return getattr(SimSettings.from_dict({"duration_s": 1.0, **dict(self.settings)}), name)
+            return getattr(settings_without_duration(dict(self.settings)), name)
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     @property
@@ -257,3 +257,22 @@ class Scenario:
     def kd(self) -> float:
         """The position KD."""
         return self.controller.kd_position
+
+
+def settings_without_duration(data: dict[str, Any]) -> Any:
+    """:class:`~armdyn.sim.SimSettings` of a scenario's sections before its duration is known
+    (the duration comes from the trajectory): checked with the longest run a physics rate
+    allows, so that a field bounded by the duration (a delay) is judged in :func:`build`
+    against the real one."""
+    import math
+
+    from armdyn.sim import SimSettings
+    from armdyn.sim.settings import MAX_STEPS
+
+    try:
+        longest = MAX_STEPS / float(data.get("physics_rate_hz", 1000.0))
+    except (TypeError, ValueError, ArithmeticError):
+        longest = 1.0
+    if not (math.isfinite(longest) and longest > 0.0):
+        longest = 1.0
+    return SimSettings.from_dict({"duration_s": longest, **data})
