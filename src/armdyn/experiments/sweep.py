@@ -257,7 +257,7 @@ def parse_sweep(raw: object, *, source: str = "<sweep>", here: Path | None = Non
 # Running one cell (in whatever process the executor chose)
 # ---------------------------------------------------------------------------------------------
 
-_ROBOTS: dict[str, Any] = {}
+_ROBOTS: dict[Any, Any] = {}
 _FILES: dict[tuple[str, int, int], Any] = {}
 
 
@@ -290,13 +290,12 @@ def load_cell_scenario(base: str, overrides: Mapping[str, Any]):  # type: ignore
                           default_name=path.stem)
 
 
-def _robot_for(name: str):  # type: ignore[no-untyped-def]
-    """A bundled robot loaded once per process (its compiled kernels and packed model reused)."""
-    import armdyn
-
-    if name not in _ROBOTS:
-        _ROBOTS[name] = armdyn.load_robot(name)
-    return _ROBOTS[name]
+def _robot_for(spec):  # type: ignore[no-untyped-def]
+    """The robot of a scenario's :class:`~armdyn.experiments.scenario.RobotSpec`, loaded once
+    per process (its packed model reused by every cell on it)."""
+    if spec not in _ROBOTS:
+        _ROBOTS[spec] = spec.load()
+    return _ROBOTS[spec]
 
 
 def run_cell(cell: Cell) -> dict[str, Any]:
@@ -310,7 +309,9 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     row["overrides"] = cell.overrides_json()
     try:
         scenario = load_cell_scenario(cell.base, dict(cell.overrides))
-        robot = _robot_for(scenario.robot) if scenario.robot in armdyn.bundled_robots() else None
+        # a bundled arm is loaded once per process; a robot file anew for each cell (it may change)
+        robot = (_robot_for(scenario.robot) if scenario.robot.source in armdyn.bundled_robots()
+                 else None)
         result = run_scenario(scenario, built=build(scenario, robot=robot))
         summary = result.summary()
         for k in COLUMNS[1:-2]:
