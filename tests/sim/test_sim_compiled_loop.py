@@ -134,6 +134,23 @@ def test_the_compiled_loop_applies_only_where_it_models_everything(itech):
     assert not compiled_loop.compiled_loop_applies(b.controller, rows, "mujoco", object())
     composed = build(load_scenario("circle", {"controller.inverse": "dls"})).controller
     assert compiled_loop.compiled_loop_applies(composed, rows, "builtin") == composed.fused
+    # features it does not model: an external wrench, a wrist sensor, on MuJoCo a scheduled
+    # payload with its own inertia
+    from armdyn.sim.wrench import ExternalWrench
+
+    push = dataclasses.replace(b.plant, external_wrench=ExternalWrench.from_dict(
+        {"force_n": [1.0, 0.0, 0.0], "start_s": 0.1, "duration_s": 0.1}))
+    assert not compiled_loop.compiled_loop_applies(b.controller, rows, "builtin", None, push)
+    sensed = dataclasses.replace(b.settings, ft_sensor={"rate_hz": 250.0})
+    assert not compiled_loop.compiled_loop_applies(b.controller, rows, "builtin", None, b.plant,
+                                                   sensed)
+    class _Compiled:
+        compiled = True
+
+    body = dataclasses.replace(b.plant, payload_kg=1.0, payload_inertia=(1e-3,) * 3 + (0.0,) * 3,
+                               payload_schedule=((0.5, 1.0),))
+    assert compiled_loop.compiled_loop_applies(b.controller, rows, "mujoco", _Compiled(), b.plant)
+    assert not compiled_loop.compiled_loop_applies(b.controller, rows, "mujoco", _Compiled(), body)
 
 
 def test_progress_is_reported_by_the_compiled_loop():

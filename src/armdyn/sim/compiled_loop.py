@@ -110,7 +110,8 @@ def compiled_loop_applies(controller: Any, reference_rows: Any, backend: str,
     rows (``reference_rows``: the (K, 24) array, or None), the builtin backend or a
     MuJoCo backend that exposes its engine to compiled code, and no plant feature the
     compiled loop does not model: an external wrench (``plant.external_wrench``), a wrist
-    force/torque sensor (``settings.ft_sensor``). Anything else (other controllers,
+    force/torque sensor (``settings.ft_sensor``), on MuJoCo a scheduled payload with its own
+    inertia. Anything else (other controllers,
     references without ``sample_many``, those features) runs the general Python loop."""
     if getattr(plant, "external_wrench", None) is not None:
         return False
@@ -124,6 +125,11 @@ def compiled_loop_applies(controller: Any, reference_rows: Any, backend: str,
     if backend == "builtin":
         return True
     if backend == "mujoco":
+        # the compiled MuJoCo steps attach and release the payload by its mass alone: a
+        # payload with its own inertia that comes and goes is stepped from Python
+        if (getattr(plant, "payload_inertia", None) is not None
+                and getattr(plant, "payload_schedule", None) is not None):
+            return False
         return bool(getattr(backend_object, "compiled", False))
     return False
 
