@@ -29,6 +29,16 @@ mass at ``payload_com`` [m], end-frame coordinates) so the plant carries a load 
 controller built from ``model`` does not know: its effect equals that of
 ``model.with_payload(payload_mass, payload_com)``.
 
+Meshes (``meshes=True``; off by default, so the simulator's models are unchanged). For a
+model loaded from a URDF with ``<mesh>`` visuals (``metadata["visual_meshes"]``, see
+:mod:`armdyn.model.urdf`), each body gets visual-only mesh geoms (no contact, no mass:
+``inertiafromgeom`` is false) at the mesh's pose in the link frame, with its scale, and an
+``<asset><mesh file=.../>`` per file. MuJoCo reads STL and OBJ: a URDF link whose visuals are
+another format (COLLADA ``.dae``) or missing uses its ``<collision>`` STL/OBJ meshes instead;
+a body left with no mesh keeps the primitive geometry. Missing files are skipped
+(:func:`mesh_plan` lists them). MuJoCo moves a mesh geom's frame to the mesh's centroid and
+principal axes (``mesh_pos``, ``mesh_quat``); the vertices stay where the URDF puts them.
+
 Massless links. MuJoCo refuses a moving body with zero mass or an inertia with a zero
 eigenvalue, so a link with mass 0 gets ``MIN_MASS`` = 1e-9 kg and an inertia whose smallest
 principal moment is below ``MIN_INERTIA`` = 1e-12 kg·m² gets ``MIN_INERTIA``·1 added (this keeps
@@ -98,6 +108,58 @@ def _geoms(body: ET.Element, path: list[FloatArray], radius: float, rgba: str) -
         start = point
 
 
+#: the mesh file types MuJoCo reads
+MESH_SUFFIXES = (".stl", ".obj")
+
+
+def _readable(entry: dict[str, Any]) -> bool:
+    file = entry.get("file")
+    return isinstance(file, str) and file.lower().endswith(MESH_SUFFIXES)
+
+
+def mesh_plan(robot: "Robot | Model") -> tuple[dict[str, list[dict[str, Any]]], list[str]]:
+    """The meshes :func:`to_mjcf` draws with ``meshes=True``: per armdyn link (``base_link``
+    and ``link_names``) a list of ``{"file", "scale", "pose"}`` (pose: (4, 4) link <- mesh),
+    and the URDF mesh names that could not be used (missing, or a format MuJoCo does not read
+    with no STL/OBJ collision mesh to stand in). An empty plan for a model without meshes."""
+    model = as_model(robot)
+    visual = model.metadata.get("visual_meshes")
+    collision = model.metadata.get("collision_meshes") or {}
+    plan: dict[str, list[dict[str, Any]]] = {}
+    unused: list[str] = []
+    if not isinstance(visual, dict):
+        return plan, unused
+    assert isinstance(collision, dict)
+    for link in (model.base_link, *model.link_names):
+        chosen: list[dict[str, Any]] = []
+        entries = list(visual.get(link, []))
+        for urdf_link in dict.fromkeys(e["urdf_link"] for e in entries):
+            own = [e for e in entries if e["urdf_link"] == urdf_link]
+            good = [e for e in own if _readable(e)]
+            bad = [e for e in own if not _readable(e)]
+            if bad:
+                stand_in = [e for e in collision.get(link, [])
+                            if e["urdf_link"] == urdf_link and _readable(e)]
+                if stand_in:
+                    good += stand_in
+                else:
+                    unused += [str(e.get("filename", e.get("file"))) for e in bad]
+            chosen += good
+        plan[link] = [{"file": e["file"], "scale": [float(x) for x in e["scale"]],
+                       "pose": np.array(e["pose"], dtype=float)} for e in chosen]
+    return plan, unused
+
+
+def _mesh_geoms(body: ET.Element, asset: ET.Element, entries: list[dict[str, Any]],
+                rgba: str) -> None:
+    """Visual mesh geoms of ``entries`` (see :func:`mesh_plan`) in ``body``."""
+    for entry in entries:
+        name = f"armdyn_mesh_{len(asset)}"
+        ET.SubElement(asset, "mesh", name=name, file=entry["file"], scale=_vec(entry["scale"]))
+        geom = ET.SubElement(body, "geom", type="mesh", mesh=name, rgba=rgba)
+        _pose(geom, entry["pose"])
+
+
 def _safe_inertia(mass: float, inertia: FloatArray) -> tuple[float, FloatArray]:
     """Mass and inertia that MuJoCo accepts (see the module docstring)."""
     m = float(mass) if mass > 0 else MIN_MASS
@@ -110,7 +172,7 @@ def _safe_inertia(mass: float, inertia: FloatArray) -> tuple[float, FloatArray]:
 def to_mjcf(robot: "Robot | Model", *, timestep: float = 0.001, integrator: str = "RK4",
             payload_mass: float = 0.0, payload_com: ArrayLike | None = None,
             gravity: bool = True, armature: bool = True, damping: bool = True,
-            geometry: bool = True, world: str = "gravity") -> str:
+            geometry: bool = True, world: str = "gravity", meshes: bool = False) -> str:
     """MJCF text of a Robot or Model (see the module docstring for the layout and gravity).
 
     Args:
@@ -126,6 +188,8 @@ def to_mjcf(robot: "Robot | Model", *, timestep: float = 0.001, integrator: str 
         geometry: add visual geoms (no mass, no contact).
         world: "gravity" (MuJoCo's default gravity along the world's −z is the model's) or
             "base" (the world frame is the model's; gravity written); see the module docstring.
+        meshes: draw the URDF's meshes where the model has them (with ``geometry``; see
+            the module docstring), primitives elsewhere.
 
     Raises:
         ValueError: a bad option (named); ModelError if ``robot`` is neither.
@@ -170,13 +234,17 @@ def to_mjcf(robot: "Robot | Model", *, timestep: float = 0.001, integrator: str 
     ET.SubElement(option, "flag", contact="disable")
     default = ET.SubElement(root, "default")
     ET.SubElement(default, "geom", contype="0", conaffinity="0", group="1")
+    plan = mesh_plan(model)[0] if meshes and geometry else {}
+    asset = ET.SubElement(root, "asset")
     world = ET.SubElement(root, "worldbody")
     if in_world:
         parent = world
     else:
         parent = ET.SubElement(world, "body", name=base_name)
         _pose(parent, world_pose)
-    if geometry:
+    if plan.get(model.base_link):
+        _mesh_geoms(parent, asset, plan[model.base_link], "0.5 0.5 0.55 1")
+    elif geometry:
         _geoms(parent, [model.placement[0][:3, 3]], 1.5 * radius, "0.5 0.5 0.55 1")
     for i in range(n):
         body = ET.SubElement(parent, "body", name=links[i])
@@ -195,10 +263,12 @@ def to_mjcf(robot: "Robot | Model", *, timestep: float = 0.001, integrator: str 
         m, I = _safe_inertia(model.mass[i], model.inertia[i])
         ET.SubElement(body, "inertial", pos=_vec(model.com[i]), mass=_num(m),
                       fullinertia=_vec([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]))
-        if geometry:
+        rgba = "1 0.5 0.1 1" if i % 2 else "0.7 0.7 0.75 1"
+        if plan.get(model.link_names[i]):
+            _mesh_geoms(body, asset, plan[model.link_names[i]], rgba)
+        elif geometry:
             nxt = model.placement[i + 1][:3, 3] if i + 1 < n else end[:3, 3]
-            _geoms(body, [model.link_offset[i][:3, 3], nxt], radius,
-                   "1 0.5 0.1 1" if i % 2 else "0.7 0.7 0.75 1")
+            _geoms(body, [model.link_offset[i][:3, 3], nxt], radius, rgba)
         parent = body
     site = ET.SubElement(parent, "site", name=site_name, size=_num(radius), group="2")
     _pose(site, end)
@@ -216,6 +286,8 @@ def to_mjcf(robot: "Robot | Model", *, timestep: float = 0.001, integrator: str 
     for joint_name in model.joint_names:
         ET.SubElement(actuators, "motor", name=f"{joint_name}_motor", joint=joint_name,
                       gear="1", ctrllimited="false")
+    if not len(asset):
+        root.remove(asset)
     ET.indent(root)
     return ET.tostring(root, encoding="unicode") + "\n"
 

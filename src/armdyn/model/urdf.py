@@ -32,6 +32,16 @@ default is x). ``<limit>``: a missing ``lower``/``upper`` means unbounded; ``eff
 floating and planar joints on the chain raise :class:`~armdyn.errors.ModelError`; off the
 chain they are locked (floating and planar joints at their origin).
 
+Meshes (for pictures only). Each ``<visual>`` and ``<collision>`` ``<mesh>`` of a link that
+moves with the chain (or with the base) is kept in ``metadata["visual_meshes"]`` and
+``metadata["collision_meshes"]``: per armdyn link (``base_link`` and every ``link_names[i]``) a
+list of ``{"file", "scale", "pose", "urdf_link"}``, ``file`` the resolved path (``None`` where
+it cannot be found), ``scale`` three factors and ``pose`` the 4x4 (nested lists) armdyn link
+frame <- mesh frame, merged links and locked bodies included. ``package://PKG/rest`` is looked
+up in the folders above the URDF file (one named PKG, or one holding a folder PKG) and then in
+``ROS_PACKAGE_PATH``; ``file://`` and relative names are against the URDF's folder. Nothing is
+read: the dynamics do not depend on the meshes.
+
 Checks. The file must be a regular file of bounded size (:func:`armdyn._yaml.read_text`); the
 joints must form a forest (a cycle, such as a joint whose parent is its child, is refused at
 once); every link's ``<inertial>`` is checked (mass >= 0, a physical inertia), every number is
@@ -42,6 +52,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import os
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -116,13 +127,18 @@ def load_urdf(path_or_string: str | Path, *, base_link: str | None = None,
     path = Path(path_or_string)
     text = _yaml.read_text(path, error=ModelError, what="URDF file")
     return model_from_urdf_string(text, base_link=base_link, tip_link=tip_link,
-                                  where=str(path), locked=locked)
+                                  where=str(path), locked=locked,
+                                  mesh_folder=path.resolve().parent)
 
 
 def model_from_urdf_string(text: str, *, base_link: str | None = None,
                            tip_link: str | None = None, where: str = "<urdf string>",
-                           locked: Mapping[str, float] | None = None) -> Model:
-    """Build a model from URDF text (see :func:`load_urdf`); ``where`` names it in errors."""
+                           locked: Mapping[str, float] | None = None,
+                           mesh_folder: str | Path | None = None) -> Model:
+    """Build a model from URDF text (see :func:`load_urdf`); ``where`` names it in errors,
+    ``mesh_folder`` is the folder relative mesh names are resolved against (default: none;
+    relative names and ``package://`` names outside ``ROS_PACKAGE_PATH`` are then not found)."""
+    folder = Path(mesh_folder) if mesh_folder is not None else None
     for what, value in (("base_link", base_link), ("tip_link", tip_link)):
         if value is not None and not isinstance(value, str):
             raise ModelError(f"{what}: expected a link name, got {_brief(value)}")
@@ -151,7 +167,7 @@ def model_from_urdf_string(text: str, *, base_link: str | None = None,
                          f"<{str(root.tag)[:80]}>")
     xacro_hint = " (this looks like a xacro file: run xacro first)" if _is_xacro(root) else ""
     try:
-        return _build(root, where, base_link, tip_link, dict(locked or {}))
+        return _build(root, where, base_link, tip_link, dict(locked or {}), folder)
     except ModelError as exc:
         if xacro_hint:
             raise ModelError(f"{exc}{xacro_hint}") from None
@@ -293,7 +309,7 @@ def _combine(parts: list[tuple[_Inertial, FloatArray]]) -> tuple[float, FloatArr
 
 
 def _build(root: ET.Element, where: str, base_link: str | None, tip_link: str | None,
-           locked: dict[str, float]) -> Model:
+           locked: dict[str, float], folder: Path | None) -> Model:
     robot_name = check_name(root.get("name") or "robot", f"{where}: <robot> name")
     link_elems = root.findall("link")
     joint_elems = root.findall("joint")
@@ -414,7 +430,14 @@ def _build(root: ET.Element, where: str, base_link: str | None, tip_link: str | 
         com.append(c)
         inertia.append(I)
         merged[j.child] = [name for name, _ in group]
-    static = [name for name, _ in _rigid_group(base_link, children, moving_names, positions)]
+    static_group = _rigid_group(base_link, children, moving_names, positions)
+    static = [name for name, _ in static_group]
+    groups = [(base_link, static_group)] + [
+        (j.child, _rigid_group(j.child, children, moving_names, positions)) for j in moving]
+    meshes = {kind: {link: [m for name, T in group
+                            for m in _meshes(links[name], kind, T, folder, where)]
+                     for link, group in groups}
+              for kind in ("visual", "collision")}
     ignored = sorted(set(links) - set(below))
 
     base = np.eye(4)
@@ -445,7 +468,9 @@ def _build(root: ET.Element, where: str, base_link: str | None, tip_link: str | 
                       "tip_link": tip_link, "urdf_links": chain_links,
                       "urdf_joints": [j.name for j in chain], "merged_links": merged,
                       "locked": positions, "static_links": static,
-                      "ignored_links": ignored},
+                      "ignored_links": ignored,
+                      "visual_meshes": meshes["visual"],
+                      "collision_meshes": meshes["collision"]},
             base_link=base_link, tip_link=tip_link,
         )
     except ModelError as exc:
@@ -555,3 +580,65 @@ def _rigid_group(start: str, children: dict[str, list[_Joint]], moving: set[str]
                 stack.append((j.child, T @ j.origin @ _joint_motion(j, positions.get(j.name,
                                                                                       0.0))))
     return out
+
+
+# ------------------------------------------------------------------------------ meshes
+def _meshes(link: ET.Element, kind: str, T: FloatArray, folder: Path | None,
+            where: str) -> list[dict[str, object]]:
+    """The ``<mesh>`` elements of ``link``'s ``<visual>`` (or ``<collision>``) elements, with
+    ``T`` (armdyn link <- this URDF link) applied to their origins."""
+    out: list[dict[str, object]] = []
+    name = link.get("name")
+    for elem in link.findall(kind):
+        mesh = elem.find("geometry/mesh")
+        if mesh is None or not mesh.get("filename"):
+            continue
+        what = f"{where}: link {name!r} <{kind}>"
+        scale = _floats(mesh.get("scale"), 3, (1.0, 1.0, 1.0), f"{what} <mesh> scale")
+        if max(abs(v) for v in scale) > MAX_LENGTH:
+            raise ModelError(f"{what} <mesh> scale: beyond {MAX_LENGTH:g}, got {scale}")
+        pose = T @ _origin(elem.find("origin"), what)
+        resolved = resolve_mesh(str(mesh.get("filename")), folder)
+        out.append({"file": None if resolved is None else str(resolved),
+                    "filename": str(mesh.get("filename"))[:1000], "scale": scale,
+                    "pose": pose.tolist(), "urdf_link": name})
+    return out
+
+
+def resolve_mesh(filename: str, folder: Path | None) -> Path | None:
+    """The file a URDF mesh name points to, or None if there is none.
+
+    ``package://PKG/rest``: ``rest`` under the first folder named PKG among ``folder`` and its
+    ancestors (or a folder PKG inside one of them), then inside the ``ROS_PACKAGE_PATH``
+    entries; ``file://path`` and plain names: against ``folder`` when relative."""
+    if len(filename) > 1000 or "\0" in filename:
+        return None
+    if filename.startswith("package://"):
+        pkg, _, rest = filename[len("package://"):].partition("/")
+        if not pkg or not rest:
+            return None
+        roots: list[Path] = []
+        for up in (() if folder is None else (folder, *folder.parents)):
+            roots += [up] if up.name == pkg else []
+            roots.append(up / pkg)
+        for entry in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep):
+            if entry:
+                roots += [Path(entry)] if Path(entry).name == pkg else []
+                roots.append(Path(entry) / pkg)
+        for root in roots:
+            candidate = root / rest
+            try:
+                if candidate.is_file():
+                    return candidate
+            except OSError:
+                continue
+        return None
+    path = Path(filename[len("file://"):] if filename.startswith("file://") else filename)
+    if not path.is_absolute():
+        if folder is None:
+            return None
+        path = folder / path
+    try:
+        return path if path.is_file() else None
+    except OSError:  # a name too long for the file system, ...
+        return None
