@@ -610,7 +610,8 @@ def resolve_mesh(filename: str, folder: Path | None) -> Path | None:
 
     ``package://PKG/rest``: ``rest`` under the first folder named PKG among ``folder`` and its
     ancestors (or a folder PKG inside one of them), then inside the ``ROS_PACKAGE_PATH``
-    entries; ``file://path`` and plain names: against ``folder`` when relative."""
+    entries; ``file://path`` and plain names: against ``folder`` when relative. The result is
+    absolute and normalised (no ``..``)."""
     if len(filename) > 1000 or "\0" in filename:
         return None
     if filename.startswith("package://"):
@@ -629,7 +630,7 @@ def resolve_mesh(filename: str, folder: Path | None) -> Path | None:
             candidate = root / rest
             try:
                 if candidate.is_file():
-                    return candidate
+                    return Path(os.path.abspath(candidate))
             except OSError:
                 continue
         return None
@@ -639,6 +640,6 @@ def resolve_mesh(filename: str, folder: Path | None) -> Path | None:
             return None
         path = folder / path
     try:
-        return path if path.is_file() else None
+        return Path(os.path.abspath(path)) if path.is_file() else None
     except OSError:  # a name too long for the file system, ...
         return None
