@@ -4,8 +4,10 @@
     info = render_video(result.log, result.built.robot, "circle.mp4")   # or ".gif"
     info.frames, info.renderer                                          # 199, "mujoco"
 
-What is drawn: the arm from the exported MJCF (:func:`armdyn.model.mjcf.to_mjcf`, its primitive
-geometry sized from the links), the reference path (green) and the end-effector trace up to
+What is drawn: the arm from the exported MJCF (:func:`armdyn.model.mjcf.to_mjcf`): the URDF's
+meshes where the robot file has them (``to_mjcf(meshes=True)``: STL/OBJ visuals, else the
+link's STL collision mesh; a one-line notice names meshes that cannot be drawn), elsewhere its
+primitive geometry sized from the links; the reference path (green) and the end-effector trace up to
 the frame's time (blue), the payload (a blue sphere) while the plant carries it, and a time
 stamp. The scene is turned so that the model's gravity points down on screen; the camera frames
 the arm and the paths. Frames are taken at ``fps`` from the log (nearest physics sample), so the
@@ -110,7 +112,8 @@ def _model_of(robot: "Robot | Model") -> "Model":
     return getattr(robot, "model", robot)
 
 
-def _upright_mjcf(model: "Model", payload_kg: float, payload_com: FloatArray) -> str:
+def _upright_mjcf(model: "Model", payload_kg: float, payload_com: FloatArray,
+                  meshes: bool = False) -> str:
     """The exported MJCF, its world turned so that gravity is −z (MuJoCo's free camera is
     z-up), with a light for the picture (the floor is added per frame; no skybox: the empty
     background is filled in by :func:`_stamp`, a third cheaper than drawing a sky).
@@ -118,7 +121,7 @@ def _upright_mjcf(model: "Model", payload_kg: float, payload_com: FloatArray) ->
     from armdyn.kinematics.rotations import rotation_to_quaternion
     from armdyn.model.mjcf import to_mjcf
 
-    xml = to_mjcf(model, payload_mass=payload_kg, payload_com=payload_com)
+    xml = to_mjcf(model, payload_mass=payload_kg, payload_com=payload_com, meshes=meshes)
     root = ET.fromstring(xml)
     option = root.find("option")
     g = np.array([float(x) for x in (option.get("gravity", "0 0 -9.81") if option is not None
@@ -147,6 +150,26 @@ def _upright_mjcf(model: "Model", payload_kg: float, payload_com: FloatArray) ->
     ET.SubElement(vis, "quality", shadowsize="0", offsamples="2", numslices="16", numstacks="8")
     ET.SubElement(vis, "headlight", ambient="0.45 0.45 0.45", diffuse="0.5 0.5 0.5")
     return ET.tostring(root, encoding="unicode")
+
+
+def _compiled(mujoco: Any, model: "Model", payload_kg: float, payload_com: FloatArray,
+              err: TextIO) -> Any:
+    """The MjModel of :func:`_upright_mjcf`, with meshes where the model has usable ones."""
+    from armdyn.model.mjcf import mesh_plan
+
+    plan, unused = mesh_plan(model)
+    if unused:
+        shown = ", ".join(Path(u).name for u in unused[:3]) + (" ..." if len(unused) > 3 else "")
+        err.write(f"armdyn: {len(unused)} mesh file(s) of the robot cannot be drawn (missing, "
+                  f"or not STL/OBJ: {shown}); those links are drawn as primitives\n")
+    if any(plan.values()):
+        try:
+            return mujoco.MjModel.from_xml_string(_upright_mjcf(model, payload_kg, payload_com,
+                                                                meshes=True))
+        except ValueError as exc:
+            err.write(f"armdyn: MuJoCo refused the robot's meshes "
+                      f"({' '.join(str(exc).split())[:120]}); drawing primitives\n")
+    return mujoco.MjModel.from_xml_string(_upright_mjcf(model, payload_kg, payload_com))
 
 
 def _rotation_onto(a: FloatArray, b: FloatArray) -> FloatArray:
@@ -195,8 +218,11 @@ def _stamp(frame: NDArray[np.uint8], text: str) -> NDArray[np.uint8]:
 
 
 def mujoco_frames(log: "SimLog", robot: "Robot | Model", indices: NDArray[np.int64], *,
-                  width: int = 640, height: int = 480, label: str = "") -> Iterator[NDArray[np.uint8]]:
-    """(height, width, 3) uint8 frames of the log's samples ``indices``, rendered by MuJoCo.
+                  width: int = 640, height: int = 480, label: str = "",
+                  err: TextIO | None = None) -> Iterator[NDArray[np.uint8]]:
+    """(height, width, 3) uint8 frames of the log's samples ``indices``, rendered by MuJoCo,
+    with the robot's meshes where it has them (a one-line notice on ``err``, default stderr,
+    for meshes that cannot be drawn, and for mesh files MuJoCo refuses: then primitives).
 
     Raises:
         ImportError: mujoco is not installed.
@@ -206,8 +232,8 @@ def mujoco_frames(log: "SimLog", robot: "Robot | Model", indices: NDArray[np.int
 
     model = _model_of(robot)
     payload = float(log.plant.payload_kg)
-    xml = _upright_mjcf(model, payload, np.asarray(log.plant.payload_com_m, dtype=float))
-    m = mujoco.MjModel.from_xml_string(xml)
+    m = _compiled(mujoco, model, payload, np.asarray(log.plant.payload_com_m, dtype=float),
+                  sys.stderr if err is None else err)
     d = mujoco.MjData(m)
     # the joints of the arm, in the model's order (hinge/slide, by name)
     ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name) for name in model.joint_names]
@@ -411,7 +437,8 @@ def render_video(log: "SimLog", robot: "Robot | Model", path: str | Path, *, fps
     if renderer in ("auto", "mujoco"):
         prepare_gl()
         try:
-            gen = mujoco_frames(log, robot, idx, width=width, height=height, label=label)
+            gen = mujoco_frames(log, robot, idx, width=width, height=height, label=label,
+                                err=stream)
             first = next(gen)
             frames = _chain(first, gen)
             used = "mujoco"
