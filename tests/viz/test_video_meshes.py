@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-import io
 import subprocess
 import sys
 from pathlib import Path
@@ -17,9 +15,7 @@ imageio = pytest.importorskip("imageio.v3", reason="the video extra is absent: p
 pytest.importorskip("imageio_ffmpeg", reason="the video extra is absent: pip install 'armdyn[video]'")
 pytest.importorskip("mujoco", reason="mujoco is not installed (pip install 'armdyn[video]')")
 
-import armdyn  # noqa: E402
 from armdyn.sim import SimLog  # noqa: E402
-from armdyn.viz.video import render_video  # noqa: E402
 
 try:  # example-robot-data's URDFs, installed by pip with pinocchio (cmeel)
     import cmeel  # type: ignore[import-untyped]
@@ -28,6 +24,36 @@ try:  # example-robot-data's URDFs, installed by pip with pinocchio (cmeel)
            / "example-robot-data" / "robots" / "ur_description" / "urdf" / "ur5_robot.urdf")
 except ImportError:
     UR5 = Path("no-example-robot-data")
+
+
+# MuJoCo reads MUJOCO_GL when first imported: render in a fresh process with EGL
+_RENDER = """
+import dataclasses, io, sys
+import armdyn
+from armdyn.sim import SimLog
+from armdyn.viz.video import render_video
+urdf, log_path, variant, out = sys.argv[1:]
+model = armdyn.load_robot(urdf, tip_link="tool0").model
+meta = dict(model.metadata)
+if variant == "bare":           # the same robot without meshes: primitives
+    meta = {k: v for k, v in meta.items() if not k.endswith("_meshes")}
+elif variant == "dae":          # .dae visuals and no STL collision meshes to stand in
+    meta["collision_meshes"] = {}
+err = io.StringIO()
+size = {} if out.endswith(".mp4") else dict(fps=4, width=160, height=120)
+info = render_video(SimLog.load(log_path), dataclasses.replace(model, metadata=meta), out,
+                    renderer="mujoco", err=err, **size)
+print(info.frames)
+sys.stderr.write(err.getvalue())
+"""
+
+
+def _render(tmp: Path, variant: str, out: Path) -> tuple[int, str]:
+    done = subprocess.run([sys.executable, "-c", _RENDER, str(UR5), str(tmp / "run" / "log.npz"),
+                           variant, str(out)], capture_output=True, text=True,
+                          env=env_with_src(MUJOCO_GL="egl"), timeout=900)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return int(done.stdout.split()[-1]), done.stderr
 
 
 def _arm_mask(frame: np.ndarray) -> np.ndarray:
@@ -66,12 +92,9 @@ def test_ur5_video_is_drawn_with_its_meshes(ur5_video):
         assert len(np.unique(f.reshape(-1, 3)[::7], axis=0)) > 50
 
     # the same run drawn from a model without meshes: primitives
-    robot = armdyn.load_robot(UR5, tip_link="tool0")
-    bare = dataclasses.replace(robot.model, metadata={
-        k: v for k, v in robot.model.metadata.items() if not k.endswith("_meshes")})
-    info = render_video(log, bare, tmp / "prim.mp4", renderer="mujoco")
+    count, _ = _render(tmp, "bare", tmp / "prim.mp4")
     prim = imageio.imread(tmp / "prim.mp4", index=None)
-    assert prim.shape == frames.shape and info.frames == frames.shape[0]
+    assert prim.shape == frames.shape and count == frames.shape[0]
     differ = np.abs(prim.astype(int) - frames.astype(int)).sum(axis=-1) > 60
     assert differ.mean() > 0.01                                   # another picture
     # the meshes are the links' real bodies: much more arm on screen than thin capsules
@@ -80,18 +103,12 @@ def test_ur5_video_is_drawn_with_its_meshes(ur5_video):
 
 
 def test_meshes_that_cannot_be_drawn_get_a_notice_and_primitives(ur5_video):
-    tmp, video, _ = ur5_video
-    log = SimLog.load(tmp / "run" / "log.npz")
-    robot = armdyn.load_robot(UR5, tip_link="tool0")
-    no_stand_in = dataclasses.replace(robot.model, metadata={
-        **robot.model.metadata, "collision_meshes": {}})          # .dae visuals only
-    err = io.StringIO()
-    render_video(log, no_stand_in, tmp / "dae.gif", fps=4, width=160, height=120,
-                 renderer="mujoco", err=err)
-    lines = err.getvalue().splitlines()
+    tmp, _, _ = ur5_video
+    _, notice = _render(tmp, "dae", tmp / "dae.gif")
+    lines = notice.splitlines()
     assert len(lines) == 1 and "7 mesh file(s)" in lines[0] and "base.dae" in lines[0]
-    bare = dataclasses.replace(robot.model, metadata={})
-    render_video(log, bare, tmp / "bare.gif", fps=4, width=160, height=120, renderer="mujoco")
+    _, quiet = _render(tmp, "bare", tmp / "bare.gif")
+    assert quiet == ""
     a = imageio.imread(tmp / "dae.gif", index=None)
     b = imageio.imread(tmp / "bare.gif", index=None)
     np.testing.assert_array_equal(a, b)                           # the primitive picture
