@@ -150,10 +150,6 @@ def run_over_ros(scenario: str, overrides: dict[str, object] | None = None, *,
     return RosRun(result, sim, ctl, clock, command_form)
 
 
-def _interrupt(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt
-
-
 def cmd_ros(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     """``armdyn ros ...``; returns the exit status (2: bad options or no ROS, 1: a node
     failed)."""
@@ -171,6 +167,7 @@ def cmd_ros(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         return 2
     from armdyn.experiments.output import RunFolder, default_out
     from armdyn.experiments.scenario import load_scenario
+    from armdyn.ros.scenario_args import interrupt
     from armdyn.ros.session import NodeFailed
 
     overrides = _overrides(args)
@@ -183,7 +180,7 @@ def cmd_ros(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     with contextlib.ExitStack() as stack:
         if folder is not None:
             stack.enter_context(folder)
-        previous = signal.signal(signal.SIGTERM, _interrupt)
+        previous = signal.signal(signal.SIGTERM, interrupt)
         try:
             run = run_over_ros(args.scenario, overrides, clock=args.clock,
                                command_form=args.command_form, timeout_s=args.timeout)

@@ -41,7 +41,8 @@ from armdyn.control.base import Controller
 from armdyn.errors import ControlError, ScenarioError
 from armdyn.experiments.build import Built
 from armdyn.ros import safety, wire
-from armdyn.ros.scenario_args import add_scenario_arguments, built_from_args, strip_ros_arguments
+from armdyn.ros.scenario_args import (add_node_arguments, built_from_args, interrupt,
+                                      strip_ros_arguments)
 from armdyn.trajectory.base import JointSample, TaskSample
 
 FloatArray = NDArray[np.float64]
@@ -295,26 +296,19 @@ class ControllerNode:
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="armdyn_controller", description=__doc__.split("\n\n")[0])
-    add_scenario_arguments(p)
-    p.add_argument("--clock", choices=("sim", "wall"), default="sim")
+    add_node_arguments(p)
     p.add_argument("--command-form", choices=wire.COMMAND_FORMS, default="array")
     p.add_argument("--controller", default="", metavar="KIND",
                    help="a registered controller instead of the scenario's")
     p.add_argument("--controller-options", default="{}", metavar="JSON")
-    p.add_argument("--damping", type=float, default=safety.DEFAULT_DAMPING)
-    p.add_argument("--lockstep-timeout", type=float, default=2.0, metavar="S")
     p.add_argument("--report", default="", metavar="FILE",
                    help="write the events and counts there (JSON) on exit")
     return p
 
 
-def _interrupt(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt
-
-
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(strip_ros_arguments(list(sys.argv[1:] if argv is None else argv)))
-    signal.signal(signal.SIGTERM, _interrupt)
+    signal.signal(signal.SIGTERM, interrupt)
     try:
         built = built_from_args(args)
         controller = None

@@ -1,6 +1,7 @@
-"""The scenario both nodes build, from the same command-line words: ``SCENARIO`` (bundled name
+"""The command-line words both nodes share: the scenario they build, ``SCENARIO`` (bundled name
 or YAML file) and ``--overrides JSON`` (scenario field -> value, as ``armdyn run``'s options
-give them: ``{"rates.control_hz": 500, "backend": "mujoco"}``)."""
+give them: ``{"rates.control_hz": 500, "backend": "mujoco"}``), the clock, the safe state's
+damping and the lockstep timeout; and SIGTERM as Ctrl-C."""
 
 from __future__ import annotations
 
@@ -11,13 +12,34 @@ from armdyn.errors import ScenarioError
 from armdyn.experiments.build import Built, build
 from armdyn.experiments.scenario import load_scenario
 
-__all__ = ["add_scenario_arguments", "built_from_args", "strip_ros_arguments"]
+__all__ = ["CLOCKS", "add_node_arguments", "add_scenario_arguments", "built_from_args",
+           "interrupt", "strip_ros_arguments"]
+
+#: the timing modes: lockstep on simulated time, or the wall clock
+CLOCKS = ("sim", "wall")
 
 
 def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenario", help="bundled scenario name or YAML file")
     p.add_argument("--overrides", default="{}", metavar="JSON",
                    help="scenario fields to override, as a JSON object")
+
+
+def add_node_arguments(p: argparse.ArgumentParser) -> None:
+    """The scenario, ``--clock``, ``--damping`` (the safe state's, see
+    :mod:`armdyn.ros.safety`) and ``--lockstep-timeout`` [s], as both nodes take them."""
+    from armdyn.cli import _number
+    from armdyn.ros import safety
+
+    add_scenario_arguments(p)
+    p.add_argument("--clock", choices=CLOCKS, default="sim")
+    p.add_argument("--damping", type=_number("nonnegative"), default=safety.DEFAULT_DAMPING)
+    p.add_argument("--lockstep-timeout", type=_number("positive"), default=2.0, metavar="S")
+
+
+def interrupt(signum: int, frame: object) -> None:
+    """A signal handler that raises KeyboardInterrupt (SIGTERM ends a node as Ctrl-C does)."""
+    raise KeyboardInterrupt
 
 
 def built_from_args(args: argparse.Namespace) -> Built:

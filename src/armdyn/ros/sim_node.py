@@ -53,7 +53,8 @@ from armdyn.experiments.build import Built
 from armdyn.model.urdf_export import to_urdf
 from armdyn.ros import safety, wire
 from armdyn.ros.controller_node import DONE_PARAM
-from armdyn.ros.scenario_args import add_scenario_arguments, built_from_args, strip_ros_arguments
+from armdyn.ros.scenario_args import (CLOCKS, add_node_arguments, built_from_args, interrupt,
+                                      strip_ros_arguments)
 from armdyn.sim import divergence as dv
 from armdyn.sim import integrators as ig
 from armdyn.sim.backends import BACKEND_ERROR, make_backend
@@ -67,7 +68,6 @@ FloatArray = NDArray[np.float64]
 
 __all__ = ["SimulatorNode", "SimOutcome", "main", "SAFE_MODES", "CLOCKS"]
 
-CLOCKS = ("sim", "wall")
 SAFE_MODES = ("brake", "hold")
 
 
@@ -494,28 +494,23 @@ class SimulatorNode:
 
 
 def _parser() -> argparse.ArgumentParser:
+    from armdyn.cli import _number
+
     p = argparse.ArgumentParser(prog="armdyn_sim", description=__doc__.split("\n\n")[0])
-    add_scenario_arguments(p)
-    p.add_argument("--clock", choices=CLOCKS, default="sim")
+    add_node_arguments(p)
     p.add_argument("--safe", choices=SAFE_MODES, default="hold",
                    help="hold: the last command, then the brake after --brake-after; brake: "
                         "the brake at once")
-    p.add_argument("--brake-after", type=float, default=0.05, metavar="S")
-    p.add_argument("--damping", type=float, default=safety.DEFAULT_DAMPING)
-    p.add_argument("--lockstep-timeout", type=float, default=2.0, metavar="S")
-    p.add_argument("--connect-timeout", type=float, default=30.0, metavar="S")
+    p.add_argument("--brake-after", type=_number("nonnegative"), default=0.05, metavar="S")
+    p.add_argument("--connect-timeout", type=_number("positive"), default=30.0, metavar="S")
     p.add_argument("--result", default="", metavar="DIR",
                    help="write log.npz and result.json there")
     return p
 
 
-def _interrupt(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt
-
-
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(strip_ros_arguments(list(sys.argv[1:] if argv is None else argv)))
-    signal.signal(signal.SIGTERM, _interrupt)
+    signal.signal(signal.SIGTERM, interrupt)
     try:
         built = built_from_args(args)
         node = SimulatorNode(built, clock=args.clock, safe=args.safe, damping=args.damping,
