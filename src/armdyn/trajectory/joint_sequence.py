@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import bisect
 from collections.abc import Iterable
 
 import numpy as np
@@ -12,12 +11,12 @@ from armdyn.errors import TrajectoryError
 from armdyn.trajectory import _validate
 from armdyn.trajectory.base import JointSample, JointTrajectory
 from armdyn.trajectory.sampling import JointSamples
-from armdyn.trajectory.sequence import Phase
+from armdyn.trajectory.sequence import Phase, PhaseTimeline, check_segment_names
 
 __all__ = ["JointSequence"]
 
 
-class JointSequence:
+class JointSequence(PhaseTimeline):
     """Named joint-space segments, each starting where the previous one ends.
 
     Args:
@@ -35,11 +34,7 @@ class JointSequence:
     def __init__(self, segments: Iterable[tuple[str, JointTrajectory]], *,
                  tolerance: float = 1e-9) -> None:
         named = list(segments)
-        if not named:
-            raise TrajectoryError("segments: a sequence needs at least one segment")
-        names = [n for n, _ in named]
-        if len(set(names)) != len(names):
-            raise TrajectoryError(f"segments: names must be unique, got {names}")
+        check_segment_names([n for n, _ in named])
         tol = _validate.scalar(tolerance, "tolerance", positive=True)
         first = named[0][1].sample(0.0)
         if not isinstance(first, JointSample):
@@ -57,30 +52,12 @@ class JointSequence:
         for name, seg in named:
             phases.append(Phase(name, t, t + seg.duration, seg))  # type: ignore[arg-type]
             t += seg.duration
-        self._phases = tuple(phases)
-        self._starts = [p.start for p in phases]
-        self._duration = t
-
-    @property
-    def duration(self) -> float:
-        """Total duration [s]."""
-        return self._duration
+        self._set_phases(phases)
 
     @property
     def dof(self) -> int:
         """Number of joints n."""
         return self._dof
-
-    @property
-    def phases(self) -> tuple[Phase, ...]:
-        """All phases in time order."""
-        return self._phases
-
-    def phase_at(self, t: float) -> Phase:
-        """The phase running at ``t`` [s] (the later one at a boundary; clamped to the ends)."""
-        t = _validate.time(t)
-        k = bisect.bisect_right(self._starts, t) - 1
-        return self._phases[min(max(k, 0), len(self._phases) - 1)]
 
     def sample(self, t: float) -> JointSample:
         """Joint reference at ``t`` [s]."""

@@ -18,7 +18,7 @@ from armdyn.trajectory.sampling import TaskSamples, sample_task
 from armdyn.trajectory.task import Hold, LineSegment, OrientationInterpolation
 from armdyn.trajectory.timing import LawLike
 
-__all__ = ["Phase", "TaskSequence", "Sequence", "pick_and_place"]
+__all__ = ["Phase", "PhaseTimeline", "TaskSequence", "Sequence", "pick_and_place"]
 
 
 @dataclass(frozen=True)
@@ -45,7 +45,46 @@ class Phase:
         return self.end - self.start
 
 
-class TaskSequence:
+def check_segment_names(names: list[str]) -> None:
+    """TrajectoryError unless there is at least one segment and the names are unique."""
+    if not names:
+        raise TrajectoryError("segments: a sequence needs at least one segment")
+    if len(set(names)) != len(names):
+        raise TrajectoryError(f"segments: names must be unique, got {names}")
+
+
+class PhaseTimeline:
+    """Phases one after another in time: what :class:`TaskSequence` and
+    :class:`~armdyn.trajectory.joint_sequence.JointSequence` share (``phases`` in time order,
+    the total ``duration``, the phase running at a time)."""
+
+    _phases: tuple[Phase, ...]
+    _starts: list[float]
+    _duration: float
+
+    def _set_phases(self, phases: list[Phase]) -> None:
+        self._phases = tuple(phases)
+        self._starts = [p.start for p in phases]
+        self._duration = phases[-1].end if phases else 0.0
+
+    @property
+    def duration(self) -> float:
+        """Total duration [s]."""
+        return self._duration
+
+    @property
+    def phases(self) -> tuple[Phase, ...]:
+        """All phases in time order."""
+        return self._phases
+
+    def phase_at(self, t: float) -> Phase:
+        """The phase running at ``t`` [s] (the later one at a boundary; clamped to the ends)."""
+        t = _validate.time(t)
+        k = bisect.bisect_right(self._starts, t) - 1
+        return self._phases[min(max(k, 0), len(self._phases) - 1)]
+
+
+class TaskSequence(PhaseTimeline):
     """Task-space segments run one after another, with optional rests between them.
 
     Args:
@@ -84,11 +123,7 @@ class TaskSequence:
             if not isinstance(seg, TaskTrajectory) or not isinstance(seg.sample(0.0), TaskSample):
                 raise TrajectoryError(f"segments[{i}]: {seg!r} is not a task trajectory (duration, sample)")
             named.append((name, seg))
-        if not named:
-            raise TrajectoryError("segments: a sequence needs at least one segment")
-        names = [n for n, _ in named]
-        if len(set(names)) != len(names):
-            raise TrajectoryError(f"segments: names must be unique, got {names}")
+        check_segment_names([n for n, _ in named])
         tol = _validate.scalar(tolerance, "tolerance", positive=True)
         dwells = self._dwells(dwell, len(named))
 
@@ -112,9 +147,7 @@ class TaskSequence:
                 hold = Hold(end.pose, rest)
                 phases.append(Phase(f"{name}:dwell", t, t + rest, hold, dwell=True))
                 t += rest
-        self._phases = tuple(phases)
-        self._starts = [p.start for p in phases]
-        self._duration = t
+        self._set_phases(phases)
         self._by_name = {p.name: p for p in phases}
         if len(self._by_name) != len(phases):
             raise TrajectoryError(f"segments: names clash with dwell names: {[p.name for p in phases]}")
@@ -132,16 +165,6 @@ class TaskSequence:
         raise TrajectoryError(f"dwell: expected one number, {n} or {n - 1} numbers, got {len(values)}")
 
     # -- introspection -------------------------------------------------------------------------
-
-    @property
-    def duration(self) -> float:
-        """Total duration [s], dwells included."""
-        return self._duration
-
-    @property
-    def phases(self) -> tuple[Phase, ...]:
-        """All phases (segments and dwells) in time order."""
-        return self._phases
 
     @property
     def names(self) -> list[str]:
@@ -166,12 +189,6 @@ class TaskSequence:
             return self._by_name[name]
         except KeyError:
             raise TrajectoryError(f"name: no phase {name!r}; phases are {self.names}") from None
-
-    def phase_at(self, t: float) -> Phase:
-        """The phase running at ``t`` [s] (the later one at a boundary; clamped to the ends)."""
-        t = _validate.time(t)
-        k = bisect.bisect_right(self._starts, t) - 1
-        return self._phases[min(max(k, 0), len(self._phases) - 1)]
 
     # -- evaluation ----------------------------------------------------------------------------
 
