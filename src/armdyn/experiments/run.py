@@ -25,7 +25,7 @@ from armdyn.experiments.scenario import Scenario
 from armdyn.sim import SimLog, simulate
 from armdyn.sim.backends import missing_dependency_hint
 
-__all__ = ["RunResult", "missing_dependency_hint", "run_scenario", "write_csv"]
+__all__ = ["RunResult", "missing_dependency_hint", "result_from_log", "run_scenario", "write_csv"]
 
 #: the documented keys of `armdyn run --json`, in order
 JSON_KEYS = ("scenario", "backend", "rate_hz", "kp", "kd", "payload_kg", "delay_s", "stable",
@@ -199,11 +199,18 @@ def run_scenario(scenario: Scenario, *, progress: Callable[[float], None] | None
                        q0=b.q0, progress=progress)
     except ImportError as exc:
         raise ScenarioError(missing_dependency_hint(scenario.backend, exc)) from exc
-    wall = time.perf_counter() - t0
+    return result_from_log(b, log, time.perf_counter() - t0)
+
+
+def result_from_log(built: Built, log: SimLog, wall_time_s: float) -> RunResult:
+    """The :class:`RunResult` of a scenario's log, however it was simulated (in this process,
+    or over ROS): the error series when the log has two rows, the criteria when it is stable."""
+    sc = built.scenario
     errors = metrics = None
     if log.t.size >= 2:
-        errors = error_series(log, scenario.metrics_euler_sequence)
+        errors = error_series(log, sc.metrics_euler_sequence)
         if log.stable:
-            metrics = compute_metrics(log, scenario.metrics_euler_sequence,
-                                      effort_limits=b.robot.model.effort_limit, errors=errors)
-    return RunResult(built=b, log=log, errors=errors, metrics=metrics, wall_time_s=wall)
+            metrics = compute_metrics(log, sc.metrics_euler_sequence,
+                                      effort_limits=built.robot.model.effort_limit, errors=errors)
+    return RunResult(built=built, log=log, errors=errors, metrics=metrics,
+                     wall_time_s=wall_time_s)

@@ -86,20 +86,6 @@ class RosRun:
         return s
 
 
-def _result_from_log(built: Any, log: Any, wall: float) -> Any:
-    from armdyn.experiments.metrics import compute_metrics, error_series
-    from armdyn.experiments.run import RunResult
-
-    sc = built.scenario
-    errors = metrics = None
-    if log.t.size >= 2:
-        errors = error_series(log, sc.metrics_euler_sequence)
-        if log.stable:
-            metrics = compute_metrics(log, sc.metrics_euler_sequence,
-                                      effort_limits=built.robot.model.effort_limit, errors=errors)
-    return RunResult(built=built, log=log, errors=errors, metrics=metrics, wall_time_s=wall)
-
-
 def run_over_ros(scenario: str, overrides: dict[str, object] | None = None, *,
                  clock: str = "sim", command_form: str = "array",
                  work_dir: str | Path | None = None, timeout_s: float | None = None,
@@ -115,6 +101,7 @@ def run_over_ros(scenario: str, overrides: dict[str, object] | None = None, *,
         armdyn.ros.session.NodeFailed / TimeoutError: the simulator failed or did not finish.
     """
     from armdyn.experiments.build import build
+    from armdyn.experiments.run import result_from_log
     from armdyn.experiments.scenario import load_scenario
     from armdyn.ros import require_rospy
     from armdyn.ros.session import NodeFailed, RosSession
@@ -144,7 +131,7 @@ def run_over_ros(scenario: str, overrides: dict[str, object] | None = None, *,
     sim = json.loads((res_dir / "result.json").read_text())
     ctl = json.loads(report.read_text()) if report.exists() else {}
     log = SimLog.load(res_dir / "log.npz")
-    result = _result_from_log(built, log, float(sim.get("wall_time_s", 0.0)))
+    result = result_from_log(built, log, float(sim.get("wall_time_s", 0.0)))
     if own_dir:
         shutil.rmtree(work, ignore_errors=True)
     return RosRun(result, sim, ctl, clock, command_form)
