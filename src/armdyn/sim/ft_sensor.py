@@ -26,7 +26,7 @@ torques (sample k covers [t_k − period, t_k)).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -80,13 +80,9 @@ class FTSensorSettings:
         """From a scenario's ``ft_sensor:`` block (None stays None)."""
         if data is None or isinstance(data, FTSensorSettings):
             return data
-        if not isinstance(data, dict):
-            raise ScenarioError(f"ft_sensor: expected a mapping, got {data!r}")
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ScenarioError(f"ft_sensor: unknown field(s) {unknown}; valid: {sorted(known)}")
-        return cls(**data)
+        from armdyn.sim.settings import known_fields
+
+        return cls(**known_fields(cls, data, "ft_sensor"))
 
     def period_steps(self, physics_rate_hz: float, control_rate_hz: float) -> int:
         """Physics steps per sample (ScenarioError unless a whole number >= 1)."""

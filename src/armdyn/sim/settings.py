@@ -92,6 +92,17 @@ def _mapping(what: str, data: object) -> dict:
     return dict(data)
 
 
+def known_fields(cls: type, data: object, what: str) -> dict[str, Any]:
+    """``data`` as a dict of the dataclass ``cls``'s fields; ScenarioError naming ``what`` for
+    a non-mapping or an unknown field (the valid ones listed)."""
+    d = _mapping(what, data)
+    known = {f.name for f in fields(cls)}
+    unknown = sorted(map(str, set(d) - known))
+    if unknown:
+        raise ScenarioError(f"{what}: unknown field(s) {unknown}; valid: {sorted(known)}")
+    return d
+
+
 @dataclass(frozen=True)
 class SimSettings:
     """How a run is simulated: rates, integrator, latency, sensors, limits, divergence bounds.
@@ -240,13 +251,7 @@ class SimSettings:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "SimSettings":
-        data = _mapping("simulation settings", data)
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(map(str, set(data) - known))
-        if unknown:
-            raise ScenarioError(f"simulation settings: unknown field(s) {unknown}; "
-                                f"valid: {sorted(known)}")
-        return cls(**data)
+        return cls(**known_fields(cls, data, "simulation settings"))
 
 
 @dataclass(frozen=True)
@@ -373,12 +378,7 @@ class PlantSpec:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "PlantSpec":
-        data = _mapping("plant", data)
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(map(str, set(data) - known))
-        if unknown:
-            raise ScenarioError(f"plant: unknown field(s) {unknown}; valid: {sorted(known)}")
-        d = dict(data)
+        d = known_fields(cls, data, "plant")
         for k in ("payload_com_m", "payload_inertia", "viscous", "coulomb", "static_friction"):
             if d.get(k) is not None:
                 d[k] = _sequence(k, d[k])

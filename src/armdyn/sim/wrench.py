@@ -25,7 +25,7 @@ Kinds (:class:`ExternalWrench`):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
@@ -110,14 +110,9 @@ class ExternalWrench:
         """From a scenario's ``external_wrench:`` block (None stays None)."""
         if data is None or isinstance(data, ExternalWrench):
             return data
-        if not isinstance(data, dict):
-            raise ScenarioError(f"external_wrench: expected a mapping, got {data!r}")
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ScenarioError(f"external_wrench: unknown field(s) {unknown}; "
-                                f"valid: {sorted(known)}")
-        return cls(**data)
+        from armdyn.sim.settings import known_fields
+
+        return cls(**known_fields(cls, data, "external_wrench"))
 
     @property
     def end_s(self) -> float:
