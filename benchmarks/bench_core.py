@@ -4,8 +4,9 @@
     python benchmarks/bench_core.py --quick         # fewer repeats (a smoke run)
 
 Times are medians over repeats of the mean time per call in a tight loop (µs). Ratios are
-armdyn / peer: below 1 means armdyn is faster. Everything is measured in this one process, so
-the ratios hold on a busy machine even when the absolute figures drift.
+armdyn / peer: below 1 means armdyn is faster. Everything is measured in this one process, and
+armdyn and its peer take turns (one repeat each, then the next pair): a ratio is the median of
+the per-pair ratios, so a load that comes and goes on a shared machine falls on both sides.
 """
 
 from __future__ import annotations
@@ -48,6 +49,19 @@ def per_call_us(fn, number: int, repeats: int = REPEATS) -> float:
     return statistics.median(runs) / number * 1e6
 
 
+def paired_us(a_fn, p_fn, number: int, repeats: int = REPEATS) -> tuple[float, float, float]:
+    """armdyn's and the peer's time per call (µs, medians) and the median of their ratios,
+    timed in turns: repeat k of ``a_fn`` is followed at once by repeat k of ``p_fn``."""
+    a_fn()
+    p_fn()
+    a_runs, p_runs = [], []
+    for _ in range(repeats):
+        a_runs.append(timeit.timeit(a_fn, number=number) / number * 1e6)
+        p_runs.append(timeit.timeit(p_fn, number=number) / number * 1e6)
+    ratio = statistics.median(a / p for a, p in zip(a_runs, p_runs))
+    return statistics.median(a_runs), statistics.median(p_runs), ratio
+
+
 def pin_tick_factory(pm, pd, fid, q, qd, a_des):
     """The task-space inverse dynamics tick composed from Pinocchio calls: forward kinematics
     with velocities, frame Jacobian, classical acceleration (J̇q̇), solve, rnea."""
@@ -83,9 +97,8 @@ def bench_itech(quick: bool) -> dict:
     rows = {}
 
     def row(name, a_fn, p_fn, peer="pinocchio"):
-        a = per_call_us(a_fn, N)
-        p = per_call_us(p_fn, N)
-        rows[name] = {"armdyn_us": a, f"{peer}_us": p, "peer": peer, "ratio": a / p}
+        a, p, ratio = paired_us(a_fn, p_fn, N)
+        rows[name] = {"armdyn_us": a, f"{peer}_us": p, "peer": peer, "ratio": ratio}
 
     row("forward_kinematics", lambda: robot.forward_kinematics(q),
         lambda: (pin.forwardKinematics(pm, pd, q), pin.updateFramePlacement(pm, pd, fid)))
@@ -197,18 +210,18 @@ def bench_scaling(quick: bool) -> dict:
         rng = np.random.default_rng(2)
         q, qd, qdd = rng.uniform(-1, 1, size=(3, n))
         N = 1000 if quick else 10000
-        a = per_call_us(lambda: robot.inverse_dynamics(q, qd, qdd), N)
-        p = per_call_us(lambda: pin.rnea(pm, pd, q, qd, qdd), N)
-        am = per_call_us(lambda: robot.mass_matrix(q), N)
-        pmm = per_call_us(lambda: pin.crba(pm, pd, q), N)
+        a, p, rnea_ratio = paired_us(lambda: robot.inverse_dynamics(q, qd, qdd),
+                                     lambda: pin.rnea(pm, pd, q, qd, qdd), N)
+        am, pmm, crba_ratio = paired_us(lambda: robot.mass_matrix(q), lambda: pin.crba(pm, pd, q),
+                                        N)
         tau = rng.uniform(-1, 1, size=n)
         pk = pack_extended(model)
         out_qdd = np.empty(n)
         af = per_call_us(lambda: robot.forward_dynamics(q, qd, tau), N)
         ac = per_call_us(lambda: cholesky_path.forward_dynamics(pk, q, qd, tau, out_qdd), N)
         pf = per_call_us(lambda: pin.aba(pm, pd, q, qd, tau), N)
-        out[str(n)] = {"rnea_armdyn_us": a, "rnea_pinocchio_us": p, "rnea_ratio": a / p,
-                       "crba_armdyn_us": am, "crba_pinocchio_us": pmm, "crba_ratio": am / pmm,
+        out[str(n)] = {"rnea_armdyn_us": a, "rnea_pinocchio_us": p, "rnea_ratio": rnea_ratio,
+                       "crba_armdyn_us": am, "crba_pinocchio_us": pmm, "crba_ratio": crba_ratio,
                        "fd_aba_armdyn_us": af, "fd_cholesky_armdyn_us": ac,
                        "fd_aba_pinocchio_us": pf, "fd_ratio": af / pf}
     return out

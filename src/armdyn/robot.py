@@ -39,6 +39,8 @@ FloatArray = NDArray[np.float64]
 
 REFERENCE_FRAMES = ("local", "world", "local_world_aligned")
 
+_empty = np.empty      # bound once: the fast paths below allocate their result with it
+
 
 @dataclass
 class RobotData:
@@ -86,6 +88,7 @@ class Robot:
     def __init__(self, model: Model) -> None:
         self.model = model
         self._n = model.dof
+        self._nn = (model.dof, model.dof)
         # extended packed models indexed by 2 * gravity + armature
         self._pk = [pack_extended(model, gravity=bool(g), armature=bool(a))
                     for g in (0, 1) for a in (0, 1)]
@@ -240,7 +243,7 @@ class Robot:
     # --------------------------------------------------------------- kinematics
     def forward_kinematics(self, q: ArrayLike, *, out: FloatArray | None = None) -> FloatArray:
         """(4, 4) pose of the end frame in the base frame, or (N, 4, 4) for a batch."""
-        res = np.empty((4, 4)) if out is None else out
+        res = _empty((4, 4)) if out is None else out
         try:
             _fk.end_pose(self._pk_full, q, res)
             return res
@@ -327,7 +330,7 @@ class Robot:
     def jacobian(self, q: ArrayLike, *, out: FloatArray | None = None) -> FloatArray:
         """(6, n) geometric Jacobian [J_P; J_O] of the end frame's origin in the base frame
         (v = J_P q̇ [m/s], ω = J_O q̇ [rad/s]); (N, 6, n) for a batch."""
-        res = np.empty((6, self._n)) if out is None else out
+        res = _empty((6, self._n)) if out is None else out
         try:
             _jac.jacobian(self._pk_full, q, res)
             return res
@@ -347,7 +350,7 @@ class Robot:
                           out: FloatArray | None = None) -> FloatArray:
         """(6,) J̇(q, q̇) q̇: the end frame's classical linear [m/s²] and angular [rad/s²]
         acceleration at q̈ = 0, base frame (computed recursively); (N, 6) for a batch."""
-        res = np.empty(6) if out is None else out
+        res = _empty(6) if out is None else out
         try:
             _jdot.jdqd(self._pk_full, q, qd, res)
             return res
@@ -365,7 +368,7 @@ class Robot:
         ``out``: a tuple of the three output arrays."""
         n = self._n
         try:
-            T, J, a = (np.empty((4, 4)), np.empty((6, n)), np.empty(6)) if out is None else out
+            T, J, a = (_empty((4, 4)), _empty((6, n)), _empty(6)) if out is None else out
             _tt.task_terms(self._pk_full, q, qd, T, J, a)
             return T, J, a
         except (TypeError, ValueError):
@@ -409,7 +412,7 @@ class Robot:
         pk = self._pk_full if (gravity is True and armature is True) else \
             self._pk[2 * bool(gravity) + bool(armature)]
         if friction is False and f_ext is None:
-            res = np.empty(self._n) if out is None else out
+            res = _empty(self._n) if out is None else out
             try:
                 _rnea.rnea(pk, q, qd, qdd, res)
                 return res
@@ -459,7 +462,7 @@ class Robot:
         """(n, n) joint-space mass matrix B(q) [kg·m²], symmetric and filled whole, armature on
         the diagonal; (N, n, n) for a batch."""
         pk = self._pk_full if armature is True else self._pk[2]
-        res = np.empty((self._n, self._n)) if out is None else out
+        res = _empty(self._nn) if out is None else out
         try:
             _crba.crba(pk, q, res)
             return res
@@ -477,7 +480,7 @@ class Robot:
 
     def gravity_torques(self, q: ArrayLike, *, out: FloatArray | None = None) -> FloatArray:
         """(n,) gravity torques g(q) [N·m]; (N, n) for a batch."""
-        res = np.empty(self._n) if out is None else out
+        res = _empty(self._n) if out is None else out
         try:
             _rnea.rnea(self._pk[2], q, self._zeros, self._zeros, res)
             return res
@@ -495,7 +498,7 @@ class Robot:
     def nonlinear_effects(self, q: ArrayLike, qd: ArrayLike, *,
                           out: FloatArray | None = None) -> FloatArray:
         """(n,) N(q, q̇) = C(q, q̇) q̇ + g(q) (thesis eq. 4.12); (N, n) for a batch."""
-        res = np.empty(self._n) if out is None else out
+        res = _empty(self._n) if out is None else out
         try:
             _rnea.rnea(self._pk[2], q, qd, self._zeros, res)
             return res
@@ -508,7 +511,7 @@ class Robot:
                         out: FloatArray | None = None) -> FloatArray:
         """(n, n) C(q, q̇) with C q̇ the velocity-product torques and Ḃ − 2C skew-symmetric
         (the Christoffel-consistent factorisation); (N, n, n) for a batch."""
-        res = np.empty((self._n, self._n)) if out is None else out
+        res = _empty(self._nn) if out is None else out
         try:
             _cor.coriolis(self._pk_full, q, qd, res)
             return res
@@ -541,7 +544,7 @@ class Robot:
         """
         pk = self._pk_full if (gravity is True and armature is True) else \
             self._pk[2 * bool(gravity) + bool(armature)]
-        res = np.empty(self._n) if out is None else out
+        res = _empty(self._n) if out is None else out
         try:
             if _aba.aba(pk, q, qd, tau, res):
                 return res

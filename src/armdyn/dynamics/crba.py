@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit, prange
 
 from armdyn._jit import kernel
-from armdyn.model.packed import ARMATURE, AXIS, INERTIA_WIDTH, JTYPE, MASS
+from armdyn.model.packed import ARMATURE, AXIS, H, IBAR, JTYPE, MASS
 
 from armdyn.kinematics._spatial import finite_all, cross3, finite_batch, finite_vector, joint_rp
 
@@ -20,27 +20,35 @@ from armdyn.kinematics._spatial import finite_all, cross3, finite_batch, finite_
 def crba_core(packed, q, B):  # pragma: no cover - compiled
     """Write into B (n, n) the mass matrix at q (extended packed model, no input checks).
 
-    W[i] holds joint i's R (0:9, row-major) and p (9:12); K[i] the composite inertia of links
-    i..n-1 about J_i: m (0), h (1:4), Ī (4:13, row-major).
+    W[i] holds joint i's R (0:9, row-major) and p (9:12). The composite inertia of links
+    i..n-1 about the J_i origin, in J_i, (m, h, Ī) with Ī symmetric (six numbers), is kept in
+    scalars on the way back and moved to J_{i-1} once per link.
     """
     n = packed.shape[0] - 1
-    WK = np.empty((n, 12 + INERTIA_WIDTH))     # one allocation for both work arrays
-    W = WK[:, :12]
-    K = WK[:, 12:]
+    W = np.empty((n, 12))
     for i in range(n):
         joint_rp(packed, i, q[i], W)
-        for k in range(13):
-            K[i, k] = packed[i, MASS + k]   # m, h, Ī (INERTIA_WIDTH columns)
+    m = 0.0
+    h0 = h1 = h2 = 0.0
+    I00 = I01 = I02 = I11 = I12 = I22 = 0.0
     for i in range(n - 1, -1, -1):
+        m += packed[i, MASS]
+        h0 += packed[i, H]
+        h1 += packed[i, H + 1]
+        h2 += packed[i, H + 2]
+        I00 += packed[i, IBAR]
+        I01 += packed[i, IBAR + 1]
+        I02 += packed[i, IBAR + 2]
+        I11 += packed[i, IBAR + 4]
+        I12 += packed[i, IBAR + 5]
+        I22 += packed[i, IBAR + 8]
         a0, a1, a2 = packed[i, AXIS], packed[i, AXIS + 1], packed[i, AXIS + 2]
-        m = K[i, 0]
-        h0, h1, h2 = K[i, 1], K[i, 2], K[i, 3]
         # F = Ic_i S_i
         if packed[i, JTYPE] == 0.0:
             fl0, fl1, fl2 = cross3(a0, a1, a2, h0, h1, h2)
-            fa0 = K[i, 4] * a0 + K[i, 5] * a1 + K[i, 6] * a2
-            fa1 = K[i, 7] * a0 + K[i, 8] * a1 + K[i, 9] * a2
-            fa2 = K[i, 10] * a0 + K[i, 11] * a1 + K[i, 12] * a2
+            fa0 = I00 * a0 + I01 * a1 + I02 * a2
+            fa1 = I01 * a0 + I11 * a1 + I12 * a2
+            fa2 = I02 * a0 + I12 * a1 + I22 * a2
             B[i, i] = a0 * fa0 + a1 * fa1 + a2 * fa2 + packed[i, ARMATURE]
         else:
             fl0, fl1, fl2 = m * a0, m * a1, m * a2
@@ -64,32 +72,35 @@ def crba_core(packed, q, B):  # pragma: no cover - compiled
             B[i, j - 1] = val
             B[j - 1, i] = val
         if i > 0:
-            # Ic_{i-1} += X* Ic_i X: h' = R h + m p;
+            # Ic_{i-1} gets X* Ic_i X: h' = R h + m p;
             # Ī' = R Ī Rᵀ + m(|p|² 1 − p pᵀ) + 2 (p·Rh) 1 − (Rh pᵀ + p (Rh)ᵀ)
+            R00, R01, R02 = W[i, 0], W[i, 1], W[i, 2]
+            R10, R11, R12 = W[i, 3], W[i, 4], W[i, 5]
+            R20, R21, R22 = W[i, 6], W[i, 7], W[i, 8]
             p0, p1, p2 = W[i, 9], W[i, 10], W[i, 11]
-            r0 = W[i, 0] * h0 + W[i, 1] * h1 + W[i, 2] * h2
-            r1 = W[i, 3] * h0 + W[i, 4] * h1 + W[i, 5] * h2
-            r2 = W[i, 6] * h0 + W[i, 7] * h1 + W[i, 8] * h2
-            pp = p0 * p0 + p1 * p1 + p2 * p2
-            ph = p0 * r0 + p1 * r1 + p2 * r2
-            diag = m * pp + 2.0 * ph
-            pv = (p0, p1, p2)
-            rv = (r0, r1, r2)
-            for r in range(3):
-                # row r of R Ī
-                s0 = W[i, 3 * r] * K[i, 4] + W[i, 3 * r + 1] * K[i, 7] + W[i, 3 * r + 2] * K[i, 10]
-                s1 = W[i, 3 * r] * K[i, 5] + W[i, 3 * r + 1] * K[i, 8] + W[i, 3 * r + 2] * K[i, 11]
-                s2 = W[i, 3 * r] * K[i, 6] + W[i, 3 * r + 1] * K[i, 9] + W[i, 3 * r + 2] * K[i, 12]
-                for c in range(3):
-                    val = s0 * W[i, 3 * c] + s1 * W[i, 3 * c + 1] + s2 * W[i, 3 * c + 2]
-                    val -= m * pv[r] * pv[c] + rv[r] * pv[c] + pv[r] * rv[c]
-                    if r == c:
-                        val += diag
-                    K[i - 1, 4 + 3 * r + c] += val
-            K[i - 1, 1] += r0 + m * p0
-            K[i - 1, 2] += r1 + m * p1
-            K[i - 1, 3] += r2 + m * p2
-            K[i - 1, 0] += m
+            r0 = R00 * h0 + R01 * h1 + R02 * h2
+            r1 = R10 * h0 + R11 * h1 + R12 * h2
+            r2 = R20 * h0 + R21 * h1 + R22 * h2
+            # S = R Ī
+            s00 = R00 * I00 + R01 * I01 + R02 * I02
+            s01 = R00 * I01 + R01 * I11 + R02 * I12
+            s02 = R00 * I02 + R01 * I12 + R02 * I22
+            s10 = R10 * I00 + R11 * I01 + R12 * I02
+            s11 = R10 * I01 + R11 * I11 + R12 * I12
+            s12 = R10 * I02 + R11 * I12 + R12 * I22
+            s20 = R20 * I00 + R21 * I01 + R22 * I02
+            s21 = R20 * I01 + R21 * I11 + R22 * I12
+            s22 = R20 * I02 + R21 * I12 + R22 * I22
+            diag = m * (p0 * p0 + p1 * p1 + p2 * p2) + 2.0 * (p0 * r0 + p1 * r1 + p2 * r2)
+            mp0, mp1, mp2 = m * p0, m * p1, m * p2
+            n00 = s00 * R00 + s01 * R01 + s02 * R02 - (mp0 * p0 + 2.0 * r0 * p0) + diag
+            n01 = s00 * R10 + s01 * R11 + s02 * R12 - (mp0 * p1 + r0 * p1 + p0 * r1)
+            n02 = s00 * R20 + s01 * R21 + s02 * R22 - (mp0 * p2 + r0 * p2 + p0 * r2)
+            n11 = s10 * R10 + s11 * R11 + s12 * R12 - (mp1 * p1 + 2.0 * r1 * p1) + diag
+            n12 = s10 * R20 + s11 * R21 + s12 * R22 - (mp1 * p2 + r1 * p2 + p1 * r2)
+            n22 = s20 * R20 + s21 * R21 + s22 * R22 - (mp2 * p2 + 2.0 * r2 * p2) + diag
+            I00, I01, I02, I11, I12, I22 = n00, n01, n02, n11, n12, n22
+            h0, h1, h2 = r0 + mp0, r1 + mp1, r2 + mp2
 
 
 @kernel("void(float64[:, ::1], float64[::1], float64[:, ::1])")

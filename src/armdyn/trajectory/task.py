@@ -6,7 +6,6 @@ accelerations [m/s²], angular velocities ω [rad/s] and accelerations ω̇ [rad
 
 from __future__ import annotations
 
-import math
 from typing import Literal
 
 import numpy as np
@@ -14,6 +13,7 @@ from numpy.typing import ArrayLike
 
 from armdyn.errors import TrajectoryError
 from armdyn.kinematics import rotations as rot
+from armdyn.kinematics.so3 import wrap_angles
 from armdyn.trajectory import _validate
 from armdyn.trajectory.base import FloatArray, TaskSample
 from armdyn.trajectory.sampling import TaskSamples
@@ -22,11 +22,6 @@ from armdyn.trajectory.timing import LawLike, TimingLaw, fastest_timing_law, res
 OrientationInterpolation = Literal["slerp", "euler"]
 
 __all__ = ["LineSegment", "Hold", "OrientationInterpolation", "euler_reference"]
-
-
-def _wrap(a: FloatArray) -> FloatArray:
-    """Angles wrapped to (−π, π]."""
-    return -((-a + math.pi) % (2.0 * math.pi) - math.pi)
 
 
 class LineSegment:
@@ -102,7 +97,7 @@ class LineSegment:
             self._phi1 = self._given_euler(euler_end, self._R1, "euler_end")
             if euler_end is None:
                 delta = self._phi1 - self._phi0
-                delta[[0, 2]] = _wrap(delta[[0, 2]])
+                delta[[0, 2]] = wrap_angles(delta[[0, 2]])
                 self._phi1 = self._phi0 + delta
             self._dphi = self._phi1 - self._phi0
             angular_distance = np.abs(self._dphi)
