@@ -471,9 +471,6 @@ class Robot:
         return self._dispatch("mass_matrix", _crba.crba, _crba.crba_batch, pk, (q,), ("q",),
                               (self._n, self._n), out)
 
-    def _gravity1(self, pk: FloatArray, q: Any, tau: FloatArray) -> None:
-        _rnea.rnea(pk, q, self._zeros, self._zeros, tau)
-
     def _gravity_batch(self, pk: FloatArray, q: FloatArray) -> FloatArray:
         zero = np.zeros_like(q)
         return _rnea.rnea_batch(pk, q, zero, zero)
@@ -482,11 +479,11 @@ class Robot:
         """(n,) gravity torques g(q) [N·m]; (N, n) for a batch."""
         res = _empty(self._n) if out is None else out
         try:
-            _rnea.rnea(self._pk[2], q, self._zeros, self._zeros, res)
+            _rnea.gravity(self._pk[2], q, res)
             return res
         except (TypeError, ValueError):
             pass
-        return self._dispatch("gravity_torques", self._gravity1, self._gravity_batch,
+        return self._dispatch("gravity_torques", _rnea.gravity, self._gravity_batch,
                               self._pk[2], (q,), ("q",), (self._n,), out)
 
     def _nle1(self, pk: FloatArray, q: Any, qd: Any, tau: FloatArray) -> None:

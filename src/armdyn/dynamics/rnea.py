@@ -120,6 +120,50 @@ def rnea_core(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
             W[i - 1, 17] += W[i, 6] * g0 + W[i, 7] * g1 + W[i, 8] * g2 + x2
 
 
+@njit(cache=True)
+def gravity_core(packed, q, tau):  # pragma: no cover - compiled
+    """Write into ``tau`` (n,) the gravity torques g(q): :func:`rnea_core` at q̇ = q̈ = 0, with
+    the terms that vanish there left out (no input checks). Only the base acceleration −g
+    travels out; link i's force is f = m c, μ = h × c with c its linear acceleration."""
+    n = packed.shape[0] - 1
+    W = np.empty((n, 18))
+    c0 = -packed[n, GRAVITY]
+    c1 = -packed[n, GRAVITY + 1]
+    c2 = -packed[n, GRAVITY + 2]
+    for i in range(n):
+        joint_rp(packed, i, q[i], W)
+        # c' = Rᵀ c
+        nc0 = W[i, 0] * c0 + W[i, 3] * c1 + W[i, 6] * c2
+        nc1 = W[i, 1] * c0 + W[i, 4] * c1 + W[i, 7] * c2
+        nc2 = W[i, 2] * c0 + W[i, 5] * c1 + W[i, 8] * c2
+        c0, c1, c2 = nc0, nc1, nc2
+        m = packed[i, MASS]
+        W[i, 12] = m * c0
+        W[i, 13] = m * c1
+        W[i, 14] = m * c2
+        W[i, 15], W[i, 16], W[i, 17] = cross3(packed[i, H], packed[i, H + 1], packed[i, H + 2],
+                                              c0, c1, c2)
+    for i in range(n - 1, -1, -1):
+        a0, a1, a2 = packed[i, AXIS], packed[i, AXIS + 1], packed[i, AXIS + 2]
+        if packed[i, JTYPE] == 0.0:
+            tau[i] = a0 * W[i, 15] + a1 * W[i, 16] + a2 * W[i, 17]
+        else:
+            tau[i] = a0 * W[i, 12] + a1 * W[i, 13] + a2 * W[i, 14]
+        if i > 0:
+            f0, f1, f2 = W[i, 12], W[i, 13], W[i, 14]
+            g0, g1, g2 = W[i, 15], W[i, 16], W[i, 17]
+            r0 = W[i, 0] * f0 + W[i, 1] * f1 + W[i, 2] * f2
+            r1 = W[i, 3] * f0 + W[i, 4] * f1 + W[i, 5] * f2
+            r2 = W[i, 6] * f0 + W[i, 7] * f1 + W[i, 8] * f2
+            x0, x1, x2 = cross3(W[i, 9], W[i, 10], W[i, 11], r0, r1, r2)
+            W[i - 1, 12] += r0
+            W[i - 1, 13] += r1
+            W[i - 1, 14] += r2
+            W[i - 1, 15] += W[i, 0] * g0 + W[i, 1] * g1 + W[i, 2] * g2 + x0
+            W[i - 1, 16] += W[i, 3] * g0 + W[i, 4] * g1 + W[i, 5] * g2 + x1
+            W[i - 1, 17] += W[i, 6] * g0 + W[i, 7] * g1 + W[i, 8] * g2 + x2
+
+
 _SIG1 = "void(float64[:, ::1], float64[::1], float64[::1], float64[::1], float64[::1])"
 _SIG2 = "float64[:, ::1](float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1])"
 
@@ -135,6 +179,18 @@ def rnea(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
     rnea_core(packed, q, qd, qdd, tau)
     if not finite_all(tau):
         raise ValueError("inverse_dynamics: result not finite")
+
+
+@kernel("void(float64[:, ::1], float64[::1], float64[::1])")
+def gravity(packed, q, tau):  # pragma: no cover - compiled
+    """Write into tau (n,) the gravity torques g(q); raises ValueError on a wrong length or a
+    non-finite value."""
+    n = packed.shape[0] - 1
+    if not (finite_vector(q, n) and tau.shape[0] == n):
+        raise ValueError("gravity: bad input")
+    gravity_core(packed, q, tau)
+    if not finite_all(tau):
+        raise ValueError("gravity_torques: result not finite")
 
 
 @kernel(_SIG2, parallel=True)
