@@ -40,12 +40,15 @@ from armdyn.model.random import random_dh_model  # noqa: E402
 from peers import to_pinocchio  # noqa: E402
 
 REPEATS = 9
+TIMER = time.perf_counter
+"""The clock of the per-call timings: wall time, or with ``--timer thread`` the CPU time of the
+calling thread (time.thread_time), which leaves out the time another process held the core."""
 
 
 def per_call_us(fn, number: int, repeats: int = REPEATS) -> float:
     """Median over ``repeats`` of the mean time per call of ``fn`` (µs)."""
     fn()
-    runs = timeit.repeat(fn, number=number, repeat=repeats)
+    runs = timeit.Timer(fn, timer=TIMER).repeat(number=number, repeat=repeats)
     return statistics.median(runs) / number * 1e6
 
 
@@ -56,8 +59,8 @@ def paired_us(a_fn, p_fn, number: int, repeats: int = REPEATS) -> tuple[float, f
     p_fn()
     a_runs, p_runs = [], []
     for _ in range(repeats):
-        a_runs.append(timeit.timeit(a_fn, number=number) / number * 1e6)
-        p_runs.append(timeit.timeit(p_fn, number=number) / number * 1e6)
+        a_runs.append(timeit.Timer(a_fn, timer=TIMER).timeit(number=number) / number * 1e6)
+        p_runs.append(timeit.Timer(p_fn, timer=TIMER).timeit(number=number) / number * 1e6)
     ratio = statistics.median(a / p for a, p in zip(a_runs, p_runs))
     return statistics.median(a_runs), statistics.median(p_runs), ratio
 
@@ -260,12 +263,17 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer repeats")
     ap.add_argument("--out", default=str(HERE / "results" / "core.json"))
+    ap.add_argument("--timer", choices=("wall", "thread"), default="wall",
+                    help="clock of the per-call timings: wall time (default) or the calling "
+                         "thread's CPU time (steadier on a shared machine)")
     args = ap.parse_args()
+    global TIMER
+    TIMER = time.perf_counter if args.timer == "wall" else time.thread_time
     t0 = time.time()
     res = {
         "machine": {"python": platform.python_version(), "cpu_count": os.cpu_count(),
                     "platform": platform.platform(), "numpy": np.__version__,
-                    "pinocchio": pin.__version__, "armdyn": armdyn.__version__},
+                    "pinocchio": pin.__version__, "armdyn": armdyn.__version__, "timer": args.timer},
         "itech": bench_itech(args.quick),
         "batch_inverse_dynamics": bench_batch(args.quick),
         "scaling": bench_scaling(args.quick),
