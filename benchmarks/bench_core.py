@@ -273,7 +273,8 @@ def main() -> int:
     res = {
         "machine": {"python": platform.python_version(), "cpu_count": os.cpu_count(),
                     "platform": platform.platform(), "numpy": np.__version__,
-                    "pinocchio": pin.__version__, "armdyn": armdyn.__version__, "timer": args.timer},
+                    "pinocchio": pin.__version__, "armdyn": armdyn.__version__,
+                    "timer": args.timer},
         "itech": bench_itech(args.quick),
         "batch_inverse_dynamics": bench_batch(args.quick),
         "scaling": bench_scaling(args.quick),
