@@ -28,7 +28,7 @@ def test_wall_clock_at_250_hz_tracks_the_circle_within_twice_one_period_of_delay
     # a real loop: the simulator ran at about the wall clock, and commands came back
     assert 0.5 < wall["real_time_factor"] < 1.2
     assert wall["round_trip_median_ms"] is not None and wall["round_trip_median_ms"] > 0
-    assert wall["messages_lost"] < 0.1 * wall["ticks"]
+    assert wall["messages_lost"] + wall["messages_late"] < 0.1 * wall["ticks"]
 
 
 def test_wall_clock_adds_the_scenario_delay_to_the_real_latency(tmp_path):

@@ -25,11 +25,15 @@ from typing import Any, TextIO
 
 from armdyn.ros import INSTALL_HINT
 
-__all__ = ["add_ros_arguments", "cmd_ros", "run_over_ros", "RosRun", "WALL_NICE"]
+__all__ = ["add_ros_arguments", "cmd_ros", "run_over_ros", "RosRun", "WALL_NICE",
+           "WALL_REALTIME"]
 
 #: the nodes' scheduling priority in wall-clock mode (a control loop on a shared machine runs
 #: before batch work where the user may raise priorities; ignored where not allowed)
 WALL_NICE = -10
+#: the nodes' SCHED_FIFO priority in wall-clock mode where the system permits it (0: none; the
+#: kernel's interrupt threads run at 50)
+WALL_REALTIME = 10
 
 
 def add_ros_arguments(r: argparse.ArgumentParser) -> None:
@@ -77,6 +81,8 @@ class RosRun:
             "command_form": self.command_form,
             "ticks": st.get("ticks"),
             "messages_lost": st.get("lost_ticks"),
+            "messages_late": st.get("late_ticks", 0),
+            "scheduling": st.get("scheduling", "normal"),
             "commands_refused": st.get("refused"),
             "round_trip_median_ms": None if med is None else round(med * 1e3, 4),
             "round_trip_p99_ms": None if p99 is None else round(p99 * 1e3, 4),
@@ -91,7 +97,7 @@ def run_over_ros(scenario: str, overrides: dict[str, object] | None = None, *,
                  work_dir: str | Path | None = None, timeout_s: float | None = None,
                  sim_args: list[str] | None = None,
                  controller_args: list[str] | None = None,
-                 nice: int | None = None) -> RosRun:
+                 nice: int | None = None, realtime: int = WALL_REALTIME) -> RosRun:
     """Run ``scenario`` (bundled name or YAML file, with ``overrides`` as ``armdyn run``'s
     options give them) with both nodes over ROS; every process started is stopped on return.
 
@@ -117,12 +123,13 @@ def run_over_ros(scenario: str, overrides: dict[str, object] | None = None, *,
     res_dir = work / "sim"
     report = work / "controller.json"
     limit = timeout_s if timeout_s is not None else 60.0 + 20.0 * built.settings.duration_s
+    rt = ["--realtime", str(realtime)] if clock == "wall" and realtime else []
     with RosSession(work, use_sim_time=(clock == "sim"), nice=nice) as ros:
         ros.start_controller(scenario, overrides=overrides, clock=clock,
                              command_form=command_form, report=report,
-                             extra=list(controller_args or []))
+                             extra=rt + list(controller_args or []))
         ros.start_simulator(scenario, overrides=overrides, clock=clock, result=res_dir,
-                            extra=list(sim_args or []))
+                            extra=rt + list(sim_args or []))
         code = ros.wait("sim", limit)
         if code != 0 or not (res_dir / "result.json").exists():
             tail = " ".join(ros.output("sim")[-600:].split())
@@ -189,7 +196,8 @@ def cmd_ros(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     for e in summary["ros_events"]:
         err.write(f"[{e['node']}] t={e['t']:.3f} s: {e['event']}\n")
     note = (f"ROS: clock {summary['clock']}, commands {summary['command_form']}, "
-            f"{summary['ticks']} ticks, {summary['messages_lost']} lost, round trip median "
+            f"{summary['ticks']} ticks, {summary['messages_late']} late, "
+            f"{summary['messages_lost']} lost, round trip median "
             f"{summary['round_trip_median_ms']} ms / p99 {summary['round_trip_p99_ms']} ms, "
             f"{summary['real_time_factor']:g}x real time")
     print_run(summary, written, as_json=args.json, out=out, err=err, note=note)

@@ -25,6 +25,7 @@ simulator) resets the controller and is served again.
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import signal
 import sys
@@ -40,7 +41,7 @@ from armdyn.control import make_controller
 from armdyn.control.base import Controller
 from armdyn.errors import ControlError, ScenarioError
 from armdyn.experiments.build import Built
-from armdyn.ros import safety, wire
+from armdyn.ros import safety, timing, wire
 from armdyn.ros.scenario_args import (add_node_arguments, built_from_args, interrupt,
                                       strip_ros_arguments)
 from armdyn.trajectory.base import JointSample, TaskSample
@@ -51,6 +52,9 @@ __all__ = ["ControllerNode", "main"]
 
 #: set by the simulator when its last tick is answered (cleared when it connects)
 DONE_PARAM = "/armdyn_sim/done"
+
+#: how many ticks' (k, state received, command published) wall times the report keeps
+WALLS_KEPT = 100_000
 
 _FAILURES = (ArithmeticError, np.linalg.LinAlgError, ControlError, ValueError)
 
@@ -69,6 +73,11 @@ class _TickReference:
         many = getattr(built.reference, "sample_many", None)
         full = many(np.arange(N + 1) * s.dt) if callable(many) else None
         self._batch = None if full is None else full.rows(slice(0, self._K * self._m, self._m))
+
+    @property
+    def ticks(self) -> int:
+        """The run's number of controller ticks."""
+        return self._K
 
     def time(self, k: int) -> float:
         """t_k [s], the same float the in-process loop computes."""
@@ -130,16 +139,21 @@ class ControllerNode:
         self.counts = {"states": 0, "commands": 0, "hold_commands": 0, "failures": 0,
                        "restarts": 0, "non_finite_replaced": 0}
         self._t0 = time.perf_counter()
+        self._walls: list[tuple[int, float, float]] = []
         self.warm_up()
 
     def warm_up(self) -> None:
-        """One tick at the start state and the hold law, then a reset: the compiled kernels
-        are loaded before the first real tick (which would otherwise wait for them)."""
+        """The first two ticks at the start state (tick 0 and a tick of the reference's batch:
+        both ways a reference sample is had) and the hold law, then a reset: the compiled
+        kernels are loaded and every first-call cost is paid before the first real tick
+        (which would otherwise wait for them)."""
         q0 = np.array(self.built.q0, dtype=np.float64)
-        try:
-            self.controller.torques(0.0, q0, np.zeros(self.n), self.reference.at(0))
-        except _FAILURES:
-            pass
+        for k in range(min(2, self.reference.ticks)):
+            try:
+                self.controller.torques(self.reference.time(k), q0, np.zeros(self.n),
+                                        self.reference.at(k))
+            except _FAILURES:
+                pass
         safety.hold_torques(self.robot, q0, np.ones(self.n), self.damping)
         self.controller.reset()
 
@@ -160,6 +174,13 @@ class ControllerNode:
             self._joint_msgs = [Float64() for _ in self._names]
         self._sub = rospy.Subscriber(wire.JOINT_STATES, JointState, self.on_state,
                                      tcp_nodelay=True)
+        # a message of each type through (de)serialisation once, then every object made so
+        # far out of the garbage collector's reach: no full collection over the libraries'
+        # objects in the middle of a tick
+        wire.warm_messages(JointState, self._names)
+        wire.warm_messages(Float64MultiArray if self.form == "array" else Float64)
+        gc.collect()
+        gc.freeze()
         self._watchdog = threading.Thread(target=self._watch, name="armdyn-watchdog",
                                           daemon=True)
         self._watchdog.start()
@@ -248,6 +269,8 @@ class ControllerNode:
         if not (np.isfinite(q).all() and np.isfinite(qd).all()):
             return
         self.publish(self.tau_for(k, q, qd))
+        if len(self._walls) < WALLS_KEPT:
+            self._walls.append((k, wall, time.perf_counter()))
 
     def _watch(self) -> None:
         while not self._stop.wait(self.period / 2):
@@ -281,6 +304,7 @@ class ControllerNode:
 
     def report(self) -> dict[str, Any]:
         return {"events": self.events.items, "counts": dict(self.counts),
+                "tick_walls_s": self._walls,
                 "command_form": self.form, "clock": self.clock}
 
     def spin(self) -> None:
@@ -326,6 +350,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     code = 0
     try:
+        timing.raise_priority(args.realtime, "armdyn_controller")
         node.connect()
         node.spin()
     except TimeoutError as exc:
@@ -334,6 +359,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         code = 0
     finally:
+        timing.drop_priority()
         node.close()
         if args.report:
             p = Path(args.report)

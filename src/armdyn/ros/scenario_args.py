@@ -35,6 +35,9 @@ def add_node_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--clock", choices=CLOCKS, default="sim")
     p.add_argument("--damping", type=_number("nonnegative"), default=safety.DEFAULT_DAMPING)
     p.add_argument("--lockstep-timeout", type=_number("positive"), default=2.0, metavar="S")
+    p.add_argument("--realtime", type=int, default=0, metavar="PRIO",
+                   help="run under SCHED_FIFO at this priority where permitted (0: normal "
+                        "scheduling, the default)")
 
 
 def interrupt(signum: int, frame: object) -> None:

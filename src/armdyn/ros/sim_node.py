@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import bisect
+import dataclasses
 import json
 import math
 import signal
@@ -51,7 +52,7 @@ from numpy.typing import NDArray
 from armdyn.errors import ScenarioError
 from armdyn.experiments.build import Built
 from armdyn.model.urdf_export import to_urdf
-from armdyn.ros import safety, wire
+from armdyn.ros import safety, timing, wire
 from armdyn.ros.controller_node import DONE_PARAM
 from armdyn.ros.scenario_args import (CLOCKS, add_node_arguments, built_from_args, interrupt,
                                       strip_ros_arguments)
@@ -59,10 +60,9 @@ from armdyn.sim import divergence as dv
 from armdyn.sim import integrators as ig
 from armdyn.sim.backends import BACKEND_ERROR, make_backend
 from armdyn.sim.log import SimLog
-from armdyn.sim.loop import _finish, simulate
+from armdyn.sim.loop import log_from_run, simulate
 from armdyn.sim.plant import build_plant
 from armdyn.sim.sensors import Sensors
-from armdyn.trajectory.base import TaskSample
 
 FloatArray = NDArray[np.float64]
 
@@ -115,6 +115,22 @@ class _RemoteController:
         return self._node._lockstep_tick(t, q, qd)
 
 
+class _BrakeController:
+    """The brake (:func:`armdyn.ros.safety.hold_torques`) as a controller: what the warm-up
+    run drives the plant with."""
+
+    def __init__(self, node: "SimulatorNode") -> None:
+        self._node = node
+        self.dof = node.n
+
+    def reset(self) -> None:
+        pass
+
+    def torques(self, t: float, q: FloatArray, qd: FloatArray,
+                reference: object) -> FloatArray:
+        return safety.hold_torques(self._node.robot, q, qd, self._node.damping)
+
+
 class SimulatorNode:
     """The simulator's ROS side (publishers, subscribers, watchdog) and its two loops.
 
@@ -160,6 +176,8 @@ class SimulatorNode:
         self._lost_ticks = 0
         self._ticks = 0
         self._t_wall0 = 0.0
+        #: what the node's threads run under (set by :func:`main`; in result.json)
+        self.scheduling = "normal"
         # the lockstep brake: the nominal model on the measured state (the plant itself is
         # inside armdyn.sim.simulate); the wall-clock loop brakes on the plant's true state
         self._plant_robot = built.robot
@@ -167,8 +185,9 @@ class SimulatorNode:
         self.warm_up()
 
     def warm_up(self) -> None:
-        """Load the compiled kernels of the plant, the backend and the brake before the
-        first tick (in wall mode a late first step would be a real delay)."""
+        """Load (or compile) the kernels of the plant, the backend, the brake, the loop and
+        the log before the first tick: in wall mode a late first step would be a real delay,
+        in lockstep the compile time would count in the run's real-time factor."""
         b = self.built
         q0 = np.array(b.q0, dtype=np.float64)
         safety.hold_torques(self.robot, q0, np.ones(self.n), self.damping)
@@ -179,6 +198,13 @@ class SimulatorNode:
         out = np.zeros((1, self.n))
         be.advance(np.zeros((1, self.n)), P.step_payload[:1], out, out.copy(), out.copy())
         Sensors(P.model, b.settings).measure(q0, np.zeros(self.n))
+        # the whole in-process loop for a few ticks, the brake standing in for the remote
+        # controller: every kernel of the lockstep run and of the log's metrics is compiled
+        # (or loaded from the cache) here, not inside the timed run
+        s = b.settings
+        short = dataclasses.replace(s, duration_s=s.delay_s + s.jitter_s + 4 * self.period)
+        simulate(b.robot, _BrakeController(self), b.reference, short, b.plant,
+                 backend=b.scenario.backend, q0=b.q0)  # type: ignore[arg-type]
 
     # ------------------------------------------------------------------ ROS side
     def connect(self) -> None:
@@ -328,6 +354,7 @@ class SimulatorNode:
         tick_lat = np.full(K, -1.0)
         answered = np.zeros(K, dtype=bool)
         pub_wall = np.zeros(K)
+        step_wall = np.zeros(N)
         step_payload = P.step_payload
         marker = self.inbox.marker()
         last_cmd_step: int | None = None
@@ -347,17 +374,20 @@ class SimulatorNode:
         t0 = time.perf_counter() + 0.002
         self._t_wall0 = t0
         i = 0
+        steps = N                       # steps begun (their command taken)
         for i in range(N):
             target = t0 + i * dt
             now = time.perf_counter()
             if now < target:
                 time.sleep(target - now)
+                now = time.perf_counter()
             elif now - target > dt:
                 # more than a step late (the process was not scheduled): slip instead of
                 # catching up, so that the controller always has real time to answer, as a
                 # real-time simulator does (its real-time factor drops below 1)
                 overruns += 1
                 t0 += now - target
+            step_wall[i] = now
             got, marker = self.inbox.take(marker)
             t = i * dt
             if got is not None:
@@ -368,13 +398,12 @@ class SimulatorNode:
                     answered[k_last] = True
                     tick_cmd[k_last] = got.tau
                     tick_lat[k_last] = (i + extra - k_last * m) * dt
-                    self._rtt.append(got.wall - pub_wall[k_last])
                 if safe and last_cmd_step is not None:
                     self.events.add(t, time.perf_counter() - t0,
                                     f"commands back ({got.form}): control resumed")
                 why = dv.torque_violation(got.tau, bounds, t)
                 if why:
-                    reason, end = why, i
+                    reason, end, steps = why, i, i + 1
                     Q[i], QD[i], TAU[i], TAUC[i] = be.q, be.qd, cur_s, cur_c
                     break
                 safe = braking = False
@@ -409,7 +438,6 @@ class SimulatorNode:
             if i % m == 0:
                 k = i // m
                 if k_last >= 0 and not answered[k_last]:
-                    self._lost_ticks += 1
                     tick_cmd[k_last] = cur_c
                 qm, qdm = sensors.measure(be.q, be.qd)
                 tick_qm[k] = qm
@@ -423,7 +451,7 @@ class SimulatorNode:
             done, status, joint = be.advance(TAU[i:i + 1], step_payload[i:i + 1], Q[i:i + 1],
                                              QD[i:i + 1], QDD[i:i + 1])
             if status != ig.OK:
-                end = i
+                end, steps = i, i + 1
                 tf = (i + 1) * dt
                 if status == ig.VELOCITY:
                     reason = dv.velocity_reason(float(be.bad[1, joint]), joint,
@@ -444,20 +472,34 @@ class SimulatorNode:
                 answered[k_last] = True
                 tick_cmd[k_last] = got.tau
                 tick_lat[k_last] = (N - k_last * m) * dt
-                self._rtt.append(got.wall - pub_wall[k_last])
             elif k_last >= 0 and not answered[k_last]:
-                self._lost_ticks += 1
                 tick_cmd[k_last] = cur_c
+        loop_end = time.perf_counter()
         self._overruns = overruns
+        self._account(pub_wall[:k_last + 1], step_wall, steps, m, loop_end)
         ticks = k_last + 1
-        rows = end + 1
-        first = b.reference.sample(0.0)
-        is_task = isinstance(first, TaskSample)
-        refs = [first]
-        return _finish(robot, P, b.reference, is_task, s, b.plant, b.scenario.backend, Q, QD,
-                       QDD if be.fills_qdd else None, TAU, TAUC, rows, tick_t[:ticks],
-                       tick_qm[:ticks], tick_qdm[:ticks], tick_cmd[:ticks], tick_lat[:ticks],
-                       ticks, reason, bounds, refs, None)
+        return log_from_run(robot, P, b.reference, s, b.plant, b.scenario.backend, bounds,
+                            Q=Q, QD=QD, QDD=QDD if be.fills_qdd else None, TAU=TAU, TAUC=TAUC,
+                            rows=end + 1, tick_t=tick_t[:ticks], tick_qm=tick_qm[:ticks],
+                            tick_qdm=tick_qdm[:ticks], tick_cmd=tick_cmd[:ticks],
+                            tick_lat=tick_lat[:ticks], ticks=ticks, reason=reason)
+
+    def _account(self, published: FloatArray, step_wall: FloatArray, steps: int, m: int,
+                 loop_end: float) -> None:
+        """Pair the wall run's ticks with their answers (:func:`armdyn.ros.timing.
+        match_answers`). Tick k's answer is due when the step of tick k+1 begins (it takes
+        the commands in: the answer must be in force by the next state); the last tick's, at
+        the end of the run. A last answer still on its way gets two periods to arrive."""
+        K = published.size
+        wait_end = loop_end + 2 * self.period
+        while (len(self.inbox.arrivals["array"]) + len(self.inbox.arrivals["joint"]) < K
+               and time.perf_counter() < wait_end):
+            time.sleep(1e-4)
+        nxt = (np.arange(K) + 1) * m
+        due = np.where(nxt < steps, step_wall[np.minimum(nxt, step_wall.size - 1)], loop_end)
+        arrivals = self.inbox.arrivals["array"] + self.inbox.arrivals["joint"]
+        self._answers = timing.match_answers(published, due, arrivals)
+        self._walls = {"published": published, "due": due}
 
     # ------------------------------------------------------------------ run
     def run(self) -> SimOutcome:
@@ -467,19 +509,42 @@ class SimulatorNode:
         sys.stderr.write(f"[armdyn_sim] running: {self.clock} clock, "
                          f"{self.settings.duration_s:.3f} s to simulate\n")
         sys.stderr.flush()
-        log = self._run_lockstep() if self.clock == "sim" else self._run_wall()
+        if self.clock == "sim":
+            log = self._run_lockstep()
+        else:
+            try:
+                with timing.quiet_gc():
+                    log = self._run_wall()
+            finally:
+                timing.drop_priority()
         wall = time.perf_counter() - self._t_wall0
-        rtt = np.array(self._rtt)
+        late: list[int] = []
+        walls: dict[str, list[float | None]] = {}
+        if self.clock == "sim":
+            rtt = np.array(self._rtt)
+            lost = self._lost_ticks
+        else:
+            ans = self._answers
+            rtt = ans.round_trip[~ans.lost]
+            lost = int(ans.lost.sum())
+            late = np.flatnonzero(ans.late).tolist()
+            walls = {"published": self._walls["published"].tolist(),
+                     "due": self._walls["due"].tolist(),
+                     "arrival": [None if math.isnan(a) else a for a in ans.arrival.tolist()]}
         stats: dict[str, Any] = {
             "clock": self.clock,
             "ticks": self._ticks,
             "received": dict(self.inbox.received),
             "refused": self.inbox.refused,
-            "lost_ticks": self._lost_ticks,
+            "lost_ticks": lost,
+            "late_ticks": len(late),
+            "late_tick_indices": late,
             "round_trip_s": rtt.tolist(),
             "round_trip_median_s": float(np.median(rtt)) if rtt.size else None,
             "round_trip_p99_s": float(np.percentile(rtt, 99)) if rtt.size else None,
             "overruns": int(getattr(self, "_overruns", 0)),
+            "tick_walls_s": walls,
+            "scheduling": self.scheduling,
             "real_time_factor": (float(log.duration) / wall if wall > 0 else math.inf),
         }
         log.info["transport"] = "ros"
@@ -521,12 +586,14 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write(f"armdyn_sim: error: {exc}\n")
         return 2
     try:
+        node.scheduling = timing.raise_priority(args.realtime, "armdyn_sim")
         node.connect()
         outcome = node.run()
         if args.result:
             outcome.save(args.result)
         st = outcome.stats
-        sys.stderr.write(f"[armdyn_sim] done: {st['ticks']} ticks, {st['lost_ticks']} lost, "
+        sys.stderr.write(f"[armdyn_sim] done: {st['ticks']} ticks, {st['late_ticks']} late, "
+                         f"{st['lost_ticks']} lost, "
                          f"{outcome.log.duration:.3f} s simulated in {outcome.wall_time_s:.3f} s"
                          f" ({'stable' if outcome.log.stable else outcome.log.reason})\n")
         return 0
@@ -536,6 +603,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         return 130
     finally:
+        timing.drop_priority()
         node.close()
 
 

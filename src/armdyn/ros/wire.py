@@ -17,6 +17,7 @@ lowest latency rospy has) and every subscriber asks for TCP_NODELAY.
 
 from __future__ import annotations
 
+import io
 import os
 import socket
 import threading
@@ -36,6 +37,7 @@ FloatArray = NDArray[np.float64]
 
 __all__ = ["JOINT_STATES", "CLOCK", "COMMAND_FORMS", "array_topic", "joint_topic",
            "loopback_env", "master_online", "wait_for_master", "init_node", "publisher",
+           "warm_messages",
            "CommandInbox", "Command"]
 
 JOINT_STATES = "/joint_states"
@@ -121,6 +123,18 @@ def publisher(topic: str, msg_type: Any):  # type: ignore[no-untyped-def]
         return rospy.Publisher(topic, msg_type, queue_size=None, tcp_nodelay=True)
 
 
+def warm_messages(msg_type: Any, names: list[str] | None = None) -> None:
+    """Serialise and deserialise one ``msg_type`` message (a JointState of ``names`` if
+    given): rospy's first message of a type pays for lazy set-up that a timed tick must not."""
+    msg = msg_type()
+    if names is not None:
+        msg.name = list(names)
+        msg.position = msg.velocity = msg.effort = [0.0] * len(names)
+    buf = io.BytesIO()
+    msg.serialize(buf)
+    msg_type().deserialize(buf.getvalue())
+
+
 @dataclass(frozen=True)
 class Command:
     """A complete effort command: ``tau`` (n,) [N·m], the ``form`` it came in, and the
@@ -147,8 +161,11 @@ class CommandInbox:
         self._joint_count = [0] * n
         self._joint_value = np.zeros(n)
         self._joint_wall = np.zeros(n)
+        self._joint_complete = 0
         self.refused = 0
         self.received = {"array": 0, "joint": 0}
+        #: wall time (time.perf_counter) of each complete command, per form, in arrival order
+        self.arrivals: dict[str, list[float]] = {"array": [], "joint": []}
 
     # -- rospy callbacks (receiving threads)
     def on_array(self, msg: Any) -> None:
@@ -161,6 +178,7 @@ class CommandInbox:
             self._array = Command(tau, "array", wall)
             self._array_count += 1
             self.received["array"] += 1
+            self.arrivals["array"].append(wall)
             self._cond.notify_all()
 
     def on_joint(self, j: int, msg: Any) -> None:
@@ -174,6 +192,10 @@ class CommandInbox:
             self._joint_wall[j] = wall
             self._joint_count[j] += 1
             self.received["joint"] += 1
+            complete = min(self._joint_count)
+            if complete > self._joint_complete:
+                self._joint_complete = complete
+                self.arrivals["joint"].append(wall)
             self._cond.notify_all()
 
     # -- the simulator's side

@@ -48,7 +48,8 @@ from armdyn.trajectory.sampling import JointSamples, TaskSamples
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["simulate", "LoopResult", "plant_failure_reason", "log_bytes", "check_log_size"]
+__all__ = ["simulate", "LoopResult", "plant_failure_reason", "log_bytes", "check_log_size",
+           "log_from_run"]
 
 _CONTROLLER_FAILURES = (ArithmeticError, np.linalg.LinAlgError)
 # after the first tick, a ControlError from the controller is the state's doing (e.g. the
@@ -545,6 +546,25 @@ def _accelerations(P: Plant, Q: FloatArray, QD: FloatArray, TAU: FloatArray,
         if rows is not None:         # else (not finite, singular): zeros, the log cuts there
             qdd[mask] = rows
     return qdd
+
+
+def log_from_run(robot: Robot, plant: Plant, reference: TaskTrajectory | JointTrajectory,
+                 settings: SimSettings, spec: PlantSpec, backend: str, bounds: dv.Bounds, *,
+                 Q: FloatArray, QD: FloatArray, QDD: FloatArray | None, TAU: FloatArray,
+                 TAUC: FloatArray, rows: int, tick_t: FloatArray, tick_qm: FloatArray,
+                 tick_qdm: FloatArray, tick_cmd: FloatArray, tick_lat: FloatArray,
+                 ticks: int, reason: str) -> SimLog:
+    """The :class:`SimLog` of a run stepped outside :func:`simulate` (the ROS simulator's
+    wall-clock loop), made as :func:`simulate` makes its own: ``Q``, ``QD``, ``TAU``,
+    ``TAUC`` (N+1, n) per physics step (``QDD`` too, or None to compute it), the first
+    ``rows`` of them filled; the ticks' times, measured states, commands and latencies
+    (K, ...), the first ``ticks`` filled; ``reason`` why the run stopped early ("" if it did
+    not). ``plant`` is the built plant (:func:`armdyn.sim.plant.build_plant`), ``spec`` its
+    specification."""
+    first = reference.sample(0.0)
+    return _finish(robot, plant, reference, isinstance(first, TaskSample), settings, spec,
+                   backend, Q, QD, QDD, TAU, TAUC, rows, tick_t, tick_qm, tick_qdm, tick_cmd,
+                   tick_lat, ticks, reason, bounds, [first], None)
 
 
 def _finish(robot: Robot, P: Plant, reference: TaskTrajectory | JointTrajectory, is_task: bool,
