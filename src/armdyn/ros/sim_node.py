@@ -15,7 +15,8 @@ Two clocks:
   no latency beyond the scenario's own ``delay_s``/``jitter_s`` (applied by the loop as in
   ``armdyn run``), and a run repeats bit for bit — it is ``armdyn run`` with the controller in
   another process.
-- ``wall``: physics steps paced to the wall clock (step i starts at t0 + i·dt); a command is
+- ``wall``: physics steps paced to the wall clock (step i starts at t0 + i·dt; a step that
+  begins more than a quarter step late moves t0, so the next keeps its whole period); a command is
   applied from the first step that starts after it arrived, so the latency is the real one
   (at least one physics step), measured per tick (``tick_latency``, and the round trip in
   ``result.json``); the scenario's ``delay_s``/``jitter_s`` add to it (the command is applied
@@ -69,6 +70,9 @@ FloatArray = NDArray[np.float64]
 __all__ = ["SimulatorNode", "SimOutcome", "main", "SAFE_MODES", "CLOCKS"]
 
 SAFE_MODES = ("brake", "hold")
+#: wall clock: a step that begins more than this many physics steps late moves the schedule
+#: (the steps after it keep their whole period)
+SLIP_STEPS = 0.25
 
 
 @dataclass
@@ -371,6 +375,7 @@ class SimulatorNode:
         end = N
         overruns = 0
         k_last = -1
+        slip = SLIP_STEPS * dt
         t0 = time.perf_counter() + 0.002
         self._t_wall0 = t0
         i = 0
@@ -381,10 +386,11 @@ class SimulatorNode:
             if now < target:
                 time.sleep(target - now)
                 now = time.perf_counter()
-            elif now - target > dt:
-                # more than a step late (the process was not scheduled): slip instead of
-                # catching up, so that the controller always has real time to answer, as a
-                # real-time simulator does (its real-time factor drops below 1)
+            if now - target > slip:
+                # the step began late (the process was not scheduled, or woke late): slip
+                # instead of catching up, so that the next step keeps its whole period and
+                # the controller the real time to answer this tick, as a real-time simulator
+                # does (its real-time factor drops below 1)
                 overruns += 1
                 t0 += now - target
             step_wall[i] = now
