@@ -20,7 +20,7 @@ Two clocks:
   applied from the first step that starts after it arrived, so the latency is the real one
   (at least one physics step), measured per tick (``tick_latency``, and the round trip in
   ``result.json``); the scenario's ``delay_s``/``jitter_s`` add to it (the command is applied
-  that much later than it arrived).
+  that much later than it arrived). The loop is :func:`armdyn.ros.wall_loop.run_wall`.
 
 Watchdog: no complete command within two controller periods of the last one (wall), or none
 within ``--lockstep-timeout`` wall seconds of a state (lockstep) → the safe state, logged:
@@ -36,7 +36,6 @@ and ``result.json`` (wall time, events, messages received/refused/lost, round-tr
 from __future__ import annotations
 
 import argparse
-import bisect
 import dataclasses
 import json
 import math
@@ -57,11 +56,11 @@ from armdyn.ros import safety, timing, wire
 from armdyn.ros.controller_node import DONE_PARAM
 from armdyn.ros.scenario_args import (CLOCKS, add_node_arguments, built_from_args, interrupt,
                                       strip_ros_arguments)
+from armdyn.ros.wall_loop import run_wall
 from armdyn.sim import divergence as dv
-from armdyn.sim import integrators as ig
-from armdyn.sim.backends import BACKEND_ERROR, make_backend
+from armdyn.sim.backends import make_backend
 from armdyn.sim.log import SimLog
-from armdyn.sim.loop import log_from_run, simulate
+from armdyn.sim.loop import simulate
 from armdyn.sim.plant import build_plant
 from armdyn.sim.sensors import Sensors
 
@@ -70,9 +69,6 @@ FloatArray = NDArray[np.float64]
 __all__ = ["SimulatorNode", "SimOutcome", "main", "SAFE_MODES", "CLOCKS"]
 
 SAFE_MODES = ("brake", "hold")
-#: wall clock: a step that begins more than this many physics steps late moves the schedule
-#: (the steps after it keep their whole period)
-SLIP_STEPS = 0.25
 
 
 @dataclass
@@ -334,178 +330,19 @@ class SimulatorNode:
 
     # ------------------------------------------------------------------ wall clock
     def _run_wall(self) -> SimLog:
-        b = self.built
-        s = b.settings
-        robot = b.robot
-        n = self.n
-        q0 = np.array(b.q0, dtype=np.float64)
-        P = build_plant(robot, b.plant, s, q0)
-        bounds = dv.bounds_for(robot.model, s)
-        be = make_backend(b.scenario.backend, P, s, bounds)
-        be.reset(q0, np.zeros(n))
-        sensors = Sensors(P.model, s)
-        N, m, dt = s.n_steps, s.steps_per_tick, s.dt
-        K = -(-N // m)
-        Q = np.empty((N + 1, n))
-        QD = np.empty((N + 1, n))
-        QDD = np.zeros((N + 1, n))
-        TAU = np.empty((N + 1, n))
-        TAUC = np.empty((N + 1, n))
-        tick_t = np.arange(K) * m * dt
-        tick_qm = np.zeros((K, n))
-        tick_qdm = np.zeros((K, n))
-        tick_cmd = np.zeros((K, n))
-        tick_lat = np.full(K, -1.0)
-        answered = np.zeros(K, dtype=bool)
-        pub_wall = np.zeros(K)
-        step_wall = np.zeros(N)
-        step_payload = P.step_payload
-        marker = self.inbox.marker()
-        last_cmd_step: int | None = None
-        lost_after = 2 * m              # steps without a command before the safe state
-        brake_steps = max(lost_after, int(round(self.brake_after_s / dt)))
-        fixed_extra = None if s.jitter_s > 0 else int(round(s.delay_s / dt))
-        delayed: list[tuple[int, int, FloatArray]] = []
-        seq = applied = 0
-        braking = True
-        safe = True                     # until the first command arrives
-        cur_c = safety.hold_torques(P.robots[int(step_payload[0])], be.q, be.qd, self.damping)
-        cur_s = self._saturated(cur_c)
-        reason = ""
-        end = N
-        overruns = 0
-        k_last = -1
-        slip = SLIP_STEPS * dt
-        t0 = time.perf_counter() + 0.002
-        self._t_wall0 = t0
-        i = 0
-        steps = N                       # steps begun (their command taken)
-        for i in range(N):
-            target = t0 + i * dt
-            now = time.perf_counter()
-            if now < target:
-                time.sleep(target - now)
-                now = time.perf_counter()
-            if now - target > slip:
-                # the step began late (the process was not scheduled, or woke late): slip
-                # instead of catching up, so that the next step keeps its whole period and
-                # the controller the real time to answer this tick, as a real-time simulator
-                # does (its real-time factor drops below 1)
-                overruns += 1
-                t0 += now - target
-            step_wall[i] = now
-            got, marker = self.inbox.take(marker)
-            t = i * dt
-            if got is not None:
-                # the scenario's own latency, on top of the transport's
-                extra = fixed_extra if fixed_extra is not None else \
-                    int(round(sensors.latency() / dt))
-                if k_last >= 0 and not answered[k_last]:
-                    answered[k_last] = True
-                    tick_cmd[k_last] = got.tau
-                    tick_lat[k_last] = (i + extra - k_last * m) * dt
-                if safe and last_cmd_step is not None:
-                    self.events.add(t, time.perf_counter() - t0,
-                                    f"commands back ({got.form}): control resumed")
-                why = dv.torque_violation(got.tau, bounds, t)
-                if why:
-                    reason, end, steps = why, i, i + 1
-                    Q[i], QD[i], TAU[i], TAUC[i] = be.q, be.qd, cur_s, cur_c
-                    break
-                safe = braking = False
-                last_cmd_step = i
-                seq += 1
-                bisect.insort(delayed, (i + extra, seq, got.tau), key=lambda d: d[:2])
-            elif not safe and last_cmd_step is not None and i - last_cmd_step >= lost_after:
-                safe = True
-                braking = self.safe_mode == "brake"
-                what = "braking" if braking else "holding the last command"
-                self.events.add(t, time.perf_counter() - t0,
-                                f"no command for {(i - last_cmd_step) * dt * 1e3:.1f} ms "
-                                f"(two controller periods): {what}")
-            while delayed and delayed[0][0] <= i:
-                _, sq, tau = delayed.pop(0)
-                if sq > applied:            # else overtaken by a newer command
-                    applied = sq
-                    cur_c = tau
-                    cur_s = self._saturated(cur_c)
-                    self._last_cmd = cur_c
-            if (safe and not braking and last_cmd_step is not None
-                    and i - last_cmd_step >= brake_steps):
-                braking = True
-                self.events.add(t, time.perf_counter() - t0,
-                                f"no command for {(i - last_cmd_step) * dt * 1e3:.1f} ms: "
-                                f"braking")
-            if safe:
-                cur_c = self._last_cmd if not braking and last_cmd_step is not None else \
-                    safety.hold_torques(P.robots[int(step_payload[i])], be.q, be.qd,
-                                        self.damping)
-                cur_s = self._saturated(cur_c)
-            if i % m == 0:
-                k = i // m
-                if k_last >= 0 and not answered[k_last]:
-                    tick_cmd[k_last] = cur_c
-                qm, qdm = sensors.measure(be.q, be.qd)
-                tick_qm[k] = qm
-                tick_qdm[k] = qdm
-                self._effort = cur_s
-                pub_wall[k] = self._publish(t, qm, qdm)
-                self._ticks += 1
-                k_last = k
-            TAU[i] = cur_s
-            TAUC[i] = cur_c
-            done, status, joint = be.advance(TAU[i:i + 1], step_payload[i:i + 1], Q[i:i + 1],
-                                             QD[i:i + 1], QDD[i:i + 1])
-            if status != ig.OK:
-                end, steps = i, i + 1
-                tf = (i + 1) * dt
-                if status == ig.VELOCITY:
-                    reason = dv.velocity_reason(float(be.bad[1, joint]), joint,
-                                                float(bounds.velocity[joint]), tf)
-                elif status == ig.SINGULAR:
-                    reason = f"mass matrix singular at t={tf:.3f} s"
-                elif status == BACKEND_ERROR:
-                    reason = f"{be.name} failed at t={tf:.3f} s: {be.message}"
-                else:
-                    reason = f"non-finite state at t={tf:.3f} s"
-                break
-        else:
-            Q[N], QD[N], TAU[N], TAUC[N] = be.q, be.qd, cur_s, cur_c
-            self._rospy.set_param(DONE_PARAM, True)
-            # the answer to the last tick, if it came during the last step
-            got, marker = self.inbox.take(marker)
-            if got is not None and k_last >= 0 and not answered[k_last]:
-                answered[k_last] = True
-                tick_cmd[k_last] = got.tau
-                tick_lat[k_last] = (N - k_last * m) * dt
-            elif k_last >= 0 and not answered[k_last]:
-                tick_cmd[k_last] = cur_c
-        loop_end = time.perf_counter()
-        self._overruns = overruns
-        self._account(pub_wall[:k_last + 1], step_wall, steps, m, loop_end)
-        ticks = k_last + 1
-        return log_from_run(robot, P, b.reference, s, b.plant, b.scenario.backend, bounds,
-                            Q=Q, QD=QD, QDD=QDD if be.fills_qdd else None, TAU=TAU, TAUC=TAUC,
-                            rows=end + 1, tick_t=tick_t[:ticks], tick_qm=tick_qm[:ticks],
-                            tick_qdm=tick_qdm[:ticks], tick_cmd=tick_cmd[:ticks],
-                            tick_lat=tick_lat[:ticks], ticks=ticks, reason=reason)
+        def publish(t: float, q: FloatArray, qd: FloatArray, effort: FloatArray) -> float:
+            self._effort = effort
+            self._ticks += 1
+            return self._publish(t, q, qd)
 
-    def _account(self, published: FloatArray, step_wall: FloatArray, steps: int, m: int,
-                 loop_end: float) -> None:
-        """Pair the wall run's ticks with their answers (:func:`armdyn.ros.timing.
-        match_answers`). Tick k's answer is due when the step of tick k+1 begins (it takes
-        the commands in: the answer must be in force by the next state); the last tick's, at
-        the end of the run. A last answer still on its way gets two periods to arrive."""
-        K = published.size
-        wait_end = loop_end + 2 * self.period
-        while (len(self.inbox.arrivals["array"]) + len(self.inbox.arrivals["joint"]) < K
-               and time.perf_counter() < wait_end):
-            time.sleep(1e-4)
-        nxt = (np.arange(K) + 1) * m
-        due = np.where(nxt < steps, step_wall[np.minimum(nxt, step_wall.size - 1)], loop_end)
-        arrivals = self.inbox.arrivals["array"] + self.inbox.arrivals["joint"]
-        self._answers = timing.match_answers(published, due, arrivals)
-        self._walls = {"published": published, "due": due}
+        run = run_wall(self.built, self.inbox, self.events, publish, self._saturated,
+                       safe_mode=self.safe_mode, damping=self.damping,
+                       brake_after_s=self.brake_after_s,
+                       on_done=lambda: self._rospy.set_param(DONE_PARAM, True))
+        self._wall = run
+        self._t_wall0 = run.t0
+        self._last_cmd = run.last_command
+        return run.log
 
     # ------------------------------------------------------------------ run
     def run(self) -> SimOutcome:
@@ -530,12 +367,12 @@ class SimulatorNode:
             rtt = np.array(self._rtt)
             lost = self._lost_ticks
         else:
-            ans = self._answers
+            ans = self._wall.answers
             rtt = ans.round_trip[~ans.lost]
             lost = int(ans.lost.sum())
             late = np.flatnonzero(ans.late).tolist()
-            walls = {"published": self._walls["published"].tolist(),
-                     "due": self._walls["due"].tolist(),
+            walls = {"published": self._wall.published.tolist(),
+                     "due": self._wall.due.tolist(),
                      "arrival": [None if math.isnan(a) else a for a in ans.arrival.tolist()]}
         stats: dict[str, Any] = {
             "clock": self.clock,
@@ -548,7 +385,7 @@ class SimulatorNode:
             "round_trip_s": rtt.tolist(),
             "round_trip_median_s": float(np.median(rtt)) if rtt.size else None,
             "round_trip_p99_s": float(np.percentile(rtt, 99)) if rtt.size else None,
-            "overruns": int(getattr(self, "_overruns", 0)),
+            "overruns": self._wall.overruns if self.clock == "wall" else 0,
             "tick_walls_s": walls,
             "scheduling": self.scheduling,
             "real_time_factor": (float(log.duration) / wall if wall > 0 else math.inf),

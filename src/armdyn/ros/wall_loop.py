@@ -1,0 +1,268 @@
+"""The simulator node's wall-clock loop: the plant's physics steps paced to the wall clock.
+
+Step i starts at t0 + i·dt (time.perf_counter); a step that begins more than
+:data:`SLIP_STEPS` of a step late moves t0, so the steps after it keep their whole period (the
+real-time factor drops below 1, as a real-time simulator's does; each slip is an overrun). At
+each controller tick (every m = physics_rate / control_rate steps) the sensors measure the
+state and it is published; a command is applied from the first step that starts after it
+arrived (plus the scenario's ``delay_s``/``jitter_s``), held, saturated. Without a complete
+command for two controller periods the plant goes to the safe state (``hold``: the last command,
+then after ``brake_after_s`` the brake; ``brake``: the brake at once — gravity compensation with
+damping on the plant's true state, :func:`armdyn.ros.safety.hold_torques`); the next complete
+command ends it. After the run each tick is paired with its answer
+(:func:`armdyn.ros.timing.match_answers`): tick k's answer is due when the step of tick k+1
+begins.
+
+:func:`run_wall` is the loop; the ROS side (publishing, the inbox's subscribers, the done
+parameter) is :class:`armdyn.ros.sim_node.SimulatorNode`'s, handed in as callables.
+"""
+
+from __future__ import annotations
+
+import bisect
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from armdyn.experiments.build import Built
+from armdyn.ros import safety, timing, wire
+from armdyn.sim import divergence as dv
+from armdyn.sim import integrators as ig
+from armdyn.sim.backends import BACKEND_ERROR, make_backend
+from armdyn.sim.log import SimLog
+from armdyn.sim.loop import log_from_run
+from armdyn.sim.plant import build_plant
+from armdyn.sim.sensors import Sensors
+
+FloatArray = NDArray[np.float64]
+
+__all__ = ["SLIP_STEPS", "WallRun", "run_wall"]
+
+#: a step that begins more than this many physics steps late moves the schedule (the steps
+#: after it keep their whole period)
+SLIP_STEPS = 0.25
+
+
+@dataclass(frozen=True)
+class WallRun:
+    """One wall-clock run.
+
+    Attributes:
+        log: the run's log (physics rate), as ``armdyn run`` writes it.
+        t0: the wall time (time.perf_counter) the schedule started from [s] (moved by slips).
+        ticks: states published.
+        overruns: steps that began late enough to move the schedule.
+        answers: the ticks paired with their answers (round trip, late, lost).
+        published: (K,) wall time of each tick's state [s].
+        due: (K,) wall time each tick's answer was due [s].
+        last_command: (n,) the last command applied [N·m].
+    """
+
+    log: SimLog
+    t0: float
+    ticks: int
+    overruns: int
+    answers: timing.Answers
+    published: FloatArray
+    due: FloatArray
+    last_command: FloatArray
+
+
+def run_wall(built: Built, inbox: wire.CommandInbox, events: safety.Events,
+             publish: Callable[[float, FloatArray, FloatArray, FloatArray], float],
+             saturated: Callable[[FloatArray], FloatArray], *, safe_mode: str, damping: float,
+             brake_after_s: float, on_done: Callable[[], None]) -> WallRun:
+    """Run ``built`` paced to the wall clock (see the module docstring).
+
+    Args:
+        built: the scenario built.
+        inbox: where the commands arrive.
+        events: the watchdog's record.
+        publish: ``publish(t, q, qd, effort)`` sends tick state (simulated time t [s], the
+            measured q, q̇ (n,) and the effort in force (n,) [N·m]); returns the wall time
+            (time.perf_counter) of the state's publication.
+        saturated: the effort limits applied to a command (n,) -> (n,).
+        safe_mode: ``"hold"`` or ``"brake"`` (:class:`armdyn.ros.sim_node.SimulatorNode`).
+        damping: the brake's damping rate [1/s].
+        brake_after_s: how long ``"hold"`` holds the last command [s].
+        on_done: called once the last step is done (before the last answer is awaited).
+    """
+    b = built
+    s = b.settings
+    robot = b.robot
+    n = robot.dof
+    period = s.steps_per_tick * s.dt
+    last_cmd = np.zeros(n)
+    ticks_published = 0
+    q0 = np.array(b.q0, dtype=np.float64)
+    P = build_plant(robot, b.plant, s, q0)
+    bounds = dv.bounds_for(robot.model, s)
+    be = make_backend(b.scenario.backend, P, s, bounds)
+    be.reset(q0, np.zeros(n))
+    sensors = Sensors(P.model, s)
+    N, m, dt = s.n_steps, s.steps_per_tick, s.dt
+    K = -(-N // m)
+    Q = np.empty((N + 1, n))
+    QD = np.empty((N + 1, n))
+    QDD = np.zeros((N + 1, n))
+    TAU = np.empty((N + 1, n))
+    TAUC = np.empty((N + 1, n))
+    tick_t = np.arange(K) * m * dt
+    tick_qm = np.zeros((K, n))
+    tick_qdm = np.zeros((K, n))
+    tick_cmd = np.zeros((K, n))
+    tick_lat = np.full(K, -1.0)
+    answered = np.zeros(K, dtype=bool)
+    pub_wall = np.zeros(K)
+    step_wall = np.zeros(N)
+    step_payload = P.step_payload
+    marker = inbox.marker()
+    last_cmd_step: int | None = None
+    lost_after = 2 * m              # steps without a command before the safe state
+    brake_steps = max(lost_after, int(round(brake_after_s / dt)))
+    fixed_extra = None if s.jitter_s > 0 else int(round(s.delay_s / dt))
+    delayed: list[tuple[int, int, FloatArray]] = []
+    seq = applied = 0
+    braking = True
+    safe = True                     # until the first command arrives
+    cur_c = safety.hold_torques(P.robots[int(step_payload[0])], be.q, be.qd, damping)
+    cur_s = saturated(cur_c)
+    reason = ""
+    end = N
+    overruns = 0
+    k_last = -1
+    slip = SLIP_STEPS * dt
+    t0 = time.perf_counter() + 0.002
+    i = 0
+    steps = N                       # steps begun (their command taken)
+    for i in range(N):
+        target = t0 + i * dt
+        now = time.perf_counter()
+        if now < target:
+            time.sleep(target - now)
+            now = time.perf_counter()
+        if now - target > slip:
+            # the step began late (the process was not scheduled, or woke late): slip
+            # instead of catching up, so that the next step keeps its whole period and
+            # the controller the real time to answer this tick, as a real-time simulator
+            # does (its real-time factor drops below 1)
+            overruns += 1
+            t0 += now - target
+        step_wall[i] = now
+        got, marker = inbox.take(marker)
+        t = i * dt
+        if got is not None:
+            # the scenario's own latency, on top of the transport's
+            extra = fixed_extra if fixed_extra is not None else \
+                int(round(sensors.latency() / dt))
+            if k_last >= 0 and not answered[k_last]:
+                answered[k_last] = True
+                tick_cmd[k_last] = got.tau
+                tick_lat[k_last] = (i + extra - k_last * m) * dt
+            if safe and last_cmd_step is not None:
+                events.add(t, time.perf_counter() - t0,
+                                f"commands back ({got.form}): control resumed")
+            why = dv.torque_violation(got.tau, bounds, t)
+            if why:
+                reason, end, steps = why, i, i + 1
+                Q[i], QD[i], TAU[i], TAUC[i] = be.q, be.qd, cur_s, cur_c
+                break
+            safe = braking = False
+            last_cmd_step = i
+            seq += 1
+            bisect.insort(delayed, (i + extra, seq, got.tau), key=lambda d: d[:2])
+        elif not safe and last_cmd_step is not None and i - last_cmd_step >= lost_after:
+            safe = True
+            braking = safe_mode == "brake"
+            what = "braking" if braking else "holding the last command"
+            events.add(t, time.perf_counter() - t0,
+                            f"no command for {(i - last_cmd_step) * dt * 1e3:.1f} ms "
+                            f"(two controller periods): {what}")
+        while delayed and delayed[0][0] <= i:
+            _, sq, tau = delayed.pop(0)
+            if sq > applied:            # else overtaken by a newer command
+                applied = sq
+                cur_c = tau
+                cur_s = saturated(cur_c)
+                last_cmd = cur_c
+        if (safe and not braking and last_cmd_step is not None
+                and i - last_cmd_step >= brake_steps):
+            braking = True
+            events.add(t, time.perf_counter() - t0,
+                            f"no command for {(i - last_cmd_step) * dt * 1e3:.1f} ms: "
+                            f"braking")
+        if safe:
+            cur_c = last_cmd if not braking and last_cmd_step is not None else \
+                safety.hold_torques(P.robots[int(step_payload[i])], be.q, be.qd,
+                                    damping)
+            cur_s = saturated(cur_c)
+        if i % m == 0:
+            k = i // m
+            if k_last >= 0 and not answered[k_last]:
+                tick_cmd[k_last] = cur_c
+            qm, qdm = sensors.measure(be.q, be.qd)
+            tick_qm[k] = qm
+            tick_qdm[k] = qdm
+            pub_wall[k] = publish(t, qm, qdm, cur_s)
+            ticks_published += 1
+            k_last = k
+        TAU[i] = cur_s
+        TAUC[i] = cur_c
+        done, status, joint = be.advance(TAU[i:i + 1], step_payload[i:i + 1], Q[i:i + 1],
+                                         QD[i:i + 1], QDD[i:i + 1])
+        if status != ig.OK:
+            end, steps = i, i + 1
+            tf = (i + 1) * dt
+            if status == ig.VELOCITY:
+                reason = dv.velocity_reason(float(be.bad[1, joint]), joint,
+                                            float(bounds.velocity[joint]), tf)
+            elif status == ig.SINGULAR:
+                reason = f"mass matrix singular at t={tf:.3f} s"
+            elif status == BACKEND_ERROR:
+                reason = f"{be.name} failed at t={tf:.3f} s: {be.message}"
+            else:
+                reason = f"non-finite state at t={tf:.3f} s"
+            break
+    else:
+        Q[N], QD[N], TAU[N], TAUC[N] = be.q, be.qd, cur_s, cur_c
+        on_done()
+        # the answer to the last tick, if it came during the last step
+        got, marker = inbox.take(marker)
+        if got is not None and k_last >= 0 and not answered[k_last]:
+            answered[k_last] = True
+            tick_cmd[k_last] = got.tau
+            tick_lat[k_last] = (N - k_last * m) * dt
+        elif k_last >= 0 and not answered[k_last]:
+            tick_cmd[k_last] = cur_c
+    loop_end = time.perf_counter()
+    answers, due = _account(inbox, pub_wall[:k_last + 1], step_wall, steps, m, loop_end, period)
+    ticks = k_last + 1
+    log = log_from_run(robot, P, b.reference, s, b.plant, b.scenario.backend, bounds,
+                       Q=Q, QD=QD, QDD=QDD if be.fills_qdd else None, TAU=TAU, TAUC=TAUC,
+                       rows=end + 1, tick_t=tick_t[:ticks], tick_qm=tick_qm[:ticks],
+                       tick_qdm=tick_qdm[:ticks], tick_cmd=tick_cmd[:ticks],
+                       tick_lat=tick_lat[:ticks], ticks=ticks, reason=reason)
+    return WallRun(log=log, t0=t0, ticks=ticks_published, overruns=overruns, answers=answers,
+                   published=pub_wall[:k_last + 1].copy(), due=due, last_command=last_cmd)
+
+
+
+def _account(inbox: wire.CommandInbox, published: FloatArray, step_wall: FloatArray,
+             steps: int, m: int, loop_end: float, period: float
+             ) -> tuple[timing.Answers, FloatArray]:
+    """Pair the wall run's ticks with their answers (:func:`armdyn.ros.timing.
+    match_answers`). Tick k's answer is due when the step of tick k+1 begins (it takes
+    the commands in: the answer must be in force by the next state); the last tick's, at
+    the end of the run. A last answer still on its way gets two periods to arrive."""
+    K = published.size
+    wait_end = loop_end + 2 * period
+    while (len(inbox.arrivals["array"]) + len(inbox.arrivals["joint"]) < K
+           and time.perf_counter() < wait_end):
+        time.sleep(1e-4)
+    nxt = (np.arange(K) + 1) * m
+    due = np.where(nxt < steps, step_wall[np.minimum(nxt, step_wall.size - 1)], loop_end)
+    arrivals = inbox.arrivals["array"] + inbox.arrivals["joint"]
+    return timing.match_answers(published, due, arrivals), due
