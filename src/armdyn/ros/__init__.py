@@ -5,6 +5,9 @@ controllers, §3.3, Figure 3.1). ``docs/ros.md`` has the contract and the detail
 - :mod:`armdyn.ros.sim_node` — the simulator node: the plant at the physics rate, publishes
   ``/joint_states`` and ``/clock``, takes effort commands on both ros_control forms, holds
   them (zero-order hold), saturates them, writes the run's log;
+- :mod:`armdyn.ros.wall_loop` — the simulator's wall-clock loop (physics paced to the wall
+  clock); :mod:`armdyn.ros.timing` — real-time priority, the garbage-collector guard, and the
+  pairing of ticks with their answers (round trip, late, lost);
 - :mod:`armdyn.ros.controller_node` — the controller node: a registered armdyn controller and
   the scenario's reference, ticking on each ``/joint_states`` message, publishing efforts;
 - :mod:`armdyn.ros.session` — a rosmaster on 127.0.0.1 and the node processes, cleaned up on
