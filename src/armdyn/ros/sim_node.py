@@ -15,11 +15,12 @@ Two clocks:
   no latency beyond the scenario's own ``delay_s``/``jitter_s`` (applied by the loop as in
   ``armdyn run``), and a run repeats bit for bit — it is ``armdyn run`` with the controller in
   another process.
-- ``wall``: physics steps paced to the wall clock (step i starts at t0 + i·dt); a command is
+- ``wall``: physics steps paced to the wall clock (step i starts at t0 + i·dt; a step that
+  begins more than a quarter step late moves t0, so the next keeps its whole period); a command is
   applied from the first step that starts after it arrived, so the latency is the real one
   (at least one physics step), measured per tick (``tick_latency``, and the round trip in
   ``result.json``); the scenario's ``delay_s``/``jitter_s`` add to it (the command is applied
-  that much later than it arrived).
+  that much later than it arrived). The loop is :func:`armdyn.ros.wall_loop.run_wall`.
 
 Watchdog: no complete command within two controller periods of the last one (wall), or none
 within ``--lockstep-timeout`` wall seconds of a state (lockstep) → the safe state, logged:
@@ -35,7 +36,7 @@ and ``result.json`` (wall time, events, messages received/refused/lost, round-tr
 from __future__ import annotations
 
 import argparse
-import bisect
+import dataclasses
 import json
 import math
 import signal
@@ -51,18 +52,17 @@ from numpy.typing import NDArray
 from armdyn.errors import ScenarioError
 from armdyn.experiments.build import Built
 from armdyn.model.urdf_export import to_urdf
-from armdyn.ros import safety, wire
+from armdyn.ros import safety, timing, wire
 from armdyn.ros.controller_node import DONE_PARAM
 from armdyn.ros.scenario_args import (CLOCKS, add_node_arguments, built_from_args, interrupt,
                                       strip_ros_arguments)
+from armdyn.ros.wall_loop import run_wall
 from armdyn.sim import divergence as dv
-from armdyn.sim import integrators as ig
-from armdyn.sim.backends import BACKEND_ERROR, make_backend
+from armdyn.sim.backends import make_backend
 from armdyn.sim.log import SimLog
-from armdyn.sim.loop import _finish, simulate
+from armdyn.sim.loop import simulate
 from armdyn.sim.plant import build_plant
 from armdyn.sim.sensors import Sensors
-from armdyn.trajectory.base import TaskSample
 
 FloatArray = NDArray[np.float64]
 
@@ -115,6 +115,22 @@ class _RemoteController:
         return self._node._lockstep_tick(t, q, qd)
 
 
+class _BrakeController:
+    """The brake (:func:`armdyn.ros.safety.hold_torques`) as a controller: what the warm-up
+    run drives the plant with."""
+
+    def __init__(self, node: "SimulatorNode") -> None:
+        self._node = node
+        self.dof = node.n
+
+    def reset(self) -> None:
+        pass
+
+    def torques(self, t: float, q: FloatArray, qd: FloatArray,
+                reference: object) -> FloatArray:
+        return safety.hold_torques(self._node.robot, q, qd, self._node.damping)
+
+
 class SimulatorNode:
     """The simulator's ROS side (publishers, subscribers, watchdog) and its two loops.
 
@@ -160,6 +176,8 @@ class SimulatorNode:
         self._lost_ticks = 0
         self._ticks = 0
         self._t_wall0 = 0.0
+        #: what the node's threads run under (set by :func:`main`; in result.json)
+        self.scheduling = "normal"
         # the lockstep brake: the nominal model on the measured state (the plant itself is
         # inside armdyn.sim.simulate); the wall-clock loop brakes on the plant's true state
         self._plant_robot = built.robot
@@ -167,8 +185,9 @@ class SimulatorNode:
         self.warm_up()
 
     def warm_up(self) -> None:
-        """Load the compiled kernels of the plant, the backend and the brake before the
-        first tick (in wall mode a late first step would be a real delay)."""
+        """Load (or compile) the kernels of the plant, the backend, the brake, the loop and
+        the log before the first tick: in wall mode a late first step would be a real delay,
+        in lockstep the compile time would count in the run's real-time factor."""
         b = self.built
         q0 = np.array(b.q0, dtype=np.float64)
         safety.hold_torques(self.robot, q0, np.ones(self.n), self.damping)
@@ -179,6 +198,13 @@ class SimulatorNode:
         out = np.zeros((1, self.n))
         be.advance(np.zeros((1, self.n)), P.step_payload[:1], out, out.copy(), out.copy())
         Sensors(P.model, b.settings).measure(q0, np.zeros(self.n))
+        # the whole in-process loop for a few ticks, the brake standing in for the remote
+        # controller: every kernel of the lockstep run and of the log's metrics is compiled
+        # (or loaded from the cache) here, not inside the timed run
+        s = b.settings
+        short = dataclasses.replace(s, duration_s=s.delay_s + s.jitter_s + 4 * self.period)
+        simulate(b.robot, _BrakeController(self), b.reference, short, b.plant,
+                 backend=b.scenario.backend, q0=b.q0)  # type: ignore[arg-type]
 
     # ------------------------------------------------------------------ ROS side
     def connect(self) -> None:
@@ -304,160 +330,19 @@ class SimulatorNode:
 
     # ------------------------------------------------------------------ wall clock
     def _run_wall(self) -> SimLog:
-        b = self.built
-        s = b.settings
-        robot = b.robot
-        n = self.n
-        q0 = np.array(b.q0, dtype=np.float64)
-        P = build_plant(robot, b.plant, s, q0)
-        bounds = dv.bounds_for(robot.model, s)
-        be = make_backend(b.scenario.backend, P, s, bounds)
-        be.reset(q0, np.zeros(n))
-        sensors = Sensors(P.model, s)
-        N, m, dt = s.n_steps, s.steps_per_tick, s.dt
-        K = -(-N // m)
-        Q = np.empty((N + 1, n))
-        QD = np.empty((N + 1, n))
-        QDD = np.zeros((N + 1, n))
-        TAU = np.empty((N + 1, n))
-        TAUC = np.empty((N + 1, n))
-        tick_t = np.arange(K) * m * dt
-        tick_qm = np.zeros((K, n))
-        tick_qdm = np.zeros((K, n))
-        tick_cmd = np.zeros((K, n))
-        tick_lat = np.full(K, -1.0)
-        answered = np.zeros(K, dtype=bool)
-        pub_wall = np.zeros(K)
-        step_payload = P.step_payload
-        marker = self.inbox.marker()
-        last_cmd_step: int | None = None
-        lost_after = 2 * m              # steps without a command before the safe state
-        brake_steps = max(lost_after, int(round(self.brake_after_s / dt)))
-        fixed_extra = None if s.jitter_s > 0 else int(round(s.delay_s / dt))
-        delayed: list[tuple[int, int, FloatArray]] = []
-        seq = applied = 0
-        braking = True
-        safe = True                     # until the first command arrives
-        cur_c = safety.hold_torques(P.robots[int(step_payload[0])], be.q, be.qd, self.damping)
-        cur_s = self._saturated(cur_c)
-        reason = ""
-        end = N
-        overruns = 0
-        k_last = -1
-        t0 = time.perf_counter() + 0.002
-        self._t_wall0 = t0
-        i = 0
-        for i in range(N):
-            target = t0 + i * dt
-            now = time.perf_counter()
-            if now < target:
-                time.sleep(target - now)
-            elif now - target > dt:
-                # more than a step late (the process was not scheduled): slip instead of
-                # catching up, so that the controller always has real time to answer, as a
-                # real-time simulator does (its real-time factor drops below 1)
-                overruns += 1
-                t0 += now - target
-            got, marker = self.inbox.take(marker)
-            t = i * dt
-            if got is not None:
-                # the scenario's own latency, on top of the transport's
-                extra = fixed_extra if fixed_extra is not None else \
-                    int(round(sensors.latency() / dt))
-                if k_last >= 0 and not answered[k_last]:
-                    answered[k_last] = True
-                    tick_cmd[k_last] = got.tau
-                    tick_lat[k_last] = (i + extra - k_last * m) * dt
-                    self._rtt.append(got.wall - pub_wall[k_last])
-                if safe and last_cmd_step is not None:
-                    self.events.add(t, time.perf_counter() - t0,
-                                    f"commands back ({got.form}): control resumed")
-                why = dv.torque_violation(got.tau, bounds, t)
-                if why:
-                    reason, end = why, i
-                    Q[i], QD[i], TAU[i], TAUC[i] = be.q, be.qd, cur_s, cur_c
-                    break
-                safe = braking = False
-                last_cmd_step = i
-                seq += 1
-                bisect.insort(delayed, (i + extra, seq, got.tau), key=lambda d: d[:2])
-            elif not safe and last_cmd_step is not None and i - last_cmd_step >= lost_after:
-                safe = True
-                braking = self.safe_mode == "brake"
-                what = "braking" if braking else "holding the last command"
-                self.events.add(t, time.perf_counter() - t0,
-                                f"no command for {(i - last_cmd_step) * dt * 1e3:.1f} ms "
-                                f"(two controller periods): {what}")
-            while delayed and delayed[0][0] <= i:
-                _, sq, tau = delayed.pop(0)
-                if sq > applied:            # else overtaken by a newer command
-                    applied = sq
-                    cur_c = tau
-                    cur_s = self._saturated(cur_c)
-                    self._last_cmd = cur_c
-            if (safe and not braking and last_cmd_step is not None
-                    and i - last_cmd_step >= brake_steps):
-                braking = True
-                self.events.add(t, time.perf_counter() - t0,
-                                f"no command for {(i - last_cmd_step) * dt * 1e3:.1f} ms: "
-                                f"braking")
-            if safe:
-                cur_c = self._last_cmd if not braking and last_cmd_step is not None else \
-                    safety.hold_torques(P.robots[int(step_payload[i])], be.q, be.qd,
-                                        self.damping)
-                cur_s = self._saturated(cur_c)
-            if i % m == 0:
-                k = i // m
-                if k_last >= 0 and not answered[k_last]:
-                    self._lost_ticks += 1
-                    tick_cmd[k_last] = cur_c
-                qm, qdm = sensors.measure(be.q, be.qd)
-                tick_qm[k] = qm
-                tick_qdm[k] = qdm
-                self._effort = cur_s
-                pub_wall[k] = self._publish(t, qm, qdm)
-                self._ticks += 1
-                k_last = k
-            TAU[i] = cur_s
-            TAUC[i] = cur_c
-            done, status, joint = be.advance(TAU[i:i + 1], step_payload[i:i + 1], Q[i:i + 1],
-                                             QD[i:i + 1], QDD[i:i + 1])
-            if status != ig.OK:
-                end = i
-                tf = (i + 1) * dt
-                if status == ig.VELOCITY:
-                    reason = dv.velocity_reason(float(be.bad[1, joint]), joint,
-                                                float(bounds.velocity[joint]), tf)
-                elif status == ig.SINGULAR:
-                    reason = f"mass matrix singular at t={tf:.3f} s"
-                elif status == BACKEND_ERROR:
-                    reason = f"{be.name} failed at t={tf:.3f} s: {be.message}"
-                else:
-                    reason = f"non-finite state at t={tf:.3f} s"
-                break
-        else:
-            Q[N], QD[N], TAU[N], TAUC[N] = be.q, be.qd, cur_s, cur_c
-            self._rospy.set_param(DONE_PARAM, True)
-            # the answer to the last tick, if it came during the last step
-            got, marker = self.inbox.take(marker)
-            if got is not None and k_last >= 0 and not answered[k_last]:
-                answered[k_last] = True
-                tick_cmd[k_last] = got.tau
-                tick_lat[k_last] = (N - k_last * m) * dt
-                self._rtt.append(got.wall - pub_wall[k_last])
-            elif k_last >= 0 and not answered[k_last]:
-                self._lost_ticks += 1
-                tick_cmd[k_last] = cur_c
-        self._overruns = overruns
-        ticks = k_last + 1
-        rows = end + 1
-        first = b.reference.sample(0.0)
-        is_task = isinstance(first, TaskSample)
-        refs = [first]
-        return _finish(robot, P, b.reference, is_task, s, b.plant, b.scenario.backend, Q, QD,
-                       QDD if be.fills_qdd else None, TAU, TAUC, rows, tick_t[:ticks],
-                       tick_qm[:ticks], tick_qdm[:ticks], tick_cmd[:ticks], tick_lat[:ticks],
-                       ticks, reason, bounds, refs, None)
+        def publish(t: float, q: FloatArray, qd: FloatArray, effort: FloatArray) -> float:
+            self._effort = effort
+            self._ticks += 1
+            return self._publish(t, q, qd)
+
+        run = run_wall(self.built, self.inbox, self.events, publish, self._saturated,
+                       safe_mode=self.safe_mode, damping=self.damping,
+                       brake_after_s=self.brake_after_s,
+                       on_done=lambda: self._rospy.set_param(DONE_PARAM, True))
+        self._wall = run
+        self._t_wall0 = run.t0
+        self._last_cmd = run.last_command
+        return run.log
 
     # ------------------------------------------------------------------ run
     def run(self) -> SimOutcome:
@@ -467,19 +352,42 @@ class SimulatorNode:
         sys.stderr.write(f"[armdyn_sim] running: {self.clock} clock, "
                          f"{self.settings.duration_s:.3f} s to simulate\n")
         sys.stderr.flush()
-        log = self._run_lockstep() if self.clock == "sim" else self._run_wall()
+        if self.clock == "sim":
+            log = self._run_lockstep()
+        else:
+            try:
+                with timing.quiet_gc():
+                    log = self._run_wall()
+            finally:
+                timing.drop_priority()
         wall = time.perf_counter() - self._t_wall0
-        rtt = np.array(self._rtt)
+        late: list[int] = []
+        walls: dict[str, list[float | None]] = {}
+        if self.clock == "sim":
+            rtt = np.array(self._rtt)
+            lost = self._lost_ticks
+        else:
+            ans = self._wall.answers
+            rtt = ans.round_trip[~ans.lost]
+            lost = int(ans.lost.sum())
+            late = np.flatnonzero(ans.late).tolist()
+            walls = {"published": self._wall.published.tolist(),
+                     "due": self._wall.due.tolist(),
+                     "arrival": [None if math.isnan(a) else a for a in ans.arrival.tolist()]}
         stats: dict[str, Any] = {
             "clock": self.clock,
             "ticks": self._ticks,
             "received": dict(self.inbox.received),
             "refused": self.inbox.refused,
-            "lost_ticks": self._lost_ticks,
+            "lost_ticks": lost,
+            "late_ticks": len(late),
+            "late_tick_indices": late,
             "round_trip_s": rtt.tolist(),
             "round_trip_median_s": float(np.median(rtt)) if rtt.size else None,
             "round_trip_p99_s": float(np.percentile(rtt, 99)) if rtt.size else None,
-            "overruns": int(getattr(self, "_overruns", 0)),
+            "overruns": self._wall.overruns if self.clock == "wall" else 0,
+            "tick_walls_s": walls,
+            "scheduling": self.scheduling,
             "real_time_factor": (float(log.duration) / wall if wall > 0 else math.inf),
         }
         log.info["transport"] = "ros"
@@ -521,12 +429,14 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write(f"armdyn_sim: error: {exc}\n")
         return 2
     try:
+        node.scheduling = timing.raise_priority(args.realtime, "armdyn_sim")
         node.connect()
         outcome = node.run()
         if args.result:
             outcome.save(args.result)
         st = outcome.stats
-        sys.stderr.write(f"[armdyn_sim] done: {st['ticks']} ticks, {st['lost_ticks']} lost, "
+        sys.stderr.write(f"[armdyn_sim] done: {st['ticks']} ticks, {st['late_ticks']} late, "
+                         f"{st['lost_ticks']} lost, "
                          f"{outcome.log.duration:.3f} s simulated in {outcome.wall_time_s:.3f} s"
                          f" ({'stable' if outcome.log.stable else outcome.log.reason})\n")
         return 0
@@ -536,6 +446,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         return 130
     finally:
+        timing.drop_priority()
         node.close()
 
 
