@@ -40,7 +40,7 @@ INVERSE_CODES = {"inverse": 0, "pinv": 1, "dls": 2}
 _AXES = np.array([[2, 1, 2], [0, 1, 2], [2, 1, 0]], dtype=np.int64)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _elementary_entry(axis, c, s, r, k):  # pragma: no cover - compiled
     """Entry (r, k) of the elementary rotation about ``axis`` (0 x, 1 y, 2 z) with cosine c
     and sine s (no array)."""

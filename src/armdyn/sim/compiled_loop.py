@@ -235,7 +235,7 @@ def _zoh(k, m, N, state, lat, tick_sat, tick_cmd, TAU, TAUC):  # pragma: no cove
 
 @njit(cache=True)
 def run_builtin(k0, k1, m, N, q, qd, state, result,
-                packs, plant_index, options, scalars, per_joint, bad,
+                packs, plant_index, options, scalars, per_joint, fv, bad,
                 sensing, noise_pos, noise_vel, lat, tick_qm, tick_qdm, res,
                 ctrl_pk, gains, opts, params, ctrl_effort, refs,
                 robot_pk, tbound, ebound, effort, saturate,
@@ -251,7 +251,10 @@ def run_builtin(k0, k1, m, N, q, qd, state, result,
             code | plant status (integrators codes) | joint (or −1) | the failed step | the
             last tick's saturation count (the fused tick's return value).
         packs, plant_index, options, scalars, per_joint, bad: the plant, as
-            :func:`armdyn.sim.integrators.advance_packed` takes it (plant_index per step).
+            :func:`armdyn.sim.integrators.advance_packed` takes it (plant_index per step);
+            fv: per_joint[0], or None for a plant without friction
+            (:func:`armdyn.sim.integrators.viscous_argument`: the loop then compiles the
+            rigid plant alone).
         sensing: (4,) int64: quantise | position noise | velocity noise | velocity from the
             difference; noise_pos, noise_vel: (K, n) draws; lat: (K,) latencies [steps];
             tick_qm, tick_qdm: (K, n) the measurements, written; res: (n,) encoder
@@ -276,7 +279,7 @@ def run_builtin(k0, k1, m, N, q, qd, state, result,
         i0, i1 = _zoh(k, m, N, state, lat, tick_sat, tick_cmd, TAU, TAUC)
         done, status, joint = ig.advance_kernel(
             packs, plant_index[i0:i1], q, qd, TAU[i0:i1], dt, options[0], options[1],
-            per_joint[0], per_joint[1], per_joint[2], per_joint[3], scalars[1],
+            fv, per_joint[1], per_joint[2], per_joint[3], scalars[1],
             options[2] != 0, per_joint[4], per_joint[5], per_joint[6],
             Q[i0:i1], QD[i0:i1], QDD[i0:i1], bad)
         if status != ig.OK:
@@ -452,7 +455,9 @@ def run_compiled(run: Any, refs: FloatArray) -> Any:
         try:
             if be.name == "builtin":
                 run_builtin(k, k1, m, N, q, qd, state, result, be._packs, plant_index,
-                            be._options, be._scalars, be._per_joint, be.bad, *common,
+                            be._options, be._scalars, be._per_joint,
+                            ig.viscous_argument(int(be._options[1]), be._per_joint[0]),
+                            be.bad, *common,
                             Q, QD, QDD, TAU, TAUC, tick_cmd, tick_sat, err, out)
             else:
                 run_mujoco(k, k1, m, N, q, qd, state, result, *be.compiled_parts(),

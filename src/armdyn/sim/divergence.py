@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 from numba import njit
 
 from armdyn._jit import kernel
-from armdyn.kinematics.forward import end_pose_scalars
+from armdyn.kinematics.forward import end_pose_core
 from armdyn.model.model import Model
 from armdyn.sim.settings import SimSettings
 
@@ -138,10 +138,13 @@ def tick_check_core(packed, q, tau, torque_bound, p_ref, error_bound, effort, sa
         tau_sat_out[i] = x
     if not ok:
         return TICK_TORQUE
-    T = end_pose_scalars(packed, q)
-    d0 = p_ref[0] - T[9]
-    d1 = p_ref[1] - T[10]
-    d2 = p_ref[2] - T[11]
+    # the end pose by the forward kinematics kernel itself (compiled once, shared with the
+    # callers of forward_kinematics), not a copy inlined here
+    T = np.empty((4, 4))
+    end_pose_core(packed, q, T)
+    d0 = p_ref[0] - T[0, 3]
+    d1 = p_ref[1] - T[1, 3]
+    d2 = p_ref[2] - T[2, 3]
     err = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
     error_out[0] = err
     if not (err <= error_bound):

@@ -50,7 +50,8 @@ from armdyn.dynamics.rnea import rnea_core
 FloatArray = NDArray[np.float64]
 Dynamics = Callable[[FloatArray, FloatArray, FloatArray], FloatArray]
 
-__all__ = ["rk4_step", "semi_implicit_step", "advance_kernel", "advance_packed", "RK4",
+__all__ = ["rk4_step", "semi_implicit_step", "advance_kernel", "advance_packed",
+           "viscous_argument", "RK4",
            "SEMI_IMPLICIT",
            "FRICTION_NONE", "FRICTION_SMOOTH", "FRICTION_KARNOPP",
            "OK", "NOT_FINITE", "VELOCITY", "SINGULAR"]
@@ -89,6 +90,13 @@ def semi_implicit_step(f: Dynamics, q: FloatArray, qd: FloatArray, tau: FloatArr
     symplectic when the mass matrix depends on q; see the module docstring)."""
     qd1 = qd + dt * f(q, qd, tau)
     return q + dt * qd1, qd1
+
+
+def viscous_argument(mode: int, fv: FloatArray) -> FloatArray | None:
+    """The ``fv`` to pass to :func:`advance_kernel`: None for a plant without friction
+    (``mode`` FRICTION_NONE), so that the rigid plant compiles alone (the first run of a
+    scenario without friction compiles none of the friction and stiction code)."""
+    return None if mode == FRICTION_NONE else fv
 
 
 # ----------------------------------------------------------------------------- compiled
@@ -137,11 +145,14 @@ def _locked_solve(packed, q, qd, rhs_tau, locked, qdd, B, bias):  # pragma: no c
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _accel(packed, q, qd, tau, fv, fc, vs, mode, sdir, locked, nlocked,
            tw, B, bias, qdd, aw):  # pragma: no cover - compiled
     """q̈ of the plant under τ and friction (ABA with work array aw; CRBA + Cholesky with
-    locked joints)."""
+    locked joints). ``fv`` None: the rigid plant (no friction, no stiction), compiled as the
+    ABA alone."""
+    if fv is None:
+        return aba_core(packed, q, qd, tau, qdd, aw)
     if mode == FRICTION_NONE and nlocked == 0:
         # no friction: τ − 0 is τ itself, bit for bit; skip the copy
         return aba_core(packed, q, qd, tau, qdd, aw)
@@ -222,7 +233,9 @@ def advance_kernel(packs, plant_index, q, qd, taus, dt, method, mode, fv, fc, fs
         q, qd: (n,) state, updated in place to the last good state.
         taus: (m, n) torques applied during each step (held constant over the step).
         dt: step [s]; method: RK4 or SEMI_IMPLICIT; mode: FRICTION_*.
-        fv, fc, fs, vs: (n,) viscous, Coulomb, static levels and tanh smoothing velocities.
+        fv, fc, fs, vs: (n,) viscous, Coulomb, static levels and tanh smoothing velocities;
+            ``fv`` None (``mode`` FRICTION_NONE) compiles the rigid plant alone: ABA steps with
+            no friction or stiction code (:func:`viscous_argument`), the same steps bit for bit.
         band: Karnopp zero-velocity half band [rad/s].
         limits: apply the position limits ``lower``, ``upper`` (n,).
         vbound: (n,) |q̇| bound; passing it is a divergence.
@@ -265,7 +278,7 @@ def advance_kernel(packs, plant_index, q, qd, taus, dt, method, mode, fv, fc, fs
         packed = packs[plant_index[j]]
         tau = taus[j]
         nlocked = 0
-        if mode == FRICTION_KARNOPP:
+        if fv is not None and mode == FRICTION_KARNOPP:
             nlocked = _karnopp_lock(packed, q, qd, tau, fv, fc, fs, band, locked, sdir,
                                     tw, B, bias, k1a)
             if nlocked < 0:
@@ -304,7 +317,7 @@ def advance_kernel(packs, plant_index, q, qd, taus, dt, method, mode, fv, fc, fs
             for i in range(n):
                 qd1[i] = qd[i] + dt * k1a[i]
                 q1[i] = q[i] + dt * qd1[i]
-        if mode == FRICTION_KARNOPP:
+        if fv is not None and mode == FRICTION_KARNOPP:
             for i in range(n):
                 if locked[i]:
                     qd1[i] = 0.0
