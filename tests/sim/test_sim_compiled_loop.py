@@ -1,6 +1,7 @@
 """The compiled loop (armdyn.sim.compiled_loop) gives the Python loop's log bit for bit: the
 thesis's circle and variants of it (rates, delay, jitter, payload, friction, encoder
-quantisation, noise, velocity estimate, integrator, diverging runs), on both backends. The
+quantisation, noise, velocity estimate, integrator, orientation errors and inverses, diverging
+runs), on both backends, with no tick handed back to the Python loop. The
 Python loop is the reference: the test forces it by switching the dispatch off."""
 
 from __future__ import annotations
@@ -29,8 +30,9 @@ def _run(scenario_overrides, settings_changes, plant_changes, backend, *, compil
     real = loop.run_compiled
 
     def spy(run, refs):
-        used.append(True)
-        return real(run, refs)
+        result = real(run, refs)
+        used.append(result is not None)     # False: the compiled loop handed the run back
+        return result
 
     with monkeypatch.context() as mp:
         mp.setattr(loop, "run_compiled", spy)
@@ -38,7 +40,7 @@ def _run(scenario_overrides, settings_changes, plant_changes, backend, *, compil
             mp.setattr(loop, "compiled_loop_applies", lambda *a: False)
         log = simulate(b.robot, b.controller, b.reference, settings, plant, backend=backend,
                        q0=b.q0)
-    assert bool(used) == compiled
+    assert used == ([True] if compiled else [])
     return log
 
 
@@ -68,6 +70,13 @@ CASES = {
     "semi-implicit": ({}, {"integrator": "semi_implicit"}, {}),
     "no-saturation-no-limits": ({}, {"saturate": False, "joint_limits": False}, {}),
     "mass-error": ({}, {}, {"mass_scale": 1.2}),
+    # the other orientation errors and inverses (the loop compiles the fused law for them)
+    "quaternion-dls": ({"controller.orientation_error": "quaternion",
+                        "controller.inverse": "dls"}, {}, {}),
+    "axis-angle-pinv": ({"controller.orientation_error": "axis_angle",
+                         "controller.inverse": "pinv"}, {}, {}),
+    "euler-xyz-pinv": ({"controller.euler_sequence": "XYZ", "controller.inverse": "pinv"},
+                       {}, {}),
     # diverging runs: the torque bound at a tick, the position error, a plant velocity bound
     "diverges-torque": ({"rates.control_hz": 50.0}, {"max_torque_factor": 0.1}, {}),
     "diverges-position": ({}, {"max_position_error_m": 1e-4}, {}),

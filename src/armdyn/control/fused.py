@@ -162,7 +162,7 @@ def lu_solve(A, b):  # pragma: no cover - compiled
     return x
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _matvec(A, x):  # pragma: no cover - compiled
     """A x for a small matrix (a plain loop: cheaper than a BLAS call at these sizes)."""
     m, n = A.shape
@@ -231,13 +231,14 @@ def symmetric_eigen(A, lam, U):  # pragma: no cover - compiled
 
 
 @njit(cache=True, error_model="numpy")
-def _solve_task(J, b, mode, eps, lam_max, rcond, y):  # pragma: no cover - compiled
+def _solve_task(J, b, mode, eps, lam_max, rcond, y, eigen):  # pragma: no cover - compiled
     """y from J y ≈ b (J (m, n), m <= n): exact (LU, square J), pinv (J⁺ b, singular values
     at or below rcond·σ_max treated as zero) or DLS y = Jᵀ(JJᵀ + λ²I)⁻¹b with
     λ² = λ_max²(1 − (σ_min/ε)²) when σ_min < ε, else 0 (σ from the eigenvalues of JJᵀ).
-    Returns σ_min (NaN if not computed)."""
+    Returns σ_min (NaN if not computed). ``eigen`` None compiles the exact inverse alone
+    (:func:`tsid_core`)."""
     m, n = J.shape
-    if mode == 0:
+    if eigen is None or mode == 0:
         x = lu_solve(J, b)
         for k in range(n):
             y[k] = x[k]
@@ -287,12 +288,39 @@ def _solve_task(J, b, mode, eps, lam_max, rcond, y):  # pragma: no cover - compi
 @kernel("int64(float64[:, ::1], float64[::1], float64[::1], float64[::1], float64[::1], "
       "int64[::1], float64[::1], float64[::1], float64[::1])")
 def tsid_tick(packed, q, qd, ref, gains, opts, params, effort, out):  # pragma: no cover
-    """One task-space inverse dynamics tick (see the module docstring for the layouts)."""
+    """One task-space inverse dynamics tick (see the module docstring for the layouts), with
+    the code of every option compiled in (:func:`tsid_core`)."""
+    return tsid_core(packed, q, qd, ref, gains, opts, params, effort, out, 0, 0, 0)
+
+
+def variant_of(opts: np.ndarray) -> tuple[int | None, int | None, int | None]:
+    """The ``euler``, ``vector``, ``eigen`` arguments of :func:`tsid_core` for a controller
+    whose options are ``opts``: 0 for the code its options use, None for the rest, so that
+    a run compiles only the law it runs (the first ``armdyn run circle`` compiles neither
+    the rotation-vector errors nor the eigen-decomposition inverses)."""
+    mode, inverse = int(opts[0]), int(opts[2])
+    return (0 if mode == 2 else None, None if mode == 2 else 0, None if inverse == 0 else 0)
+
+
+@njit(cache=True)
+def tsid_core(packed, q, qd, ref, gains, opts, params, effort, out, euler, vector,
+              eigen):  # pragma: no cover - compiled
+    """:func:`tsid_tick`, with markers that leave the code of unused options out at compile
+    time (numba drops a branch on ``x is None`` when the argument x is None): ``euler`` None
+    leaves out the Euler-angle errors (opts[0] = 2), ``vector`` None the rotation-vector
+    errors (axis-angle, quaternion: opts[0] = 0, 1), ``eigen`` None the pseudo- and damped
+    inverses (opts[2] = 1, 2); any other value (0) keeps that code. Returns −1 (no usable
+    result, as for a non-finite command) for options the variant was compiled without;
+    :func:`variant_of` gives the markers of a controller's options."""
     n = packed.shape[0] - 1
     if not (finite_vector(q, n) and finite_vector(qd, n) and finite_vector(ref, 24)
             and out.shape[0] == 3 * n + 19 and effort.shape[0] == n and gains.shape[0] == 12
             and opts.shape[0] == 3 and params.shape[0] == 4):
         raise ValueError("tsid_tick: bad input")
+    mode = opts[0]
+    if ((euler is None and mode == 2) or (vector is None and mode != 2)
+            or (eigen is None and opts[2] != 0)):
+        return -1
     T = np.empty((4, 4))
     J = np.empty((6, n))
     jdqd = np.empty(6)
@@ -311,8 +339,7 @@ def tsid_tick(packed, q, qd, ref, gains, opts, params, effort, out):  # pragma: 
         ep[k] = ref[k] - T[k, 3]
         dep[k] = ref[12 + k] - v[k]
         a[k] = ref[18 + k] + gains[3 + k] * dep[k] + gains[k] * ep[k]
-    mode = opts[0]
-    if mode == 2:
+    if euler is not None and mode == 2:
         seq = opts[1]
         vecs = np.zeros((4, 3))             # φ, φ_d, a zero rate, u (one allocation)
         phe = vecs[0]
@@ -344,7 +371,7 @@ def tsid_tick(packed, q, qd, ref, gains, opts, params, effort, out):  # pragma: 
         ao2 = _matvec(Tde, phed)
         for k in range(3):
             a[3 + k] = ao[k] + ao2[k]
-    else:
+    elif vector is not None:
         _error_rotation_vector(Rd, np.ascontiguousarray(T[:3, :3]), eo, mode == 1)
         for k in range(3):
             deo[k] = ref[15 + k] - v[3 + k]
@@ -353,7 +380,7 @@ def tsid_tick(packed, q, qd, ref, gains, opts, params, effort, out):  # pragma: 
         out[3 * n + 13 + k] = a[k]
         a[k] -= jdqd[k]
     y = out[2 * n:3 * n]
-    out[3 * n + 12] = _solve_task(J, a, opts[2], params[0], params[1], params[3], y)
+    out[3 * n + 12] = _solve_task(J, a, opts[2], params[0], params[1], params[3], y, eigen)
     tau_cmd = out[n:2 * n]
     rnea_core(packed, q, qd, y, tau_cmd)
     saturated = 0

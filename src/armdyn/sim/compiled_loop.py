@@ -48,20 +48,23 @@ LOOP_TORQUE = 2      # the tick check refused the command (torque bound)
 LOOP_POSITION = 3    # the tick check found the position error above its bound
 LOOP_PLANT = 4       # a plant step failed (status and joint in the result)
 
-# the compiled tick (from the Python function of its lazily compiled kernel) and check
-_tsid = njit(cache=True)(getattr(_fused.tsid_tick, "py_func", _fused.tsid_tick))
+# the compiled tick (the fused law, compiled for the options of the run: CompiledTick.variant)
+# and the tick check
+_tsid = _fused.tsid_core
 _check = dv.tick_check_core
 
 
 @dataclass(frozen=True, eq=False)
 class CompiledTick:
-    """The constant arrays of a controller's compiled tick (the fused TSID layouts)."""
+    """The constant arrays of a controller's compiled tick (the fused TSID layouts) and the
+    markers of the code its options use (:func:`armdyn.control.fused.variant_of`)."""
 
     packed: FloatArray
     gains: FloatArray
     opts: NDArray[np.int64]
     params: FloatArray
     effort: FloatArray
+    variant: tuple[int | None, int | None, int | None]
 
 
 def compiled_tick_of(controller: Any) -> CompiledTick | None:
@@ -75,7 +78,8 @@ def compiled_tick_of(controller: Any) -> CompiledTick | None:
                                                     "_effort")]
     if any(not isinstance(p, np.ndarray) for p in parts):
         return None
-    return CompiledTick(*[np.ascontiguousarray(p) for p in parts])
+    arrays = [np.ascontiguousarray(p) for p in parts]
+    return CompiledTick(*arrays, variant=_fused.variant_of(arrays[2]))
 
 
 def mujoco_step_function() -> Any:
@@ -185,19 +189,23 @@ def _hold(s, cur, first_command, tick_sat, tick_cmd, TAU, TAUC):  # pragma: no c
             TAUC[s, i] = 0.0
 
 
-@njit(cache=True)
-def _tick(k, m, N, q, qd, state, sensing, noise_pos, noise_vel, tick_qm, tick_qdm, res,
-          ctrl_pk, gains, opts, params, ctrl_effort, refs, out,
-          robot_pk, tbound, ebound, effort, saturate, err, tick_cmd, tick_sat,
+@njit(cache=True, inline="always")
+def _tick(k, m, q, qd, state, sensing, noise_pos, noise_vel, tick_qm, tick_qdm, res,
+          law, refs, out, robot_pk, tbound, ebound, effort, saturate, err, tick_cmd, tick_sat,
           TAU, TAUC, Q, QD, result):  # pragma: no cover - compiled
     """Measure, run the controller and check tick k; returns a LOOP_* code (LOOP_OK: the
-    command passed and is stored in tick_cmd[k] / tick_sat[k]). ``out`` keeps the tick's
-    kernel output and result[5] its saturation count."""
+    command passed and is stored in tick_cmd[k] / tick_sat[k]). ``law``: the compiled tick's
+    (packed, gains, opts, params, effort) and its variant's three markers; ``out`` keeps the tick's kernel output and
+    result[5] its saturation count.
+
+    Inlined into the loops (numba IR): as a function of its own, its machine code (the whole
+    controller tick) would be optimised and emitted once more, for nothing, on the first run;
+    30 arguments at most, or Python passes them as ``*args``, which numba cannot inline."""
     n = q.shape[0]
     _measure(k, q, qd, res, sensing[0] != 0, noise_pos, noise_vel, sensing[1] != 0,
              sensing[2] != 0, sensing[3] != 0, state[2], tick_qm, tick_qdm)
-    nsat = _tsid(ctrl_pk, tick_qm[k], tick_qdm[k], refs[k], gains, opts, params, ctrl_effort,
-                 out)
+    nsat = _tsid(law[0], tick_qm[k], tick_qdm[k], refs[k], law[1], law[2], law[3], law[4], out,
+                 law[5], law[6], law[7])
     result[5] = nsat
     if nsat < 0:
         return LOOP_FALLBACK
@@ -237,7 +245,7 @@ def _zoh(k, m, N, state, lat, tick_sat, tick_cmd, TAU, TAUC):  # pragma: no cove
 def run_builtin(k0, k1, m, N, q, qd, state, result,
                 packs, plant_index, options, scalars, per_joint, fv, bad,
                 sensing, noise_pos, noise_vel, lat, tick_qm, tick_qdm, res,
-                ctrl_pk, gains, opts, params, ctrl_effort, refs,
+                ctrl_pk, gains, opts, params, ctrl_effort, variant, refs,
                 robot_pk, tbound, ebound, effort, saturate,
                 Q, QD, QDD, TAU, TAUC, tick_cmd, tick_sat, err, out):  # pragma: no cover
     """Controller ticks k0 .. k1 − 1 of a run on the builtin plant, in place.
@@ -259,20 +267,20 @@ def run_builtin(k0, k1, m, N, q, qd, state, result,
             difference; noise_pos, noise_vel: (K, n) draws; lat: (K,) latencies [steps];
             tick_qm, tick_qdm: (K, n) the measurements, written; res: (n,) encoder
             resolution.
-        ctrl_pk, gains, opts, params, ctrl_effort: the controller's compiled tick;
-            refs: (K, 24) packed reference of every tick.
+        ctrl_pk, gains, opts, params, ctrl_effort, variant: the controller's compiled tick
+            (:class:`CompiledTick`); refs: (K, 24) packed reference of every tick.
         robot_pk, tbound, ebound, effort, saturate: the tick check (divergence.tick_check).
         Q, QD, QDD, TAU, TAUC: (N + 1, n) log arrays; tick_cmd, tick_sat: (K, n);
         err: (1,) the last position error; out: (3n + 19,) the last tick's kernel output.
     """
     dt = scalars[0]
+    law = (ctrl_pk, gains, opts, params, ctrl_effort, variant[0], variant[1], variant[2])
     result[1] = LOOP_OK
     for k in range(k0, k1):
         result[0] = k
-        code = _tick(k, m, N, q, qd, state, sensing, noise_pos, noise_vel, tick_qm, tick_qdm,
-                     res, ctrl_pk, gains, opts, params, ctrl_effort, refs, out,
-                     robot_pk, tbound, ebound, effort, saturate, err, tick_cmd, tick_sat,
-                     TAU, TAUC, Q, QD, result)
+        code = _tick(k, m, q, qd, state, sensing, noise_pos, noise_vel, tick_qm, tick_qdm,
+                     res, law, refs, out, robot_pk, tbound, ebound, effort, saturate, err,
+                     tick_cmd, tick_sat, TAU, TAUC, Q, QD, result)
         if code != LOOP_OK:
             result[1] = code
             return
@@ -371,18 +379,18 @@ def run_mujoco(k0, k1, m, N, q, qd, state, result,
                mj_step, model_ptr, data_ptr, qpos, qvel, ctrl, warnings, watched, body_mass,
                payload, plant_index, vbound, bad,
                sensing, noise_pos, noise_vel, lat, tick_qm, tick_qdm, res,
-               ctrl_pk, gains, opts, params, ctrl_effort, refs,
+               ctrl_pk, gains, opts, params, ctrl_effort, variant, refs,
                robot_pk, tbound, ebound, effort, saturate,
                Q, QD, TAU, TAUC, tick_cmd, tick_sat, err, out):  # pragma: no cover
     """:func:`run_builtin` with MuJoCo as the plant (:func:`mujoco_steps` per tick; the
     MuJoCo arguments as it takes them, ``plant_index`` per physics step of the run)."""
+    law = (ctrl_pk, gains, opts, params, ctrl_effort, variant[0], variant[1], variant[2])
     result[1] = LOOP_OK
     for k in range(k0, k1):
         result[0] = k
-        code = _tick(k, m, N, q, qd, state, sensing, noise_pos, noise_vel, tick_qm, tick_qdm,
-                     res, ctrl_pk, gains, opts, params, ctrl_effort, refs, out,
-                     robot_pk, tbound, ebound, effort, saturate, err, tick_cmd, tick_sat,
-                     TAU, TAUC, Q, QD, result)
+        code = _tick(k, m, q, qd, state, sensing, noise_pos, noise_vel, tick_qm, tick_qdm,
+                     res, law, refs, out, robot_pk, tbound, ebound, effort, saturate, err,
+                     tick_cmd, tick_sat, TAU, TAUC, Q, QD, result)
         if code != LOOP_OK:
             result[1] = code
             return
@@ -446,8 +454,8 @@ def run_compiled(run: Any, refs: FloatArray) -> Any:
     plant_index = np.ascontiguousarray(run.plant.step_payload, dtype=np.int64)
     q, qd = be.q, be.qd
     common = (sensing, noise_pos, noise_vel, lat, tick_qm, tick_qdm, res, tick.packed, tick.gains,
-              tick.opts, tick.params, tick.effort, refs, robot_pk, tbound, ebound, effort,
-              saturate)
+              tick.opts, tick.params, tick.effort, tick.variant, refs, robot_pk, tbound, ebound,
+              effort, saturate)
     step = _chunk(K)
     k = 0
     while k < K:
