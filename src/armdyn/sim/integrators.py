@@ -145,12 +145,12 @@ def _locked_solve(packed, q, qd, rhs_tau, locked, qdd, B, bias):  # pragma: no c
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _accel(packed, q, qd, tau, fv, fc, vs, mode, sdir, locked, nlocked,
            tw, B, bias, qdd, aw):  # pragma: no cover - compiled
     """q̈ of the plant under τ and friction (ABA with work array aw; CRBA + Cholesky with
     locked joints). ``fv`` None: the rigid plant (no friction, no stiction), compiled as the
-    ABA alone."""
+    ABA alone (inlined: numba drops the other branch when the caller's ``fv`` is None)."""
     if fv is None:
         return aba_core(packed, q, qd, tau, qdd, aw)
     if mode == FRICTION_NONE and nlocked == 0:
