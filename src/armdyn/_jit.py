@@ -22,12 +22,14 @@ on stderr (:func:`compile_notice`).
 from __future__ import annotations
 
 import ast
+import gc
 import hashlib
 import sys
 import time
+from contextlib import contextmanager
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
 from numba import njit
 from numba.core import caching
@@ -167,6 +169,25 @@ def _in_cache(dispatcher: Any, signature: str) -> bool:
         return True
 
 
+# --------------------------------------------------------------------------- compiling
+@contextmanager
+def gc_paused() -> Iterator[None]:
+    """Python's cyclic garbage collector paused for the block, then restored as it was.
+
+    numba's compiler allocates millions of short-lived objects while it compiles; each
+    automatic collection on the way rescans every object alive in the process, which costs
+    about a tenth of a cold first run. Wrap the calls that may compile (a kernel's first call,
+    the compiled loop's first chunk): nothing is collected during the block, and the garbage
+    is collected by the next automatic collection after it."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
+
+
 # --------------------------------------------------------------------------- kernels
 compile_seconds: dict[str, float] = {}
 """Seconds each kernel took to compile or load in this process, by qualified name."""
@@ -191,7 +212,8 @@ class _LazyKernel:
             disp = njit(cache=True, parallel=self._parallel)(self._fn)
             if not _in_cache(disp, self._signature):
                 compile_notice()
-            disp.compile(self._signature)
+            with gc_paused():
+                disp.compile(self._signature)
             disp.disable_compile()
             self._compiled = disp
             setattr(sys.modules[self._fn.__module__], self._fn.__name__, disp)

@@ -24,6 +24,7 @@ arrays (``tick_sat``, ``tick_cmd``), which serve as the delay line.
 from __future__ import annotations
 
 import math
+from contextlib import nullcontext
 from dataclasses import dataclass
 from typing import Any
 
@@ -31,6 +32,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from armdyn._jit import gc_paused
 from armdyn.control import fused as _fused
 from armdyn.sim import divergence as dv
 from armdyn.sim import integrators as ig
@@ -420,6 +422,23 @@ def _leave_last_tick(controller: Any, t: float, out: FloatArray, nsat: int) -> N
         controller._fused_last = (t, out.copy(), nsat)
 
 
+def _run_chunk(be: Any, k: int, k1: int, m: int, N: int, q: FloatArray, qd: FloatArray,
+               state: FloatArray, result: NDArray[np.int64], plant_index: NDArray[np.int64],
+               common: tuple, Q: FloatArray, QD: FloatArray, QDD: FloatArray, TAU: FloatArray,
+               TAUC: FloatArray, tick_cmd: FloatArray, tick_sat: FloatArray, err: FloatArray,
+               out: FloatArray) -> None:
+    """Ticks k .. k1 − 1 on the backend ``be`` (:func:`run_builtin` or :func:`run_mujoco`)."""
+    if be.name == "builtin":
+        run_builtin(k, k1, m, N, q, qd, state, result, be._packs, plant_index,
+                    be._options, be._scalars, be._per_joint,
+                    ig.viscous_argument(int(be._options[1]), be._per_joint[0]),
+                    be.bad, *common, Q, QD, QDD, TAU, TAUC, tick_cmd, tick_sat, err, out)
+    else:
+        run_mujoco(k, k1, m, N, q, qd, state, result, *be.compiled_parts(),
+                   plant_index, be.vbound, be.bad, *common, Q, QD, TAU, TAUC,
+                   tick_cmd, tick_sat, err, out)
+
+
 def run_compiled(run: Any, refs: FloatArray) -> Any:
     """Run the loop of ``run`` (the simulator's :class:`~armdyn.sim.loop._Run`) compiled;
     returns its :class:`~armdyn.sim.loop.LoopResult`, or None if a tick needs the composed
@@ -461,16 +480,10 @@ def run_compiled(run: Any, refs: FloatArray) -> Any:
     while k < K:
         k1 = min(k + step, K)
         try:
-            if be.name == "builtin":
-                run_builtin(k, k1, m, N, q, qd, state, result, be._packs, plant_index,
-                            be._options, be._scalars, be._per_joint,
-                            ig.viscous_argument(int(be._options[1]), be._per_joint[0]),
-                            be.bad, *common,
-                            Q, QD, QDD, TAU, TAUC, tick_cmd, tick_sat, err, out)
-            else:
-                run_mujoco(k, k1, m, N, q, qd, state, result, *be.compiled_parts(),
-                           plant_index, be.vbound, be.bad, *common, Q, QD, TAU, TAUC,
-                           tick_cmd, tick_sat, err, out)
+            # the first chunk compiles the loop on a cold cache (the collector paused for it)
+            with gc_paused() if k == 0 else nullcontext():
+                _run_chunk(be, k, k1, m, N, q, qd, state, result, plant_index, common,
+                           Q, QD, QDD, TAU, TAUC, tick_cmd, tick_sat, err, out)
         except (ArithmeticError, ValueError):
             # the compiled tick raised (e.g. a division by zero at an exactly singular
             # orientation): the Python loop gives that tick its own treatment
