@@ -10,14 +10,23 @@ See docs/conventions.md for units and frames, docs/robot-format.md for the robot
 
 from __future__ import annotations
 
-from pathlib import Path
-from typing import Mapping
+import os
 
-from armdyn.errors import (ArmdynError, ControlError, IKError, ModelError, ScenarioError,
-                           TrajectoryError)
-from armdyn.model.loader import bundled_robots, load_model
-from armdyn.model.model import Model
-from armdyn.robot import Robot
+# numba colours the messages of the type-inference attempts that fail on the way (tens of
+# thousands per first run, none of them shown), which re-initialises colorama each time: about
+# 5 % of a cold first run. Without colours numba skips that; set before numba is imported (a
+# value already set, or numba imported first, is left as it is). Only the colours of numba's
+# own error messages are affected.
+os.environ.setdefault("NUMBA_DISABLE_ERROR_MESSAGE_HIGHLIGHTING", "1")
+
+from pathlib import Path  # noqa: E402
+from typing import Mapping  # noqa: E402
+
+from armdyn.errors import (ArmdynError, ControlError, IKError, ModelError,  # noqa: E402
+                           ScenarioError, TrajectoryError)
+from armdyn.model.loader import bundled_robots, load_model  # noqa: E402
+from armdyn.model.model import Model  # noqa: E402
+from armdyn.robot import Robot  # noqa: E402
 
 __version__ = "0.1.0"
 
