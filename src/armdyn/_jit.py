@@ -24,6 +24,9 @@ from __future__ import annotations
 import ast
 import gc
 import hashlib
+import os
+import pickle
+import subprocess
 import sys
 import time
 from contextlib import contextmanager
@@ -186,6 +189,74 @@ def gc_paused() -> Iterator[None]:
     finally:
         if was:
             gc.enable()
+
+
+def _cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def compile_in_worker(dispatcher: Any, signature: tuple) -> subprocess.Popen | None:
+    """Start compiling ``dispatcher`` (a numba function of armdyn) for ``signature`` (a tuple
+    of numba types) in another Python process, into the disk cache, so that this process
+    loads it from there instead of compiling it itself while it compiles something else;
+    wait for it with :func:`join_worker` before the compilation that needs it.
+
+    Returns None (nothing started: compile here as usual) where it cannot help: the
+    signature already compiled in this process or in the cache, no disk cache, one CPU, or
+    ``ARMDYN_PARALLEL_COMPILE=0``. The worker imports this same armdyn package and compiles
+    the same source (the cache stamp is the same); if it fails, this process compiles the
+    function itself when it needs it, as without the worker."""
+    if os.environ.get("ARMDYN_PARALLEL_COMPILE", "1") == "0" or _cpus() < 2:
+        return None
+    try:
+        if signature in dispatcher.overloads or not isinstance(
+                dispatcher._cache._impl.locator, _ArmdynLocator):
+            return None
+        if _in_cache(dispatcher, signature):
+            return None
+        payload = pickle.dumps((dispatcher.py_func.__module__, dispatcher.py_func.__name__,
+                                signature))
+    except Exception:  # noqa: BLE001 - no cache object, unpicklable types: compile here
+        return None
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(
+        [str(PACKAGE_DIR.parent)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    try:
+        proc = subprocess.Popen([sys.executable, "-c", "import armdyn._jit as j; j._worker()"],
+                                stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL, env=env)
+        assert proc.stdin is not None
+        proc.stdin.write(payload)
+        proc.stdin.close()
+    except OSError:
+        return None
+    return proc
+
+
+def join_worker(proc: subprocess.Popen | None, timeout: float = 600.0) -> None:
+    """Wait for a worker of :func:`compile_in_worker` (None: nothing to wait for); a worker
+    still running after ``timeout`` seconds is stopped."""
+    if proc is None:
+        return
+    try:
+        proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+
+
+def _worker() -> None:
+    """The worker process of :func:`compile_in_worker`: reads (module, name, signature) on
+    stdin and compiles that function into the disk cache."""
+    import importlib
+
+    module, name, signature = pickle.loads(sys.stdin.buffer.read())
+    fn = getattr(importlib.import_module(module), name)
+    with gc_paused():
+        fn.compile(signature)
 
 
 # --------------------------------------------------------------------------- kernels

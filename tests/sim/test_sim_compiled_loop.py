@@ -231,3 +231,25 @@ def test_the_controller_is_left_as_the_python_loop_leaves_it(settings_changes, m
                  "commanded_acceleration", "task_acceleration", "saturated"):
         np.testing.assert_array_equal(getattr(a, name), getattr(c, name), err_msg=name)
     assert a.extra.keys() == c.extra.keys()
+
+
+def test_what_is_compiled_ahead_is_what_the_loop_asks_for(monkeypatch):
+    # the plant steps (in a worker) and the fused tick are compiled ahead for the signatures
+    # the loop's own compilation then asks for; with other signatures numba would compile
+    # them a second time and the worker would be wasted
+    from numba import njit
+
+    from armdyn.sim import integrators as ig
+
+    asked = []
+    monkeypatch.setattr(compiled_loop, "_compile_two_at_once",
+                        lambda plant_sig, tick_sig: asked.append((plant_sig, tick_sig)))
+    _run({}, {}, {}, "builtin", compiled=True, monkeypatch=monkeypatch, duration=0.2)
+    assert len(asked) == 1
+    plant_sig, tick_sig = asked[0]
+    # the loop as the run called it, typed afresh (a loop loaded from the cache types nothing):
+    # typing it compiles, or loads, its callees for the signatures it needs
+    loop_sig = compiled_loop.run_builtin.signatures[-1]
+    njit(compiled_loop.run_builtin.py_func).compile(loop_sig)
+    assert plant_sig in [tuple(s) for s in ig.advance_kernel.signatures]
+    assert tick_sig in [tuple(s) for s in compiled_loop._tsid.signatures]

@@ -32,7 +32,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from armdyn._jit import gc_paused
+from armdyn._jit import compile_in_worker, gc_paused, join_worker
 from armdyn.control import fused as _fused
 from armdyn.sim import divergence as dv
 from armdyn.sim import integrators as ig
@@ -439,6 +439,47 @@ def _run_chunk(be: Any, k: int, k1: int, m: int, N: int, q: FloatArray, qd: Floa
                    tick_cmd, tick_sat, err, out)
 
 
+def _plant_signature(be: Any, plant_index: NDArray[np.int64], q: FloatArray, qd: FloatArray,
+                     TAU: FloatArray, Q: FloatArray, QD: FloatArray, QDD: FloatArray) -> tuple:
+    """The numba types of :func:`run_builtin`'s call of the plant steps
+    (:func:`armdyn.sim.integrators.advance_kernel`) on the builtin backend ``be``."""
+    from numba import typeof
+
+    pj = be._per_joint
+    args = (be._packs, plant_index[:1], q, qd, TAU[:1], be._scalars[0], be._options[0],
+            be._options[1], ig.viscous_argument(int(be._options[1]), pj[0]), pj[1], pj[2],
+            pj[3], be._scalars[1], True, pj[4], pj[5], pj[6], Q[:1], QD[:1], QDD[:1], be.bad)
+    return tuple(typeof(a) for a in args)
+
+
+def _tick_signature(tick: CompiledTick, tick_qm: FloatArray, refs: FloatArray,
+                    out: FloatArray) -> tuple:
+    """The numba types of the loop's call of the fused tick (:func:`_tsid`)."""
+    from numba import typeof
+
+    args = (tick.packed, tick_qm[0], tick_qm[0], refs[0], tick.gains, tick.opts, tick.params,
+            tick.effort, out, *tick.variant)
+    return tuple(typeof(a) for a in args)
+
+
+def _compile_two_at_once(plant_sig: tuple, tick_sig: tuple) -> None:
+    """On a cold cache, compile the builtin plant's steps (``plant_sig``) in a worker process
+    while this process compiles the controller's tick (``tick_sig``), and wait for both: the
+    loop's own compilation then loads the plant from the cache. The two are the largest
+    independent parts of the loop; on two cores the first run takes about a third less time.
+    The run's results do not depend on it (the same source compiled into the same cache).
+    Nothing happens where the plant is compiled or cached already, or a worker cannot help
+    (:func:`armdyn._jit.compile_in_worker`)."""
+    worker = compile_in_worker(ig.advance_kernel, plant_sig)
+    if worker is None:
+        return
+    try:
+        with gc_paused():
+            _tsid.compile(tick_sig)
+    finally:
+        join_worker(worker)
+
+
 def run_compiled(run: Any, refs: FloatArray) -> Any:
     """Run the loop of ``run`` (the simulator's :class:`~armdyn.sim.loop._Run`) compiled;
     returns its :class:`~armdyn.sim.loop.LoopResult`, or None if a tick needs the composed
@@ -475,6 +516,9 @@ def run_compiled(run: Any, refs: FloatArray) -> Any:
     common = (sensing, noise_pos, noise_vel, lat, tick_qm, tick_qdm, res, tick.packed, tick.gains,
               tick.opts, tick.params, tick.effort, tick.variant, refs, robot_pk, tbound, ebound,
               effort, saturate)
+    if be.name == "builtin":
+        _compile_two_at_once(_plant_signature(be, plant_index, q, qd, TAU, Q, QD, QDD),
+                             _tick_signature(tick, tick_qm, refs, out))
     step = _chunk(K)
     k = 0
     while k < K:
