@@ -237,19 +237,25 @@ def test_what_is_compiled_ahead_is_what_the_loop_asks_for(monkeypatch):
     # the plant steps (in a worker) and the fused tick are compiled ahead for the signatures
     # the loop's own compilation then asks for; with other signatures numba would compile
     # them a second time and the worker would be wasted
-    from numba import njit
+    from numba import njit, typeof
 
     from armdyn.sim import integrators as ig
 
-    asked = []
+    asked, calls = [], []
+    real = compiled_loop.run_builtin
+
+    def spy(*args):
+        calls.append(tuple(typeof(a) for a in args))
+        return real(*args)
+
     monkeypatch.setattr(compiled_loop, "_compile_two_at_once",
                         lambda plant_sig, tick_sig: asked.append((plant_sig, tick_sig)))
+    monkeypatch.setattr(compiled_loop, "run_builtin", spy)
     _run({}, {}, {}, "builtin", compiled=True, monkeypatch=monkeypatch, duration=0.2)
-    assert len(asked) == 1
+    assert len(asked) == 1 and calls
     plant_sig, tick_sig = asked[0]
     # the loop as the run called it, typed afresh (a loop loaded from the cache types nothing):
     # typing it compiles, or loads, its callees for the signatures it needs
-    loop_sig = compiled_loop.run_builtin.signatures[-1]
-    njit(compiled_loop.run_builtin.py_func).compile(loop_sig)
+    njit(real.py_func).compile(calls[0])
     assert plant_sig in [tuple(s) for s in ig.advance_kernel.signatures]
     assert tick_sig in [tuple(s) for s in compiled_loop._tsid.signatures]
