@@ -12,6 +12,10 @@ the command's whole wall time (interpreter start, imports, compilation or cache 
 simulation, the metrics); the user and system CPU time of the child is recorded too, since on
 a shared machine the wall time also counts the time other processes held the cores.
 
+On a cold cache the run compiles the builtin plant in a worker process while it compiles the
+controller (``armdyn.sim.compiled_loop``); ``ARMDYN_PARALLEL_COMPILE=0`` measures the run
+compiling everything in one process (the CPU figures count the worker too).
+
 Target (issue 12): cold < 15 s. Reported: every cold and warm time, their medians, and the
 circle's figures of each run (they must all be the same).
 """
@@ -86,6 +90,7 @@ def main() -> int:
     cold_med = statistics.median(r["wall_s"] for r in cold)
     res = {
         "command": "python -m armdyn run circle --no-save --json",
+        "parallel_compile": os.environ.get("ARMDYN_PARALLEL_COMPILE", "1") != "0",
         "machine": {"python": platform.python_version(), "cpus": os.cpu_count(),
                     "platform": platform.platform(), "load_avg_1min_before": load0,
                     "load_avg_1min_after": os.getloadavg()[0]},

@@ -162,7 +162,7 @@ def lu_solve(A, b):  # pragma: no cover - compiled
     return x
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _matvec(A, x):  # pragma: no cover - compiled
     """A x for a small matrix (a plain loop: cheaper than a BLAS call at these sizes)."""
     m, n = A.shape
