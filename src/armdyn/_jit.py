@@ -22,12 +22,17 @@ on stderr (:func:`compile_notice`).
 from __future__ import annotations
 
 import ast
+import gc
 import hashlib
+import os
+import pickle
+import subprocess
 import sys
 import time
+from contextlib import contextmanager
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
 from numba import njit
 from numba.core import caching
@@ -167,6 +172,93 @@ def _in_cache(dispatcher: Any, signature: str) -> bool:
         return True
 
 
+# --------------------------------------------------------------------------- compiling
+@contextmanager
+def gc_paused() -> Iterator[None]:
+    """Python's cyclic garbage collector paused for the block, then restored as it was.
+
+    numba's compiler allocates millions of short-lived objects while it compiles; each
+    automatic collection on the way rescans every object alive in the process, which costs
+    about a tenth of a cold first run. Wrap the calls that may compile (a kernel's first call,
+    the compiled loop's first chunk): nothing is collected during the block, and the garbage
+    is collected by the next automatic collection after it."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
+
+
+def _cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def compile_in_worker(dispatcher: Any, signature: tuple) -> subprocess.Popen | None:
+    """Start compiling ``dispatcher`` (a numba function of armdyn) for ``signature`` (a tuple
+    of numba types) in another Python process, into the disk cache, so that this process
+    loads it from there instead of compiling it itself while it compiles something else;
+    wait for it with :func:`join_worker` before the compilation that needs it.
+
+    Returns None (nothing started: compile here as usual) where it cannot help: the
+    signature already compiled in this process or in the cache, no disk cache, one CPU, or
+    ``ARMDYN_PARALLEL_COMPILE=0``. The worker imports this same armdyn package and compiles
+    the same source (the cache stamp is the same); if it fails, this process compiles the
+    function itself when it needs it, as without the worker."""
+    if os.environ.get("ARMDYN_PARALLEL_COMPILE", "1") == "0" or _cpus() < 2:
+        return None
+    try:
+        if signature in dispatcher.overloads or not isinstance(
+                dispatcher._cache._impl.locator, _ArmdynLocator):
+            return None
+        if _in_cache(dispatcher, signature):
+            return None
+        payload = pickle.dumps((dispatcher.py_func.__module__, dispatcher.py_func.__name__,
+                                signature))
+    except Exception:  # noqa: BLE001 - no cache object, unpicklable types: compile here
+        return None
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(
+        [str(PACKAGE_DIR.parent)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    try:
+        proc = subprocess.Popen([sys.executable, "-c", "import armdyn._jit as j; j._worker()"],
+                                stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL, env=env)
+        assert proc.stdin is not None
+        proc.stdin.write(payload)
+        proc.stdin.close()
+    except OSError:
+        return None
+    return proc
+
+
+def join_worker(proc: subprocess.Popen | None, timeout: float = 600.0) -> None:
+    """Wait for a worker of :func:`compile_in_worker` (None: nothing to wait for); a worker
+    still running after ``timeout`` seconds is stopped."""
+    if proc is None:
+        return
+    try:
+        proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+
+
+def _worker() -> None:
+    """The worker process of :func:`compile_in_worker`: reads (module, name, signature) on
+    stdin and compiles that function into the disk cache."""
+    import importlib
+
+    module, name, signature = pickle.loads(sys.stdin.buffer.read())
+    fn = getattr(importlib.import_module(module), name)
+    with gc_paused():
+        fn.compile(signature)
+
+
 # --------------------------------------------------------------------------- kernels
 compile_seconds: dict[str, float] = {}
 """Seconds each kernel took to compile or load in this process, by qualified name."""
@@ -191,7 +283,8 @@ class _LazyKernel:
             disp = njit(cache=True, parallel=self._parallel)(self._fn)
             if not _in_cache(disp, self._signature):
                 compile_notice()
-            disp.compile(self._signature)
+            with gc_paused():
+                disp.compile(self._signature)
             disp.disable_compile()
             self._compiled = disp
             setattr(sys.modules[self._fn.__module__], self._fn.__name__, disp)

@@ -24,6 +24,7 @@ arrays (``tick_sat``, ``tick_cmd``), which serve as the delay line.
 from __future__ import annotations
 
 import math
+from contextlib import nullcontext
 from dataclasses import dataclass
 from typing import Any
 
@@ -31,6 +32,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from armdyn._jit import compile_in_worker, gc_paused, join_worker
 from armdyn.control import fused as _fused
 from armdyn.sim import divergence as dv
 from armdyn.sim import integrators as ig
@@ -48,20 +50,23 @@ LOOP_TORQUE = 2      # the tick check refused the command (torque bound)
 LOOP_POSITION = 3    # the tick check found the position error above its bound
 LOOP_PLANT = 4       # a plant step failed (status and joint in the result)
 
-# the compiled tick (from the Python function of its lazily compiled kernel) and check
-_tsid = njit(cache=True)(getattr(_fused.tsid_tick, "py_func", _fused.tsid_tick))
+# the compiled tick (the fused law, compiled for the options of the run: CompiledTick.variant)
+# and the tick check
+_tsid = _fused.tsid_core
 _check = dv.tick_check_core
 
 
 @dataclass(frozen=True, eq=False)
 class CompiledTick:
-    """The constant arrays of a controller's compiled tick (the fused TSID layouts)."""
+    """The constant arrays of a controller's compiled tick (the fused TSID layouts) and the
+    markers of the code its options use (:func:`armdyn.control.fused.variant_of`)."""
 
     packed: FloatArray
     gains: FloatArray
     opts: NDArray[np.int64]
     params: FloatArray
     effort: FloatArray
+    variant: tuple[int | None, int | None, int | None]
 
 
 def compiled_tick_of(controller: Any) -> CompiledTick | None:
@@ -75,7 +80,8 @@ def compiled_tick_of(controller: Any) -> CompiledTick | None:
                                                     "_effort")]
     if any(not isinstance(p, np.ndarray) for p in parts):
         return None
-    return CompiledTick(*[np.ascontiguousarray(p) for p in parts])
+    arrays = [np.ascontiguousarray(p) for p in parts]
+    return CompiledTick(*arrays, variant=_fused.variant_of(arrays[2]))
 
 
 def mujoco_step_function() -> Any:
@@ -185,19 +191,23 @@ def _hold(s, cur, first_command, tick_sat, tick_cmd, TAU, TAUC):  # pragma: no c
             TAUC[s, i] = 0.0
 
 
-@njit(cache=True)
-def _tick(k, m, N, q, qd, state, sensing, noise_pos, noise_vel, tick_qm, tick_qdm, res,
-          ctrl_pk, gains, opts, params, ctrl_effort, refs, out,
-          robot_pk, tbound, ebound, effort, saturate, err, tick_cmd, tick_sat,
+@njit(cache=True, inline="always")
+def _tick(k, m, q, qd, state, sensing, noise_pos, noise_vel, tick_qm, tick_qdm, res,
+          law, refs, out, robot_pk, tbound, ebound, effort, saturate, err, tick_cmd, tick_sat,
           TAU, TAUC, Q, QD, result):  # pragma: no cover - compiled
     """Measure, run the controller and check tick k; returns a LOOP_* code (LOOP_OK: the
-    command passed and is stored in tick_cmd[k] / tick_sat[k]). ``out`` keeps the tick's
-    kernel output and result[5] its saturation count."""
+    command passed and is stored in tick_cmd[k] / tick_sat[k]). ``law``: the compiled tick's
+    (packed, gains, opts, params, effort) and its variant's three markers; ``out`` keeps the tick's kernel output and
+    result[5] its saturation count.
+
+    Inlined into the loops (numba IR): as a function of its own, its machine code (the whole
+    controller tick) would be optimised and emitted once more, for nothing, on the first run;
+    30 arguments at most, or Python passes them as ``*args``, which numba cannot inline."""
     n = q.shape[0]
     _measure(k, q, qd, res, sensing[0] != 0, noise_pos, noise_vel, sensing[1] != 0,
              sensing[2] != 0, sensing[3] != 0, state[2], tick_qm, tick_qdm)
-    nsat = _tsid(ctrl_pk, tick_qm[k], tick_qdm[k], refs[k], gains, opts, params, ctrl_effort,
-                 out)
+    nsat = _tsid(law[0], tick_qm[k], tick_qdm[k], refs[k], law[1], law[2], law[3], law[4], out,
+                 law[5], law[6], law[7])
     result[5] = nsat
     if nsat < 0:
         return LOOP_FALLBACK
@@ -235,9 +245,9 @@ def _zoh(k, m, N, state, lat, tick_sat, tick_cmd, TAU, TAUC):  # pragma: no cove
 
 @njit(cache=True)
 def run_builtin(k0, k1, m, N, q, qd, state, result,
-                packs, plant_index, options, scalars, per_joint, bad,
+                packs, plant_index, options, scalars, per_joint, fv, bad,
                 sensing, noise_pos, noise_vel, lat, tick_qm, tick_qdm, res,
-                ctrl_pk, gains, opts, params, ctrl_effort, refs,
+                ctrl_pk, gains, opts, params, ctrl_effort, variant, refs,
                 robot_pk, tbound, ebound, effort, saturate,
                 Q, QD, QDD, TAU, TAUC, tick_cmd, tick_sat, err, out):  # pragma: no cover
     """Controller ticks k0 .. k1 − 1 of a run on the builtin plant, in place.
@@ -251,32 +261,35 @@ def run_builtin(k0, k1, m, N, q, qd, state, result,
             code | plant status (integrators codes) | joint (or −1) | the failed step | the
             last tick's saturation count (the fused tick's return value).
         packs, plant_index, options, scalars, per_joint, bad: the plant, as
-            :func:`armdyn.sim.integrators.advance_packed` takes it (plant_index per step).
+            :func:`armdyn.sim.integrators.advance_packed` takes it (plant_index per step);
+            fv: per_joint[0], or None for a plant without friction
+            (:func:`armdyn.sim.integrators.viscous_argument`: the loop then compiles the
+            rigid plant alone).
         sensing: (4,) int64: quantise | position noise | velocity noise | velocity from the
             difference; noise_pos, noise_vel: (K, n) draws; lat: (K,) latencies [steps];
             tick_qm, tick_qdm: (K, n) the measurements, written; res: (n,) encoder
             resolution.
-        ctrl_pk, gains, opts, params, ctrl_effort: the controller's compiled tick;
-            refs: (K, 24) packed reference of every tick.
+        ctrl_pk, gains, opts, params, ctrl_effort, variant: the controller's compiled tick
+            (:class:`CompiledTick`); refs: (K, 24) packed reference of every tick.
         robot_pk, tbound, ebound, effort, saturate: the tick check (divergence.tick_check).
         Q, QD, QDD, TAU, TAUC: (N + 1, n) log arrays; tick_cmd, tick_sat: (K, n);
         err: (1,) the last position error; out: (3n + 19,) the last tick's kernel output.
     """
     dt = scalars[0]
+    law = (ctrl_pk, gains, opts, params, ctrl_effort, variant[0], variant[1], variant[2])
     result[1] = LOOP_OK
     for k in range(k0, k1):
         result[0] = k
-        code = _tick(k, m, N, q, qd, state, sensing, noise_pos, noise_vel, tick_qm, tick_qdm,
-                     res, ctrl_pk, gains, opts, params, ctrl_effort, refs, out,
-                     robot_pk, tbound, ebound, effort, saturate, err, tick_cmd, tick_sat,
-                     TAU, TAUC, Q, QD, result)
+        code = _tick(k, m, q, qd, state, sensing, noise_pos, noise_vel, tick_qm, tick_qdm,
+                     res, law, refs, out, robot_pk, tbound, ebound, effort, saturate, err,
+                     tick_cmd, tick_sat, TAU, TAUC, Q, QD, result)
         if code != LOOP_OK:
             result[1] = code
             return
         i0, i1 = _zoh(k, m, N, state, lat, tick_sat, tick_cmd, TAU, TAUC)
         done, status, joint = ig.advance_kernel(
             packs, plant_index[i0:i1], q, qd, TAU[i0:i1], dt, options[0], options[1],
-            per_joint[0], per_joint[1], per_joint[2], per_joint[3], scalars[1],
+            fv, per_joint[1], per_joint[2], per_joint[3], scalars[1],
             options[2] != 0, per_joint[4], per_joint[5], per_joint[6],
             Q[i0:i1], QD[i0:i1], QDD[i0:i1], bad)
         if status != ig.OK:
@@ -368,18 +381,18 @@ def run_mujoco(k0, k1, m, N, q, qd, state, result,
                mj_step, model_ptr, data_ptr, qpos, qvel, ctrl, warnings, watched, body_mass,
                payload, plant_index, vbound, bad,
                sensing, noise_pos, noise_vel, lat, tick_qm, tick_qdm, res,
-               ctrl_pk, gains, opts, params, ctrl_effort, refs,
+               ctrl_pk, gains, opts, params, ctrl_effort, variant, refs,
                robot_pk, tbound, ebound, effort, saturate,
                Q, QD, TAU, TAUC, tick_cmd, tick_sat, err, out):  # pragma: no cover
     """:func:`run_builtin` with MuJoCo as the plant (:func:`mujoco_steps` per tick; the
     MuJoCo arguments as it takes them, ``plant_index`` per physics step of the run)."""
+    law = (ctrl_pk, gains, opts, params, ctrl_effort, variant[0], variant[1], variant[2])
     result[1] = LOOP_OK
     for k in range(k0, k1):
         result[0] = k
-        code = _tick(k, m, N, q, qd, state, sensing, noise_pos, noise_vel, tick_qm, tick_qdm,
-                     res, ctrl_pk, gains, opts, params, ctrl_effort, refs, out,
-                     robot_pk, tbound, ebound, effort, saturate, err, tick_cmd, tick_sat,
-                     TAU, TAUC, Q, QD, result)
+        code = _tick(k, m, q, qd, state, sensing, noise_pos, noise_vel, tick_qm, tick_qdm,
+                     res, law, refs, out, robot_pk, tbound, ebound, effort, saturate, err,
+                     tick_cmd, tick_sat, TAU, TAUC, Q, QD, result)
         if code != LOOP_OK:
             result[1] = code
             return
@@ -407,6 +420,64 @@ def _leave_last_tick(controller: Any, t: float, out: FloatArray, nsat: int) -> N
     (built from the kernel's output on first access, as for a fused tick)."""
     if hasattr(controller, "_fused_last"):
         controller._fused_last = (t, out.copy(), nsat)
+
+
+def _run_chunk(be: Any, k: int, k1: int, m: int, N: int, q: FloatArray, qd: FloatArray,
+               state: FloatArray, result: NDArray[np.int64], plant_index: NDArray[np.int64],
+               common: tuple, Q: FloatArray, QD: FloatArray, QDD: FloatArray, TAU: FloatArray,
+               TAUC: FloatArray, tick_cmd: FloatArray, tick_sat: FloatArray, err: FloatArray,
+               out: FloatArray) -> None:
+    """Ticks k .. k1 − 1 on the backend ``be`` (:func:`run_builtin` or :func:`run_mujoco`)."""
+    if be.name == "builtin":
+        run_builtin(k, k1, m, N, q, qd, state, result, be._packs, plant_index,
+                    be._options, be._scalars, be._per_joint,
+                    ig.viscous_argument(int(be._options[1]), be._per_joint[0]),
+                    be.bad, *common, Q, QD, QDD, TAU, TAUC, tick_cmd, tick_sat, err, out)
+    else:
+        run_mujoco(k, k1, m, N, q, qd, state, result, *be.compiled_parts(),
+                   plant_index, be.vbound, be.bad, *common, Q, QD, TAU, TAUC,
+                   tick_cmd, tick_sat, err, out)
+
+
+def _plant_signature(be: Any, plant_index: NDArray[np.int64], q: FloatArray, qd: FloatArray,
+                     TAU: FloatArray, Q: FloatArray, QD: FloatArray, QDD: FloatArray) -> tuple:
+    """The numba types of :func:`run_builtin`'s call of the plant steps
+    (:func:`armdyn.sim.integrators.advance_kernel`) on the builtin backend ``be``."""
+    from numba import typeof
+
+    pj = be._per_joint
+    args = (be._packs, plant_index[:1], q, qd, TAU[:1], be._scalars[0], be._options[0],
+            be._options[1], ig.viscous_argument(int(be._options[1]), pj[0]), pj[1], pj[2],
+            pj[3], be._scalars[1], True, pj[4], pj[5], pj[6], Q[:1], QD[:1], QDD[:1], be.bad)
+    return tuple(typeof(a) for a in args)
+
+
+def _tick_signature(tick: CompiledTick, tick_qm: FloatArray, refs: FloatArray,
+                    out: FloatArray) -> tuple:
+    """The numba types of the loop's call of the fused tick (:func:`_tsid`)."""
+    from numba import typeof
+
+    args = (tick.packed, tick_qm[0], tick_qm[0], refs[0], tick.gains, tick.opts, tick.params,
+            tick.effort, out, *tick.variant)
+    return tuple(typeof(a) for a in args)
+
+
+def _compile_two_at_once(plant_sig: tuple, tick_sig: tuple) -> None:
+    """On a cold cache, compile the builtin plant's steps (``plant_sig``) in a worker process
+    while this process compiles the controller's tick (``tick_sig``), and wait for both: the
+    loop's own compilation then loads the plant from the cache. The two are the largest
+    independent parts of the loop; on two cores the first run takes about a third less time.
+    The run's results do not depend on it (the same source compiled into the same cache).
+    Nothing happens where the plant is compiled or cached already, or a worker cannot help
+    (:func:`armdyn._jit.compile_in_worker`)."""
+    worker = compile_in_worker(ig.advance_kernel, plant_sig)
+    if worker is None:
+        return
+    try:
+        with gc_paused():
+            _tsid.compile(tick_sig)
+    finally:
+        join_worker(worker)
 
 
 def run_compiled(run: Any, refs: FloatArray) -> Any:
@@ -443,21 +514,20 @@ def run_compiled(run: Any, refs: FloatArray) -> Any:
     plant_index = np.ascontiguousarray(run.plant.step_payload, dtype=np.int64)
     q, qd = be.q, be.qd
     common = (sensing, noise_pos, noise_vel, lat, tick_qm, tick_qdm, res, tick.packed, tick.gains,
-              tick.opts, tick.params, tick.effort, refs, robot_pk, tbound, ebound, effort,
-              saturate)
+              tick.opts, tick.params, tick.effort, tick.variant, refs, robot_pk, tbound, ebound,
+              effort, saturate)
+    if be.name == "builtin":
+        _compile_two_at_once(_plant_signature(be, plant_index, q, qd, TAU, Q, QD, QDD),
+                             _tick_signature(tick, tick_qm, refs, out))
     step = _chunk(K)
     k = 0
     while k < K:
         k1 = min(k + step, K)
         try:
-            if be.name == "builtin":
-                run_builtin(k, k1, m, N, q, qd, state, result, be._packs, plant_index,
-                            be._options, be._scalars, be._per_joint, be.bad, *common,
-                            Q, QD, QDD, TAU, TAUC, tick_cmd, tick_sat, err, out)
-            else:
-                run_mujoco(k, k1, m, N, q, qd, state, result, *be.compiled_parts(),
-                           plant_index, be.vbound, be.bad, *common, Q, QD, TAU, TAUC,
-                           tick_cmd, tick_sat, err, out)
+            # the first chunk compiles the loop on a cold cache (the collector paused for it)
+            with gc_paused() if k == 0 else nullcontext():
+                _run_chunk(be, k, k1, m, N, q, qd, state, result, plant_index, common,
+                           Q, QD, QDD, TAU, TAUC, tick_cmd, tick_sat, err, out)
         except (ArithmeticError, ValueError):
             # the compiled tick raised (e.g. a division by zero at an exactly singular
             # orientation): the Python loop gives that tick its own treatment
