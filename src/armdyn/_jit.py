@@ -39,8 +39,8 @@ from numba.core import caching
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 
-NOTICE = ("armdyn: compiling the numerical kernels on first use (up to about a minute, once; later "
-          "runs load them from the cache) ...")
+NOTICE = ("armdyn: compiling the numerical kernels on first use (10–30 s, once; later runs "
+          "load them from the cache) ...")
 
 
 # --------------------------------------------------------------------------- source stamps
