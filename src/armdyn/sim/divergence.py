@@ -51,12 +51,15 @@ class Bounds:
 def bounds_for(model: Model, settings: SimSettings) -> Bounds:
     """The bounds of ``settings`` for ``model``'s limits."""
     vel = np.full(model.dof, settings.max_joint_velocity_abs)
-    finite = np.isfinite(model.velocity_limit)
-    vel[finite] = np.minimum(vel[finite],
-                             settings.max_joint_velocity_factor * model.velocity_limit[finite])
     tq = np.full(model.dof, settings.max_torque_abs)
-    finite = np.isfinite(model.effort_limit)
-    tq[finite] = np.minimum(tq[finite], settings.max_torque_factor * model.effort_limit[finite])
+    # a factor times a huge (finite) limit may overflow to inf: then the absolute bound holds
+    with np.errstate(over="ignore"):
+        finite = np.isfinite(model.velocity_limit)
+        vel[finite] = np.minimum(vel[finite], settings.max_joint_velocity_factor
+                                 * model.velocity_limit[finite])
+        finite = np.isfinite(model.effort_limit)
+        tq[finite] = np.minimum(tq[finite],
+                                settings.max_torque_factor * model.effort_limit[finite])
     return Bounds(velocity=vel, torque=tq, position_error=float(settings.max_position_error_m))
 
 
