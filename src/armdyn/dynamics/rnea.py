@@ -17,6 +17,25 @@ from armdyn.kinematics._spatial import (finite_all, cross3, finite_states3, fini
                                         motion_to_child)
 
 
+@njit(cache=True, inline="always")
+def force_to_parent(W, i):  # pragma: no cover - compiled
+    """Add link i's force W[i, 12:18] = [f; μ] (frame i, about its origin), moved to frame
+    i − 1 (f' = R f, μ' = R μ + p × R f, W[i] holding R (0:9) and p (9:12)), to W[i − 1, 12:18]:
+    one step of RNEA's backward pass."""
+    f0, f1, f2 = W[i, 12], W[i, 13], W[i, 14]
+    g0, g1, g2 = W[i, 15], W[i, 16], W[i, 17]
+    r0 = W[i, 0] * f0 + W[i, 1] * f1 + W[i, 2] * f2
+    r1 = W[i, 3] * f0 + W[i, 4] * f1 + W[i, 5] * f2
+    r2 = W[i, 6] * f0 + W[i, 7] * f1 + W[i, 8] * f2
+    x0, x1, x2 = cross3(W[i, 9], W[i, 10], W[i, 11], r0, r1, r2)
+    W[i - 1, 12] += r0
+    W[i - 1, 13] += r1
+    W[i - 1, 14] += r2
+    W[i - 1, 15] += W[i, 0] * g0 + W[i, 1] * g1 + W[i, 2] * g2 + x0
+    W[i - 1, 16] += W[i, 3] * g0 + W[i, 4] * g1 + W[i, 5] * g2 + x1
+    W[i - 1, 17] += W[i, 6] * g0 + W[i, 7] * g1 + W[i, 8] * g2 + x2
+
+
 @njit(cache=True)
 def rnea_core(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
     """Write into ``tau`` (n,) the joint torques for one state (no input checks).
@@ -106,18 +125,7 @@ def rnea_core(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
         else:
             tau[i] = a0 * W[i, 12] + a1 * W[i, 13] + a2 * W[i, 14] + packed[i, ARMATURE] * qdd[i]
         if i > 0:
-            f0, f1, f2 = W[i, 12], W[i, 13], W[i, 14]
-            g0, g1, g2 = W[i, 15], W[i, 16], W[i, 17]
-            r0 = W[i, 0] * f0 + W[i, 1] * f1 + W[i, 2] * f2
-            r1 = W[i, 3] * f0 + W[i, 4] * f1 + W[i, 5] * f2
-            r2 = W[i, 6] * f0 + W[i, 7] * f1 + W[i, 8] * f2
-            x0, x1, x2 = cross3(W[i, 9], W[i, 10], W[i, 11], r0, r1, r2)
-            W[i - 1, 12] += r0
-            W[i - 1, 13] += r1
-            W[i - 1, 14] += r2
-            W[i - 1, 15] += W[i, 0] * g0 + W[i, 1] * g1 + W[i, 2] * g2 + x0
-            W[i - 1, 16] += W[i, 3] * g0 + W[i, 4] * g1 + W[i, 5] * g2 + x1
-            W[i - 1, 17] += W[i, 6] * g0 + W[i, 7] * g1 + W[i, 8] * g2 + x2
+            force_to_parent(W, i)
 
 
 @njit(cache=True)
@@ -132,11 +140,7 @@ def gravity_core(packed, q, tau):  # pragma: no cover - compiled
     c2 = -packed[n, GRAVITY + 2]
     for i in range(n):
         joint_rp(packed, i, q[i], W)
-        # c' = Rᵀ c
-        nc0 = W[i, 0] * c0 + W[i, 3] * c1 + W[i, 6] * c2
-        nc1 = W[i, 1] * c0 + W[i, 4] * c1 + W[i, 7] * c2
-        nc2 = W[i, 2] * c0 + W[i, 5] * c1 + W[i, 8] * c2
-        c0, c1, c2 = nc0, nc1, nc2
+        _, _, _, c0, c1, c2 = motion_to_child(W, i, 0.0, 0.0, 0.0, c0, c1, c2)  # c' = Rᵀ c
         m = packed[i, MASS]
         W[i, 12] = m * c0
         W[i, 13] = m * c1
@@ -150,18 +154,7 @@ def gravity_core(packed, q, tau):  # pragma: no cover - compiled
         else:
             tau[i] = a0 * W[i, 12] + a1 * W[i, 13] + a2 * W[i, 14]
         if i > 0:
-            f0, f1, f2 = W[i, 12], W[i, 13], W[i, 14]
-            g0, g1, g2 = W[i, 15], W[i, 16], W[i, 17]
-            r0 = W[i, 0] * f0 + W[i, 1] * f1 + W[i, 2] * f2
-            r1 = W[i, 3] * f0 + W[i, 4] * f1 + W[i, 5] * f2
-            r2 = W[i, 6] * f0 + W[i, 7] * f1 + W[i, 8] * f2
-            x0, x1, x2 = cross3(W[i, 9], W[i, 10], W[i, 11], r0, r1, r2)
-            W[i - 1, 12] += r0
-            W[i - 1, 13] += r1
-            W[i - 1, 14] += r2
-            W[i - 1, 15] += W[i, 0] * g0 + W[i, 1] * g1 + W[i, 2] * g2 + x0
-            W[i - 1, 16] += W[i, 3] * g0 + W[i, 4] * g1 + W[i, 5] * g2 + x1
-            W[i - 1, 17] += W[i, 6] * g0 + W[i, 7] * g1 + W[i, 8] * g2 + x2
+            force_to_parent(W, i)
 
 
 _SIG1 = "void(float64[:, ::1], float64[::1], float64[::1], float64[::1], float64[::1])"
