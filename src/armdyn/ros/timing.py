@@ -27,6 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from armdyn._jit import gc_paused
+
 __all__ = ["raise_priority", "drop_priority", "quiet_gc", "Answers", "match_answers"]
 
 FloatArray = NDArray[np.float64]
@@ -67,17 +69,12 @@ def drop_priority() -> None:
 
 @contextlib.contextmanager
 def quiet_gc() -> Iterator[None]:
-    """``gc.freeze()`` now; no automatic collection inside the block (collected and
-    re-enabled on exit, as it was)."""
-    was = gc.isenabled()
+    """``gc.freeze()`` now (after one collection); no automatic collection inside the block
+    (:func:`armdyn._jit.gc_paused`: re-enabled on exit, as it was)."""
     gc.collect()
     gc.freeze()
-    gc.disable()
-    try:
+    with gc_paused():
         yield
-    finally:
-        if was:
-            gc.enable()
 
 
 @dataclass(frozen=True)
