@@ -119,7 +119,13 @@ def source_stamp(path: Path) -> str:
     return h.hexdigest()
 
 
-class _ArmdynLocator(caching.InTreeCacheLocator):
+# numba 0.59-0.60 call the locators _InTreeCacheLocator and _UserProvidedCacheLocator
+_InTree = getattr(caching, "InTreeCacheLocator", None) or caching._InTreeCacheLocator
+_UserProvided = (getattr(caching, "UserProvidedCacheLocator", None)
+                 or caching._UserProvidedCacheLocator)
+
+
+class _ArmdynLocator(_InTree):  # type: ignore[misc, valid-type]
     """numba's in-tree locator (``__pycache__`` next to the module, or ``NUMBA_CACHE_DIR``)
     with the source stamp of :func:`source_stamp`, for functions defined in armdyn."""
 
@@ -127,7 +133,7 @@ class _ArmdynLocator(caching.InTreeCacheLocator):
         super().__init__(py_func, py_file)
         from numba.core import config
         if config.CACHE_DIR:
-            self._cache_path = caching.UserProvidedCacheLocator(py_func, py_file).get_cache_path()
+            self._cache_path = _UserProvided(py_func, py_file).get_cache_path()
 
     def get_source_stamp(self) -> Any:
         return ("armdyn", source_stamp(Path(self._py_file)))
@@ -265,10 +271,12 @@ compile_seconds: dict[str, float] = {}
 
 
 class _LazyKernel:
-    def __init__(self, fn: Callable[..., Any], signature: str, parallel: bool) -> None:
+    def __init__(self, fn: Callable[..., Any], signature: str, parallel: bool,
+                 nrt: bool) -> None:
         self._fn = fn
         self._signature = signature
         self._parallel = parallel
+        self._nrt = nrt
         self._compiled: Any = None
         self.__name__ = fn.__name__
         self.__qualname__ = fn.__qualname__
@@ -280,7 +288,8 @@ class _LazyKernel:
         """Compile now (or load from the cache) and return the numba dispatcher."""
         if self._compiled is None:
             t0 = time.perf_counter()
-            disp = njit(cache=True, parallel=self._parallel)(self._fn)
+            opts = {} if self._nrt else {"_nrt": False}
+            disp = njit(cache=True, parallel=self._parallel, **opts)(self._fn)
             if not _in_cache(disp, self._signature):
                 compile_notice()
             with gc_paused():
@@ -295,12 +304,15 @@ class _LazyKernel:
         return (self._compiled or self.compile())(*args)
 
 
-def kernel(signature: str, *, parallel: bool = False
+def kernel(signature: str, *, parallel: bool = False, nrt: bool = True
            ) -> Callable[[Callable[..., Any]], _LazyKernel]:
     """Decorator: a numba kernel with this explicit signature, compiled on first call.
-    ``parallel=True`` lets its ``prange`` loops (the batched kernels) use every core."""
+    ``parallel=True`` lets its ``prange`` loops (the batched kernels) use every core.
+    ``nrt=False`` compiles it without numba's reference-counting runtime: no array is
+    allocated inside (work arrays come from :func:`armdyn._stack.stack_rows`), and each array
+    argument costs less to pass in from Python (:mod:`armdyn._stack`)."""
 
     def wrap(fn: Callable[..., Any]) -> _LazyKernel:
-        return _LazyKernel(fn, signature, parallel)
+        return _LazyKernel(fn, signature, parallel, nrt)
 
     return wrap

@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 import armdyn._jit  # noqa: F401  (the kernel cache locator, before any kernel module)
 from armdyn import _checks
+from armdyn._stack import STACK_JOINTS
 from armdyn.dynamics import aba as _aba
 from armdyn.dynamics import coriolis as _cor
 from armdyn.dynamics import crba as _crba
@@ -177,14 +178,21 @@ class Robot:
         the arrays as given) refused them: check the states (q first, then the others of the
         same shape) and ``out``, run ``single(pk, *states, out)`` for one state or
         ``batch(pk, *states)`` (returning (N, *shape)) for a batch, and turn a non-finite
-        result into a ValueError naming the largest input."""
+        result into a ValueError naming the largest input. A robot with more than
+        STACK_JOINTS joints runs one state as a batch of one: the one-state kernels keep
+        their work arrays in a stack frame of that size (:mod:`armdyn._stack`)."""
         states = self._states(args, names)
         if states[0].ndim == 1:
             res = np.empty(shape) if out is None else self._out(out, shape)
             try:
-                single(pk, *states, res)
+                if self._n > STACK_JOINTS:   # beyond the one-state kernels' stack frame
+                    res[...] = batch(pk, *[s[None] for s in states])[0]
+                else:
+                    single(pk, *states, res)
             except ValueError:
                 raise self._not_finite(method, states, names) from None
+            if not np.isfinite(res).all():
+                raise self._not_finite(method, states, names)
             return res
         full = (states[0].shape[0], *shape)
         target = None if out is None else self._out(out, full)

@@ -15,9 +15,10 @@ import numpy as np
 from numba import njit, prange
 
 from armdyn._jit import kernel
+from armdyn._stack import STACK_JOINTS, stack_rows
 from armdyn.model.packed import ARMATURE, AXIS, GRAVITY, H, IBAR, JTYPE, MASS
 
-from armdyn.kinematics._spatial import (finite_all, cross3, finite_states3, finite_vector, joint_rp,
+from armdyn.kinematics._spatial import (cross3, finite_states3, finite_vector, joint_rp,
                                         motion_to_child)
 
 # Column layout of the work array W (one row per joint, row n is scratch):
@@ -262,16 +263,17 @@ _SIG2 = ("Tuple((float64[:, ::1], boolean))"
 
 
 
-@kernel(_SIG1)
+@kernel(_SIG1, nrt=False)
 def aba(packed, q, qd, tau, qdd):  # pragma: no cover - compiled
-    """Write into qdd (n,) the accelerations for one state by the ABA; returns False if B(q)
-    is singular. Raises ValueError on a wrong length or a non-finite input."""
+    """Write into qdd (n,) the accelerations for one state by the ABA, the work array on the
+    stack; returns False if B(q) is singular. Raises ValueError on a wrong length, a
+    non-finite input or more than STACK_JOINTS joints."""
     n = packed.shape[0] - 1
-    if not (finite_vector(q, n) and finite_vector(qd, n) and finite_vector(tau, n)
-            and qdd.shape[0] == n):
+    if not (n <= STACK_JOINTS and finite_vector(q, n) and finite_vector(qd, n)
+            and finite_vector(tau, n) and qdd.shape[0] == n):
         raise ValueError("forward_dynamics: bad input")
-    ok = aba_core(packed, q, qd, tau, qdd, np.empty((n + 1, ABA_WIDTH)))
-    if ok and not finite_all(qdd):
+    ok = aba_core(packed, q, qd, tau, qdd, stack_rows(n + 1, ABA_WIDTH))
+    if ok and not finite_vector(qdd, n):
         raise ValueError("forward_dynamics: result not finite")
     return ok
 

@@ -11,21 +11,25 @@ import numpy as np
 from numba import njit, prange
 
 from armdyn._jit import kernel
+from armdyn._stack import STACK_JOINTS, stack_rows
 from armdyn.model.packed import ARMATURE, AXIS, H, IBAR, JTYPE, MASS
 
-from armdyn.kinematics._spatial import finite_all, cross3, finite_batch, finite_vector, joint_rp
+from armdyn.kinematics._spatial import cross3, finite_batch, finite_matrix, finite_vector, joint_rp
+
+CRBA_WIDTH = 12
+"""Columns of CRBA's work array: joint i's R (0:9, row-major) and p (9:12)."""
 
 
-@njit(cache=True)
-def crba_core(packed, q, B):  # pragma: no cover - compiled
-    """Write into B (n, n) the mass matrix at q (extended packed model, no input checks).
+@njit(cache=True, inline="always")
+def crba_work(packed, q, B, W):  # pragma: no cover - compiled
+    """Write into B (n, n) the mass matrix at q (extended packed model, no input checks),
+    with W an (n, CRBA_WIDTH) work array (overwritten).
 
     W[i] holds joint i's R (0:9, row-major) and p (9:12). The composite inertia of links
     i..n-1 about the J_i origin, in J_i, (m, h, Ī) with Ī symmetric (six numbers), is kept in
     scalars on the way back and moved to J_{i-1} once per link.
     """
     n = packed.shape[0] - 1
-    W = np.empty((n, 12))
     for i in range(n):
         joint_rp(packed, i, q[i], W)
     m = 0.0
@@ -103,15 +107,21 @@ def crba_core(packed, q, B):  # pragma: no cover - compiled
             h0, h1, h2 = r0 + mp0, r1 + mp1, r2 + mp2
 
 
-@kernel("void(float64[:, ::1], float64[::1], float64[:, ::1])")
+@njit(cache=True)
+def crba_core(packed, q, B):  # pragma: no cover - compiled
+    """:func:`crba_work` with its work array on the heap (any number of joints)."""
+    crba_work(packed, q, B, np.empty((packed.shape[0] - 1, CRBA_WIDTH)))
+
+
+@kernel("void(float64[:, ::1], float64[::1], float64[:, ::1])", nrt=False)
 def crba(packed, q, B):  # pragma: no cover - compiled
-    """Write into B (n, n) the mass matrix; raises ValueError on a wrong length or a
-    non-finite value."""
+    """Write into B (n, n) the mass matrix, its work array on the stack; raises ValueError
+    on a wrong length, a non-finite value or more than STACK_JOINTS joints."""
     n = packed.shape[0] - 1
-    if not (finite_vector(q, n) and B.shape[0] == n and B.shape[1] == n):
+    if not (n <= STACK_JOINTS and finite_vector(q, n) and B.shape[0] == n and B.shape[1] == n):
         raise ValueError("crba: bad input")
-    crba_core(packed, q, B)
-    if not finite_all(B):
+    crba_work(packed, q, B, stack_rows(n, CRBA_WIDTH))
+    if not finite_matrix(B):
         raise ValueError("mass_matrix: result not finite")
 
 

@@ -11,9 +11,10 @@ import numpy as np
 from numba import njit, prange
 
 from armdyn._jit import kernel
+from armdyn._stack import STACK_JOINTS, stack_rows
 from armdyn.model.packed import ARMATURE, AXIS, GRAVITY, H, IBAR, JTYPE, MASS
 
-from armdyn.kinematics._spatial import (finite_all, cross3, finite_states3, finite_vector, joint_rp,
+from armdyn.kinematics._spatial import (cross3, finite_states3, finite_vector, joint_rp,
                                         motion_to_child)
 
 
@@ -36,9 +37,14 @@ def force_to_parent(W, i):  # pragma: no cover - compiled
     W[i - 1, 17] += W[i, 6] * g0 + W[i, 7] * g1 + W[i, 8] * g2 + x2
 
 
-@njit(cache=True)
-def rnea_core(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
-    """Write into ``tau`` (n,) the joint torques for one state (no input checks).
+RNEA_WIDTH = 18
+"""Columns of RNEA's work array: joint i's R (0:9), p (9:12) and link force [f; μ] (12:18)."""
+
+
+@njit(cache=True, inline="always")
+def rnea_work(packed, q, qd, qdd, tau, W):  # pragma: no cover - compiled
+    """Write into ``tau`` (n,) the joint torques for one state (no input checks), with W an
+    (n, RNEA_WIDTH) work array (overwritten).
 
     Args:
         packed: (n + 1, ROW) extended packed model (armdyn.model.packed.pack_extended): its
@@ -50,7 +56,6 @@ def rnea_core(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
     link); W[i] stores joint i's R (0:9), p (9:12) and the link force f = [f; μ] (12:18).
     """
     n = packed.shape[0] - 1
-    W = np.empty((n, 18))
     w0 = w1 = w2 = 0.0
     v0 = v1 = v2 = 0.0
     l0 = l1 = l2 = 0.0          # spatial acceleration, angular
@@ -129,12 +134,18 @@ def rnea_core(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def gravity_core(packed, q, tau):  # pragma: no cover - compiled
-    """Write into ``tau`` (n,) the gravity torques g(q): :func:`rnea_core` at q̇ = q̈ = 0, with
-    the terms that vanish there left out (no input checks). Only the base acceleration −g
-    travels out; link i's force is f = m c, μ = h × c with c its linear acceleration."""
+def rnea_core(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
+    """:func:`rnea_work` with its work array on the heap (any number of joints)."""
+    rnea_work(packed, q, qd, qdd, tau, np.empty((packed.shape[0] - 1, RNEA_WIDTH)))
+
+
+@njit(cache=True, inline="always")
+def gravity_work(packed, q, tau, W):  # pragma: no cover - compiled
+    """Write into ``tau`` (n,) the gravity torques g(q): :func:`rnea_work` at q̇ = q̈ = 0, with
+    the terms that vanish there left out (no input checks; W an (n, RNEA_WIDTH) work array).
+    Only the base acceleration −g travels out; link i's force is f = m c, μ = h × c with c
+    its linear acceleration."""
     n = packed.shape[0] - 1
-    W = np.empty((n, 18))
     c0 = -packed[n, GRAVITY]
     c1 = -packed[n, GRAVITY + 1]
     c2 = -packed[n, GRAVITY + 2]
@@ -161,28 +172,34 @@ _SIG1 = "void(float64[:, ::1], float64[::1], float64[::1], float64[::1], float64
 _SIG2 = "float64[:, ::1](float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1])"
 
 
-@kernel(_SIG1)
+@njit(cache=True)
+def gravity_core(packed, q, tau):  # pragma: no cover - compiled
+    """:func:`gravity_work` with its work array on the heap (any number of joints)."""
+    gravity_work(packed, q, tau, np.empty((packed.shape[0] - 1, RNEA_WIDTH)))
+
+
+@kernel(_SIG1, nrt=False)
 def rnea(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
-    """Write into tau (n,) the torques for one state; raises ValueError on a wrong length or
-    a non-finite value."""
+    """Write into tau (n,) the torques for one state, the work array on the stack; raises
+    ValueError on a wrong length, a non-finite value or more than STACK_JOINTS joints."""
     n = packed.shape[0] - 1
-    if not (finite_vector(q, n) and finite_vector(qd, n) and finite_vector(qdd, n)
-            and tau.shape[0] == n):
+    if not (n <= STACK_JOINTS and finite_vector(q, n) and finite_vector(qd, n)
+            and finite_vector(qdd, n) and tau.shape[0] == n):
         raise ValueError("rnea: bad input")
-    rnea_core(packed, q, qd, qdd, tau)
-    if not finite_all(tau):
+    rnea_work(packed, q, qd, qdd, tau, stack_rows(n, RNEA_WIDTH))
+    if not finite_vector(tau, n):
         raise ValueError("inverse_dynamics: result not finite")
 
 
-@kernel("void(float64[:, ::1], float64[::1], float64[::1])")
+@kernel("void(float64[:, ::1], float64[::1], float64[::1])", nrt=False)
 def gravity(packed, q, tau):  # pragma: no cover - compiled
-    """Write into tau (n,) the gravity torques g(q); raises ValueError on a wrong length or a
-    non-finite value."""
+    """Write into tau (n,) the gravity torques g(q), the work array on the stack; raises
+    ValueError on a wrong length, a non-finite value or more than STACK_JOINTS joints."""
     n = packed.shape[0] - 1
-    if not (finite_vector(q, n) and tau.shape[0] == n):
+    if not (n <= STACK_JOINTS and finite_vector(q, n) and tau.shape[0] == n):
         raise ValueError("gravity: bad input")
-    gravity_core(packed, q, tau)
-    if not finite_all(tau):
+    gravity_work(packed, q, tau, stack_rows(n, RNEA_WIDTH))
+    if not finite_vector(tau, n):
         raise ValueError("gravity_torques: result not finite")
 
 

@@ -87,6 +87,18 @@ def finite_all(x):  # pragma: no cover - compiled
 
 
 @njit(cache=True, inline="always")
+def finite_matrix(x):  # pragma: no cover - compiled
+    """True if every entry of the 2-D array x is finite (no early exit: the loop has no
+    branch, so it runs faster on the small matrices it checks)."""
+    bad = False
+    for i in range(x.shape[0]):
+        for j in range(x.shape[1]):
+            v = x[i, j]
+            bad |= not (v - v == 0.0)
+    return not bad
+
+
+@njit(cache=True, inline="always")
 def finite_batch(x, n):  # pragma: no cover - compiled
     """True if x has shape (N, n) and every entry is finite."""
     if x.shape[1] != n:

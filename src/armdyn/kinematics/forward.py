@@ -8,7 +8,7 @@ from numba import njit, prange
 from armdyn._jit import kernel
 from armdyn.model.packed import END_POS, END_ROT
 
-from armdyn.kinematics._spatial import chain_poses, compose, finite_all, finite_batch, finite_vector
+from armdyn.kinematics._spatial import chain_poses, compose, finite_batch, finite_matrix, finite_vector
 
 
 @njit(cache=True, inline="always")
@@ -52,14 +52,14 @@ def end_pose_core(packed, q, T):  # pragma: no cover - compiled
     T[3, 3] = 1.0
 
 
-@kernel("void(float64[:, ::1], float64[::1], float64[:, ::1])")
+@kernel("void(float64[:, ::1], float64[::1], float64[:, ::1])", nrt=False)
 def end_pose(packed, q, T):  # pragma: no cover - compiled
     """Write into T (4, 4) the end-frame pose; raises ValueError on a wrong length or a
     non-finite value."""
     if not (finite_vector(q, packed.shape[0] - 1) and T.shape[0] == 4 and T.shape[1] == 4):
         raise ValueError("forward_kinematics: bad input")
     end_pose_core(packed, q, T)
-    if not finite_all(T):
+    if not finite_matrix(T):
         raise ValueError("forward_kinematics: result not finite")
 
 

@@ -14,7 +14,7 @@ from numba import njit, prange
 from armdyn._jit import kernel
 from armdyn.model.packed import AXIS, END_POS, JTYPE
 
-from armdyn.kinematics._spatial import finite_all, compose, finite_batch, finite_vector
+from armdyn.kinematics._spatial import compose, finite_batch, finite_matrix, finite_vector
 
 
 @njit(cache=True, inline="always")
@@ -69,7 +69,7 @@ def jacobian_core(packed, q, J):  # pragma: no cover - compiled
                    t2 + A20 * e0 + A21 * e1 + A22 * e2, J)
 
 
-@kernel("void(float64[:, ::1], float64[::1], float64[:, ::1])")
+@kernel("void(float64[:, ::1], float64[::1], float64[:, ::1])", nrt=False)
 def jacobian(packed, q, J):  # pragma: no cover - compiled
     """Write into J (6, n) the Jacobian; raises ValueError on a wrong length or a non-finite
     value."""
@@ -77,7 +77,7 @@ def jacobian(packed, q, J):  # pragma: no cover - compiled
     if not (finite_vector(q, n) and J.shape[0] == 6 and J.shape[1] == n):
         raise ValueError("jacobian: bad input")
     jacobian_core(packed, q, J)
-    if not finite_all(J):
+    if not finite_matrix(J):
         raise ValueError("jacobian: result not finite")
 
 

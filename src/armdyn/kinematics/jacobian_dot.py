@@ -206,14 +206,14 @@ def jdqd_core(packed, q, qd, out):  # pragma: no cover - compiled
 _SIG1 = "void(float64[:, ::1], float64[::1], float64[::1], float64[::1])"
 
 
-@kernel(_SIG1)
+@kernel(_SIG1, nrt=False)
 def jdqd(packed, q, qd, out):  # pragma: no cover - compiled
     """Write into out (6,) J̇q̇; raises ValueError on a wrong length or a non-finite value."""
     n = packed.shape[0] - 1
     if not (finite_vector(q, n) and finite_vector(qd, n) and out.shape[0] == 6):
         raise ValueError("jacobian_dot_qdot: bad input")
     jdqd_core(packed, q, qd, out)
-    if not finite_all(out):
+    if not finite_vector(out, 6):
         raise ValueError("jacobian_dot_qdot: result not finite")
 
 
