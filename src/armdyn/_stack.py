@@ -9,8 +9,9 @@ a C-contiguous float64 array in the calling function's stack frame, set aside on
 entry block (so a call inside a loop does not grow the stack), freed when it returns.
 
 The frame holds :data:`STACK_JOINTS` + 1 rows; a kernel checks ``rows <= STACK_JOINTS + 1``
-before it asks, and a robot with more joints takes the batched (heap) kernels instead
-(:meth:`armdyn.Robot._dispatch`).
+before it asks. The cores that other compiled code calls (``crba_core``, ``rnea_core``, …)
+take the stack up to that size and the heap beyond; a robot with more joints runs one state
+through the batched kernels (:meth:`armdyn.Robot._dispatch`).
 """
 
 from __future__ import annotations

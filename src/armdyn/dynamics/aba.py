@@ -288,6 +288,6 @@ def aba_batch(packed, q, qd, tau):  # pragma: no cover - compiled
     qdd = np.empty((N, n))
     good = np.empty(N, dtype=np.bool_)
     for b in prange(N):
-        W = np.empty((n + 1, ABA_WIDTH))
+        W = stack_rows(n + 1, ABA_WIDTH) if n <= STACK_JOINTS else np.empty((n + 1, ABA_WIDTH))
         good[b] = aba_core(packed, q[b], qd[b], tau[b], qdd[b], W)
     return qdd, good.all()

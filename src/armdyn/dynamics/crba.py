@@ -109,8 +109,11 @@ def crba_work(packed, q, B, W):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def crba_core(packed, q, B):  # pragma: no cover - compiled
-    """:func:`crba_work` with its work array on the heap (any number of joints)."""
-    crba_work(packed, q, B, np.empty((packed.shape[0] - 1, CRBA_WIDTH)))
+    """:func:`crba_work` for any number of joints: the work array on the stack up to
+    STACK_JOINTS joints (no allocation), on the heap beyond."""
+    n = packed.shape[0] - 1
+    W = stack_rows(n, CRBA_WIDTH) if n <= STACK_JOINTS else np.empty((n, CRBA_WIDTH))
+    crba_work(packed, q, B, W)
 
 
 @kernel("void(float64[:, ::1], float64[::1], float64[:, ::1])", nrt=False)

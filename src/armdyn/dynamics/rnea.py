@@ -135,8 +135,11 @@ def rnea_work(packed, q, qd, qdd, tau, W):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def rnea_core(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
-    """:func:`rnea_work` with its work array on the heap (any number of joints)."""
-    rnea_work(packed, q, qd, qdd, tau, np.empty((packed.shape[0] - 1, RNEA_WIDTH)))
+    """:func:`rnea_work` for any number of joints: the work array on the stack up to
+    STACK_JOINTS joints (no allocation), on the heap beyond."""
+    n = packed.shape[0] - 1
+    W = stack_rows(n, RNEA_WIDTH) if n <= STACK_JOINTS else np.empty((n, RNEA_WIDTH))
+    rnea_work(packed, q, qd, qdd, tau, W)
 
 
 @njit(cache=True, inline="always")
@@ -174,8 +177,11 @@ _SIG2 = "float64[:, ::1](float64[:, ::1], float64[:, ::1], float64[:, ::1], floa
 
 @njit(cache=True)
 def gravity_core(packed, q, tau):  # pragma: no cover - compiled
-    """:func:`gravity_work` with its work array on the heap (any number of joints)."""
-    gravity_work(packed, q, tau, np.empty((packed.shape[0] - 1, RNEA_WIDTH)))
+    """:func:`gravity_work` for any number of joints: the work array on the stack up to
+    STACK_JOINTS joints (no allocation), on the heap beyond."""
+    n = packed.shape[0] - 1
+    W = stack_rows(n, RNEA_WIDTH) if n <= STACK_JOINTS else np.empty((n, RNEA_WIDTH))
+    gravity_work(packed, q, tau, W)
 
 
 @kernel(_SIG1, nrt=False)
