@@ -8,7 +8,8 @@ from numba import njit, prange
 from armdyn._jit import kernel
 from armdyn.model.packed import END_POS, END_ROT
 
-from armdyn.kinematics._spatial import chain_poses, compose, finite_batch, finite_matrix, finite_vector
+from armdyn.kinematics._spatial import (chain_poses, compose, finite_batch, finite_matrix,
+                                        finite_vector)
 
 
 @njit(cache=True, inline="always")
