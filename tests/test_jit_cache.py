@@ -9,10 +9,12 @@ stale machine code and print the old torques.
 
 from __future__ import annotations
 
+import ast
 import os
 import shutil
 import subprocess
 import sys
+import textwrap
 from pathlib import Path
 
 import pytest
@@ -65,3 +67,52 @@ def test_dependencies_follow_imports() -> None:
     fused = {p.relative_to(SRC).as_posix()
              for p in _jit.dependencies(SRC / "control" / "fused.py")}
     assert {"dynamics/rnea.py", "kinematics/task_terms.py", "kinematics/_spatial.py"} <= fused
+
+
+def test_import_statements_finds_what_a_full_walk_finds() -> None:
+    # the oracle: ast.walk visits every node of every armdyn module
+    for path in sorted(SRC.rglob("*.py")):
+        tree = ast.parse(path.read_bytes())
+        walked = [ast.dump(n) for n in ast.walk(tree) if isinstance(n, (ast.Import, ast.ImportFrom))]
+        found = [ast.dump(n) for n in _jit.import_statements(tree.body)]
+        assert sorted(found) == sorted(walked), path
+
+
+def test_import_statements_reaches_every_kind_of_block() -> None:
+    src = textwrap.dedent("""
+        import a
+        def f():
+            import b
+            class C:
+                import c
+        if x:
+            import d
+        else:
+            import e
+        for i in y:
+            import f
+        else:
+            import g
+        while z:
+            import h
+        try:
+            import i
+        except E:
+            import j
+        else:
+            import k
+        finally:
+            import l
+        with w:
+            import m
+        match v:
+            case 1:
+                import n
+        async def g():
+            async with w:
+                import o
+            async for i in y:
+                import p
+        """)
+    names = [n.names[0].name for n in _jit.import_statements(ast.parse(src).body)]
+    assert sorted(names) == list("abcdefghijklmnop")

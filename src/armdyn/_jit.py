@@ -63,6 +63,25 @@ def _package_of(path: Path) -> str:
     return ".".join(["armdyn", *rel.parts[:-1]])
 
 
+_BLOCKS = ("body", "orelse", "finalbody", "handlers", "cases")
+
+
+def import_statements(body: list[ast.stmt]) -> Iterator[ast.Import | ast.ImportFrom]:
+    """Every import statement in a list of statements and in the blocks nested in them
+    (function and class bodies, if/for/while/try/with/match blocks). Only statements are
+    visited: an import is never inside an expression, and skipping the expressions makes
+    this about ten times faster than ``ast.walk``, which every process pays for each kernel
+    file it loads from the cache."""
+    for node in body:
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            yield node
+            continue
+        for field in _BLOCKS:
+            block = getattr(node, field, None)
+            if block:
+                yield from import_statements(block)
+
+
 @lru_cache(maxsize=None)
 def _direct_imports(path: Path) -> frozenset[Path]:
     """armdyn source files that ``path`` imports (``import armdyn.x``, ``from armdyn.x import
@@ -72,7 +91,7 @@ def _direct_imports(path: Path) -> frozenset[Path]:
     except (OSError, SyntaxError):
         return frozenset()
     found: set[Path] = set()
-    for node in ast.walk(tree):
+    for node in import_statements(tree.body):
         if isinstance(node, ast.Import):
             for alias in node.names:
                 f = _module_file(alias.name)
