@@ -51,12 +51,12 @@ def test_dynamics_of_a_long_chain_match_pinocchio(n: int) -> None:
         "forward_dynamics": (lambda *a, **k: robot.forward_dynamics(*a, **k), (q, qd, tau), qdd),
     }
     for name, (fn, args, expected) in cases.items():
-        rtol = 1e-7 if name == "forward_dynamics" else 1e-9
-        assert_close(fn(*args), expected, f"n={n} {name}", rtol)
-        assert_close(fn(*[a.tolist() for a in args]), expected, f"n={n} {name} (lists)", rtol)
+        # forward_dynamics meets q̈ to ~1e-11 here (B's condition number ~1e5)
+        assert_close(fn(*args), expected, f"n={n} {name}")
+        assert_close(fn(*[a.tolist() for a in args]), expected, f"n={n} {name} (lists)")
         out = np.empty_like(expected)
         assert fn(*args, out=out) is out
-        assert_close(out, expected, f"n={n} {name} (out=)", rtol)
+        assert_close(out, expected, f"n={n} {name} (out=)")
 
 
 @pytest.mark.parametrize("n", SIZES)
