@@ -49,6 +49,8 @@ def test_dynamics_of_a_long_chain_match_pinocchio(n: int) -> None:
         "nonlinear_effects": (lambda *a, **k: robot.nonlinear_effects(*a, **k), (q, qd),
                               pin.nonLinearEffects(pm, pd, q, qd)),
         "forward_dynamics": (lambda *a, **k: robot.forward_dynamics(*a, **k), (q, qd, tau), qdd),
+        "coriolis_matrix": (lambda *a, **k: robot.coriolis_matrix(*a, **k), (q, qd),
+                            pin.computeCoriolisMatrix(pm, pd, q, qd)),
     }
     for name, (fn, args, expected) in cases.items():
         # forward_dynamics meets q̈ to ~1e-11 here (B's condition number ~1e5)

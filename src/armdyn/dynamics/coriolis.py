@@ -26,9 +26,10 @@ import numpy as np
 from numba import njit, prange
 
 from armdyn._jit import kernel
+from armdyn._stack import STACK_JOINTS, stack_rows
 from armdyn.model.packed import AXIS, H, IBAR, JTYPE, MASS
 
-from armdyn.kinematics._spatial import chain_poses, finite_all, finite_states2, finite_vector
+from armdyn.kinematics._spatial import compose, finite_matrix, finite_states2, finite_vector
 
 # columns of the work array (one row per joint)
 _S = 0        # S_i, world motion of joint i's axis (6)
@@ -38,24 +39,31 @@ _M = 18       # m_i
 _HW = 19      # h_i about the base origin, base axes (3)
 _IW = 22      # Ī_i about the base origin, base axes, row-major (9)
 CORIOLIS_WIDTH = 31
+# row n: the composites Yc = (mc, hc, Ic) and Bc = (pc, BRc) of links i..n-1
+_HC = 0       # hc (3)
+_IC = 3       # Ic, row-major (9)
+_PC = 12      # pc (3)
+_BR = 15      # BRc, row-major (9)
 
 
-@njit(cache=True)
-def coriolis_core(packed, q, qd, C):  # pragma: no cover - compiled
-    """Write into C (n, n) the Coriolis matrix at (q, q̇) (extended packed model)."""
+@njit(cache=True, inline="always")
+def coriolis_work(packed, q, qd, C, W):  # pragma: no cover - compiled
+    """Write into C (n, n) the Coriolis matrix at (q, q̇) (extended packed model, no input
+    checks), with W an (n + 1, CORIOLIS_WIDTH) work array (overwritten): rows 0..n-1 per
+    joint, row n the composites (mc kept in a scalar)."""
     n = packed.shape[0] - 1
-    Rw = np.empty((n, 3, 3))
-    pw = np.empty((n, 3))
-    chain_poses(packed, q, Rw, pw)
-    W = np.empty((n, CORIOLIS_WIDTH))
+    A00 = A11 = A22 = 1.0      # joint i's pose in the base frame, composed on the way out
+    A01 = A02 = A10 = A12 = A20 = A21 = 0.0
+    p0 = p1 = p2 = 0.0
     v0 = v1 = v2 = w0 = w1 = w2 = 0.0
     for i in range(n):
-        R = Rw[i]
-        p0, p1, p2 = pw[i, 0], pw[i, 1], pw[i, 2]
+        A00, A01, A02, A10, A11, A12, A20, A21, A22, p0, p1, p2 = compose(
+            A00, A01, A02, A10, A11, A12, A20, A21, A22, p0, p1, p2, packed, i, q[i])
+        R = ((A00, A01, A02), (A10, A11, A12), (A20, A21, A22))
         a0, a1, a2 = packed[i, AXIS], packed[i, AXIS + 1], packed[i, AXIS + 2]
-        z0 = R[0, 0] * a0 + R[0, 1] * a1 + R[0, 2] * a2
-        z1 = R[1, 0] * a0 + R[1, 1] * a1 + R[1, 2] * a2
-        z2 = R[2, 0] * a0 + R[2, 1] * a1 + R[2, 2] * a2
+        z0 = A00 * a0 + A01 * a1 + A02 * a2
+        z1 = A10 * a0 + A11 * a1 + A12 * a2
+        z2 = A20 * a0 + A21 * a1 + A22 * a2
         if packed[i, JTYPE] == 0.0:
             # a revolute axis through p, as a motion at the base origin: [p × z; z]
             s0, s1, s2 = p1 * z2 - p2 * z1, p2 * z0 - p0 * z2, p0 * z1 - p1 * z0
@@ -84,22 +92,22 @@ def coriolis_core(packed, q, qd, C):  # pragma: no cover - compiled
         # link inertia about the base origin, base axes
         m = packed[i, MASS]
         hl0, hl1, hl2 = packed[i, H], packed[i, H + 1], packed[i, H + 2]
-        h0 = R[0, 0] * hl0 + R[0, 1] * hl1 + R[0, 2] * hl2
-        h1 = R[1, 0] * hl0 + R[1, 1] * hl1 + R[1, 2] * hl2
-        h2 = R[2, 0] * hl0 + R[2, 1] * hl1 + R[2, 2] * hl2
+        h0 = R[0][0] * hl0 + R[0][1] * hl1 + R[0][2] * hl2
+        h1 = R[1][0] * hl0 + R[1][1] * hl1 + R[1][2] * hl2
+        h2 = R[2][0] * hl0 + R[2][1] * hl1 + R[2][2] * hl2
         pp = p0 * p0 + p1 * p1 + p2 * p2
         ph = p0 * h0 + p1 * h1 + p2 * h2
         pv = (p0, p1, p2)
         hv = (h0, h1, h2)
         for r in range(3):
-            t0 = (R[r, 0] * packed[i, IBAR] + R[r, 1] * packed[i, IBAR + 3]
-                  + R[r, 2] * packed[i, IBAR + 6])
-            t1 = (R[r, 0] * packed[i, IBAR + 1] + R[r, 1] * packed[i, IBAR + 4]
-                  + R[r, 2] * packed[i, IBAR + 7])
-            t2 = (R[r, 0] * packed[i, IBAR + 2] + R[r, 1] * packed[i, IBAR + 5]
-                  + R[r, 2] * packed[i, IBAR + 8])
+            t0 = (R[r][0] * packed[i, IBAR] + R[r][1] * packed[i, IBAR + 3]
+                  + R[r][2] * packed[i, IBAR + 6])
+            t1 = (R[r][0] * packed[i, IBAR + 1] + R[r][1] * packed[i, IBAR + 4]
+                  + R[r][2] * packed[i, IBAR + 7])
+            t2 = (R[r][0] * packed[i, IBAR + 2] + R[r][1] * packed[i, IBAR + 5]
+                  + R[r][2] * packed[i, IBAR + 8])
             for c in range(3):
-                val = t0 * R[c, 0] + t1 * R[c, 1] + t2 * R[c, 2]
+                val = t0 * R[c][0] + t1 * R[c][1] + t2 * R[c][2]
                 val -= m * pv[r] * pv[c] + hv[r] * pv[c] + pv[r] * hv[c]
                 if r == c:
                     val += m * pp + 2.0 * ph
@@ -110,10 +118,12 @@ def coriolis_core(packed, q, qd, C):  # pragma: no cover - compiled
         W[i, _HW + 2] = h2 + m * p2
     # inward: composites Yc = (mc, hc, Ic) and Bc = (pc, BRc)
     mc = 0.0
-    hc = np.zeros(3)
-    Ic = np.zeros(9)
-    pc = np.zeros(3)
-    BR = np.zeros(9)
+    hc = W[n, _HC:_HC + 3]
+    Ic = W[n, _IC:_IC + 9]
+    pc = W[n, _PC:_PC + 3]
+    BR = W[n, _BR:_BR + 9]
+    for k in range(_HC, _BR + 9):
+        W[n, k] = 0.0
     for i in range(n - 1, -1, -1):
         m = W[i, _M]
         h0, h1, h2 = W[i, _HW], W[i, _HW + 1], W[i, _HW + 2]
@@ -194,16 +204,26 @@ def coriolis_core(packed, q, qd, C):  # pragma: no cover - compiled
                        + u3 * W[k, _S + 3] + u4 * W[k, _S + 4] + u5 * W[k, _S + 5])
 
 
-@kernel("void(float64[:, ::1], float64[::1], float64[::1], float64[:, ::1])")
-def coriolis(packed, q, qd, C):  # pragma: no cover - compiled
-    """Write into C (n, n) the Coriolis matrix; raises ValueError on a wrong length or a
-    non-finite value."""
+@njit(cache=True)
+def coriolis_core(packed, q, qd, C):  # pragma: no cover - compiled
+    """:func:`coriolis_work` for any number of joints: the work array on the stack up to
+    STACK_JOINTS joints (no allocation), on the heap beyond."""
     n = packed.shape[0] - 1
-    if not (finite_vector(q, n) and finite_vector(qd, n) and C.shape[0] == n
-            and C.shape[1] == n):
+    W = (stack_rows(n + 1, CORIOLIS_WIDTH) if n <= STACK_JOINTS
+         else np.empty((n + 1, CORIOLIS_WIDTH)))
+    coriolis_work(packed, q, qd, C, W)
+
+
+@kernel("void(float64[:, ::1], float64[::1], float64[::1], float64[:, ::1])", nrt=False)
+def coriolis(packed, q, qd, C):  # pragma: no cover - compiled
+    """Write into C (n, n) the Coriolis matrix, the work array on the stack; raises
+    ValueError on a wrong length, a non-finite value or more than STACK_JOINTS joints."""
+    n = packed.shape[0] - 1
+    if not (n <= STACK_JOINTS and finite_vector(q, n) and finite_vector(qd, n)
+            and C.shape[0] == n and C.shape[1] == n):
         raise ValueError("coriolis_matrix: bad input")
-    coriolis_core(packed, q, qd, C)
-    if not finite_all(C):
+    coriolis_work(packed, q, qd, C, stack_rows(n + 1, CORIOLIS_WIDTH))
+    if not finite_matrix(C):
         raise ValueError("coriolis_matrix: result not finite")
 
 
