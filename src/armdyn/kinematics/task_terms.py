@@ -14,7 +14,7 @@ from numba import njit, prange
 from armdyn._jit import kernel
 from armdyn.model.packed import AXIS, JTYPE
 
-from armdyn.kinematics._spatial import finite_all, compose, finite_states2, finite_vector
+from armdyn.kinematics._spatial import compose, finite_matrix, finite_states2, finite_vector
 from armdyn.kinematics.jacobian import finish_columns
 from armdyn.kinematics.jacobian_dot import jdqd_sum, rate_step
 
@@ -84,7 +84,7 @@ def task_terms_core(packed, q, qd, T, J, jdqd):  # pragma: no cover - compiled
 
 
 @kernel("void(float64[:, ::1], float64[::1], float64[::1], float64[:, ::1], float64[:, ::1], "
-      "float64[::1])")
+        "float64[::1])", nrt=False)
 def task_terms(packed, q, qd, T, J, jdqd):  # pragma: no cover - compiled
     """Checked :func:`task_terms_core`; raises ValueError on a wrong length or a NaN."""
     n = packed.shape[0] - 1
@@ -92,7 +92,7 @@ def task_terms(packed, q, qd, T, J, jdqd):  # pragma: no cover - compiled
             and T.shape[1] == 4 and J.shape[0] == 6 and J.shape[1] == n and jdqd.shape[0] == 6):
         raise ValueError("task_terms: bad input")
     task_terms_core(packed, q, qd, T, J, jdqd)
-    if not (finite_all(T) and finite_all(J) and finite_all(jdqd)):
+    if not (finite_matrix(T) and finite_matrix(J) and finite_vector(jdqd, 6)):
         raise ValueError("task_terms: result not finite")
 
 
