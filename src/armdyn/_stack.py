@@ -10,15 +10,16 @@ entry block (so a call inside a loop does not grow the stack), freed when it ret
 
 The frame holds :data:`STACK_JOINTS` + 1 rows; a kernel checks ``rows <= STACK_JOINTS + 1``
 before it asks. The cores that other compiled code calls (``crba_core``, ``rnea_core``, …)
-take the stack up to that size and the heap beyond; a robot with more joints runs one state
-through the batched kernels (:meth:`armdyn.Robot._dispatch`).
+take the stack up to that size and the heap beyond (:func:`work_rows`); a robot with more
+joints runs one state through the batched kernels (:meth:`armdyn.Robot._dispatch`).
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from numba import types
+import numpy as np
+from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 from numba.np.arrayobj import make_array, populate_array
@@ -52,3 +53,12 @@ def stack_rows(typingctx: Any, rows: Any, cols: Any) -> Any:
         return ary._getvalue()
 
     return _MATRIX(rows, cols), codegen
+
+
+@njit(cache=True, inline="always")
+def work_rows(rows, cols):  # pragma: no cover - compiled
+    """``work_rows(rows, COLS)``: an uninitialised (rows, COLS) float64 work array, from
+    :func:`stack_rows` when it fits (rows <= STACK_JOINTS + 1), from the heap otherwise; for
+    the cores that other compiled code calls, which serve any number of joints (NRT code
+    only: the heap branch allocates)."""
+    return stack_rows(rows, cols) if rows <= STACK_JOINTS + 1 else np.empty((rows, cols))

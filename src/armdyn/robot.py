@@ -187,12 +187,12 @@ class Robot:
             try:
                 if self._n > STACK_JOINTS:   # beyond the one-state kernels' stack frame
                     res[...] = batch(pk, *[s[None] for s in states])[0]
+                    if not np.isfinite(res).all():   # (the one-state kernels check it)
+                        raise ValueError
                 else:
                     single(pk, *states, res)
             except ValueError:
                 raise self._not_finite(method, states, names) from None
-            if not np.isfinite(res).all():
-                raise self._not_finite(method, states, names)
             return res
         full = (states[0].shape[0], *shape)
         target = None if out is None else self._out(out, full)

@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit, prange
 
 from armdyn._jit import kernel
-from armdyn._stack import STACK_JOINTS, stack_rows
+from armdyn._stack import STACK_JOINTS, stack_rows, work_rows
 from armdyn.model.packed import ARMATURE, AXIS, GRAVITY, H, IBAR, JTYPE, MASS
 
 from armdyn.kinematics._spatial import (cross3, finite_states3, finite_vector, joint_rp,
@@ -288,6 +288,5 @@ def aba_batch(packed, q, qd, tau):  # pragma: no cover - compiled
     qdd = np.empty((N, n))
     good = np.empty(N, dtype=np.bool_)
     for b in prange(N):
-        W = stack_rows(n + 1, ABA_WIDTH) if n <= STACK_JOINTS else np.empty((n + 1, ABA_WIDTH))
-        good[b] = aba_core(packed, q[b], qd[b], tau[b], qdd[b], W)
+        good[b] = aba_core(packed, q[b], qd[b], tau[b], qdd[b], work_rows(n + 1, ABA_WIDTH))
     return qdd, good.all()

@@ -26,7 +26,7 @@ import numpy as np
 from numba import njit, prange
 
 from armdyn._jit import kernel
-from armdyn._stack import STACK_JOINTS, stack_rows
+from armdyn._stack import STACK_JOINTS, stack_rows, work_rows
 from armdyn.model.packed import AXIS, H, IBAR, JTYPE, MASS
 
 from armdyn.kinematics._spatial import compose, finite_matrix, finite_states2, finite_vector
@@ -206,12 +206,9 @@ def coriolis_work(packed, q, qd, C, W):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def coriolis_core(packed, q, qd, C):  # pragma: no cover - compiled
-    """:func:`coriolis_work` for any number of joints: the work array on the stack up to
-    STACK_JOINTS joints (no allocation), on the heap beyond."""
-    n = packed.shape[0] - 1
-    W = (stack_rows(n + 1, CORIOLIS_WIDTH) if n <= STACK_JOINTS
-         else np.empty((n + 1, CORIOLIS_WIDTH)))
-    coriolis_work(packed, q, qd, C, W)
+    """:func:`coriolis_work` for any number of joints, the work array from
+    :func:`armdyn._stack.work_rows` (on the stack while it fits: no allocation)."""
+    coriolis_work(packed, q, qd, C, work_rows(packed.shape[0], CORIOLIS_WIDTH))
 
 
 @kernel("void(float64[:, ::1], float64[::1], float64[::1], float64[:, ::1])", nrt=False)

@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit, prange
 
 from armdyn._jit import kernel
-from armdyn._stack import STACK_JOINTS, stack_rows
+from armdyn._stack import STACK_JOINTS, stack_rows, work_rows
 from armdyn.model.packed import ARMATURE, AXIS, H, IBAR, JTYPE, MASS
 
 from armdyn.kinematics._spatial import cross3, finite_batch, finite_matrix, finite_vector, joint_rp
@@ -109,11 +109,9 @@ def crba_work(packed, q, B, W):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def crba_core(packed, q, B):  # pragma: no cover - compiled
-    """:func:`crba_work` for any number of joints: the work array on the stack up to
-    STACK_JOINTS joints (no allocation), on the heap beyond."""
-    n = packed.shape[0] - 1
-    W = stack_rows(n, CRBA_WIDTH) if n <= STACK_JOINTS else np.empty((n, CRBA_WIDTH))
-    crba_work(packed, q, B, W)
+    """:func:`crba_work` for any number of joints, the work array from
+    :func:`armdyn._stack.work_rows` (on the stack while it fits: no allocation)."""
+    crba_work(packed, q, B, work_rows(packed.shape[0] - 1, CRBA_WIDTH))
 
 
 @kernel("void(float64[:, ::1], float64[::1], float64[:, ::1])", nrt=False)

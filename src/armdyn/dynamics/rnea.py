@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit, prange
 
 from armdyn._jit import kernel
-from armdyn._stack import STACK_JOINTS, stack_rows
+from armdyn._stack import STACK_JOINTS, stack_rows, work_rows
 from armdyn.model.packed import ARMATURE, AXIS, GRAVITY, H, IBAR, JTYPE, MASS
 
 from armdyn.kinematics._spatial import (cross3, finite_states3, finite_vector, joint_rp,
@@ -135,11 +135,9 @@ def rnea_work(packed, q, qd, qdd, tau, W):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def rnea_core(packed, q, qd, qdd, tau):  # pragma: no cover - compiled
-    """:func:`rnea_work` for any number of joints: the work array on the stack up to
-    STACK_JOINTS joints (no allocation), on the heap beyond."""
-    n = packed.shape[0] - 1
-    W = stack_rows(n, RNEA_WIDTH) if n <= STACK_JOINTS else np.empty((n, RNEA_WIDTH))
-    rnea_work(packed, q, qd, qdd, tau, W)
+    """:func:`rnea_work` for any number of joints, the work array from
+    :func:`armdyn._stack.work_rows` (on the stack while it fits: no allocation)."""
+    rnea_work(packed, q, qd, qdd, tau, work_rows(packed.shape[0] - 1, RNEA_WIDTH))
 
 
 @njit(cache=True, inline="always")
@@ -177,11 +175,9 @@ _SIG2 = "float64[:, ::1](float64[:, ::1], float64[:, ::1], float64[:, ::1], floa
 
 @njit(cache=True)
 def gravity_core(packed, q, tau):  # pragma: no cover - compiled
-    """:func:`gravity_work` for any number of joints: the work array on the stack up to
-    STACK_JOINTS joints (no allocation), on the heap beyond."""
-    n = packed.shape[0] - 1
-    W = stack_rows(n, RNEA_WIDTH) if n <= STACK_JOINTS else np.empty((n, RNEA_WIDTH))
-    gravity_work(packed, q, tau, W)
+    """:func:`gravity_work` for any number of joints, the work array from
+    :func:`armdyn._stack.work_rows` (on the stack while it fits: no allocation)."""
+    gravity_work(packed, q, tau, work_rows(packed.shape[0] - 1, RNEA_WIDTH))
 
 
 @kernel(_SIG1, nrt=False)
