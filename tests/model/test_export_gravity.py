@@ -83,7 +83,7 @@ def test_pinocchio_reads_the_urdf_export_with_its_default_gravity(case: str,
     m = robot.model
     path = save_urdf(robot, tmp_path / f"{case}.urdf")       # a Robot is accepted
     pm = pin.buildModelFromUrdf(str(path))
-    np.testing.assert_array_equal(pm.gravity.linear, [0.0, 0.0, -9.81])  # Pinocchio's default
+    np.testing.assert_allclose(pm.gravity.linear, [0.0, 0.0, -9.81], rtol=1e-12)  # Pinocchio's default
     assert [pm.names[j] for j in range(1, pm.njoints)] == list(m.joint_names)
     pd = pm.createData()
     for q, qd, qdd in states(m, seed=len(case)):

@@ -1,14 +1,13 @@
 """Fuzzing robot files (issue 10): mutated YAML and URDF text, and well-formed files with
 random values in any field, either load as a valid robot (finite kinematics and gravity
-torques) or raise one ValueError subclass with a short one-line message, within a time bound
-— never another exception type."""
+torques) or raise one ValueError subclass with a short one-line message, within a bound on the
+work done (calls and memory, not seconds) — never another exception type."""
 
 from __future__ import annotations
 
 import copy
 import re
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +16,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from work_bounds import bounded_work  # noqa: E402
 from test_urdf import FIXTURE  # noqa: E402
 
 import armdyn  # noqa: E402
@@ -26,7 +27,8 @@ from armdyn.model.urdf import model_from_urdf_string  # noqa: E402
 
 ITECH_TEXT = bundled_robot_path("itech").read_text(encoding="utf-8")
 ITECH = yaml.safe_load(ITECH_TEXT)
-SECONDS = 5.0  # per input: far above the ~10 ms a load takes; catches hangs and blow-ups
+CALLS = 300_000  # per input: a load makes 50,000-150,000 Python calls; catches hangs, blow-ups
+MEGABYTES = 100.0
 FUZZ = settings(max_examples=150, deadline=None, derandomize=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 
@@ -36,9 +38,9 @@ chunks = st.text(alphabet=st.sampled_from(_SPECIAL) | st.characters(), max_size=
 
 def _check(load) -> None:
     """``load()`` gives a Model (checked usable) or raises a ValueError; nothing else."""
-    t0 = time.process_time()
     try:
-        model = load()
+        with bounded_work(max_calls=CALLS, max_megabytes=MEGABYTES):
+            model = load()
     except ValueError as exc:
         message = str(exc)
         assert message and "\n" not in message and len(message) < 2000, message[:300]
@@ -48,7 +50,6 @@ def _check(load) -> None:
         assert np.isfinite(robot.forward_kinematics(q)).all()
         assert np.isfinite(robot.gravity_torques(q)).all()
         assert np.isfinite(robot.mass_matrix(q)).all()
-    assert time.process_time() - t0 < SECONDS
 
 
 def _mutate(text: str, data: st.DataObject) -> str:

@@ -7,19 +7,19 @@ from __future__ import annotations
 import copy
 import sys
 import os
-import time
-import tracemalloc
 from pathlib import Path
 
 import pytest
 import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import armdyn  # noqa: E402
 from armdyn.errors import ModelError  # noqa: E402
 from armdyn.model.description import load_yaml  # noqa: E402
 from armdyn.model.loader import bundled_robot_path  # noqa: E402
+from work_bounds import bounded_work  # noqa: E402
 
 ITECH_TEXT = bundled_robot_path("itech").read_text(encoding="utf-8")
 
@@ -28,19 +28,14 @@ def _itech() -> dict:
     return yaml.safe_load(ITECH_TEXT)
 
 
-def _bounded(call, *, seconds: float = 2.0, megabytes: float = 50.0) -> ModelError:
-    """Run ``call``, which must raise ModelError, within CPU time and peak traced memory."""
-    tracemalloc.start()
-    t0 = time.process_time()
-    try:
+def _bounded(call, *, calls: int = 250_000, megabytes: float = 50.0) -> ModelError:
+    """Run ``call``, which must raise ModelError, within a bound on its Python-level calls and
+    its peak traced memory (work, not seconds: the bound holds on a loaded machine)."""
+    with bounded_work(max_calls=calls, max_megabytes=megabytes) as work:
         with pytest.raises(ModelError) as info:
             call()
-    finally:
-        elapsed = time.process_time() - t0
-        _, peak = tracemalloc.get_traced_memory()
-        tracemalloc.stop()
-    assert elapsed < seconds, f"took {elapsed:.1f} s"
-    assert peak < megabytes * 1e6, f"peak {peak / 1e6:.0f} MB"
+    if os.environ.get("ARMDYN_PRINT_WORK"):
+        print(f"work: {work.calls} calls, peak {work.peak_bytes / 1e6:.1f} MB")
     assert len(str(info.value)) < 1000, "the message is one short line"
     assert "\n" not in str(info.value)
     return info.value
@@ -214,7 +209,7 @@ def test_too_many_joints_and_huge_tool_angles(tmp_path: Path) -> None:
     data = _itech()
     data["joints"] = [dict(j, name=f"j{k}") for k, j in enumerate(data["joints"] * 200)]
     assert "1200 joints; at most 1000" in str(_bounded(lambda: load_yaml(
-        _write(tmp_path, yaml.safe_dump(data))), seconds=10.0, megabytes=200.0))
+        _write(tmp_path, yaml.safe_dump(data))), calls=12_000_000, megabytes=200.0))
     data = _itech()
     data["tool"] = {"xyz": [0, 0, 0], "rpy": [1e308, 0, 0]}
     assert "tool.rpy[0]" in str(_bounded(lambda: load_yaml(_write(tmp_path,

@@ -80,7 +80,10 @@ def test_mujoco_matches_our_dynamics(case: str, world: str) -> None:
     assert sid >= 0 and bid >= 0
     assert mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_SITE, "end_effector") >= 0
     if world == "gravity":
-        np.testing.assert_array_equal(mm.opt.gravity, [0.0, 0.0, -9.81])  # MuJoCo's default
+        # no gravity written: MuJoCo's own default (9.81 m/s² along −z, to its parser's last bit)
+        default_gravity = mujoco.MjModel.from_xml_string("<mujoco/>").opt.gravity
+        np.testing.assert_array_equal(mm.opt.gravity, default_gravity)
+        np.testing.assert_allclose(mm.opt.gravity, [0.0, 0.0, -9.81], rtol=1e-12)
     else:
         np.testing.assert_allclose(mm.opt.gravity, model.base[:3, :3] @ model.gravity,
                                    atol=1e-12)
@@ -114,9 +117,11 @@ def test_damping_armature_and_gravity_switches(case: str) -> None:
     model = model.with_changes(viscous=np.linspace(0.5, 2.0, model.dof))
     robot = Robot(model)
     mm = mujoco_model(model.with_changes(coulomb=np.zeros(model.dof)))
-    np.testing.assert_array_equal(mm.dof_damping, model.viscous)
-    np.testing.assert_array_equal(mm.dof_armature, model.armature)
-    np.testing.assert_array_equal(mujoco_model(model).dof_frictionloss, model.coulomb)
+    # values pass through MuJoCo's XML parser: equal to the last few bits, not bit for bit
+    np.testing.assert_allclose(mm.dof_damping, model.viscous, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(mm.dof_armature, model.armature, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(mujoco_model(model).dof_frictionloss, model.coulomb, rtol=1e-12,
+                               atol=1e-15)
     bare = mujoco_model(model, armature=False, damping=False, gravity=False)
     assert not bare.dof_damping.any() and not bare.dof_armature.any()
     assert not bare.dof_frictionloss.any() and not bare.opt.gravity.any()
@@ -157,7 +162,7 @@ def test_options_and_structure() -> None:
     np.testing.assert_array_equal(mm.actuator_gear[:, 0], 1.0)
     assert [mm.joint(i).name for i in range(mm.njnt)] == list(model.joint_names)
     np.testing.assert_allclose(mm.jnt_range, np.c_[model.lower, model.upper])
-    np.testing.assert_array_equal(mm.body_mass[2:], model.mass)  # world, base, links
+    np.testing.assert_allclose(mm.body_mass[2:], model.mass, rtol=1e-12)  # world, base, links
     assert mm.ngeom > 0 and mujoco_model(model, geometry=False).ngeom == 0
     assert mujoco_model(model, integrator="RK4").opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
     continuous = model.with_changes(lower=np.full(6, -np.inf), upper=np.full(6, np.inf))

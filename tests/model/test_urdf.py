@@ -5,15 +5,17 @@ from __future__ import annotations
 
 import importlib.metadata
 import os
-import time
-import tracemalloc
+import sys
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
-import armdyn
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from work_bounds import bounded_work  # noqa: E402
+
+import armdyn  # noqa: E402
 from armdyn.errors import ModelError
 from armdyn.model.urdf import load_urdf, model_from_urdf_string
 from armdyn.robot import Robot
@@ -426,14 +428,9 @@ def _fixed(name: str, parent: str, child: str) -> str:
     ("<robot name='s'>" + _links("base") + _fixed("self", "base", "base") + "</robot>", {}),
 ], ids=["two-cycle-from-a", "two-cycle-from-b", "self-loop", "self-loop-alone"])
 def test_cycles_are_refused_at_once(text: str, kwargs: dict) -> None:
-    tracemalloc.start()
-    t0 = time.process_time()
-    with pytest.raises(ModelError, match="form a cycle through links"):
-        model_from_urdf_string(text, **kwargs)
-    elapsed = time.process_time() - t0
-    _, peak = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
-    assert elapsed < 1.0 and peak < 5e6
+    with bounded_work(max_calls=2_000, max_megabytes=1.0):
+        with pytest.raises(ModelError, match="form a cycle through links"):
+            model_from_urdf_string(text, **kwargs)
 
 
 def test_urdf_files_must_be_regular_and_bounded(tmp_path: Path) -> None:

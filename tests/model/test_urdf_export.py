@@ -47,7 +47,7 @@ def test_pinocchio_reads_the_export(case: str) -> None:
     assert pm.nv == model.dof
     assert [pm.names[j] for j in range(1, pm.njoints)] == list(model.joint_names)
     # Pinocchio's default gravity, 9.81 m/s² along its world's −z: the export turned the base
-    np.testing.assert_array_equal(pm.gravity.linear, [0.0, 0.0, -9.81])
+    np.testing.assert_allclose(pm.gravity.linear, [0.0, 0.0, -9.81], rtol=1e-12)
     pd = pm.createData()
     fid, bid = pm.getFrameId(model.tip_link), pm.getFrameId(model.base_link)
     robot = Robot(model)

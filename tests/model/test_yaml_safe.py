@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import os
-import time
-import tracemalloc
+import sys
 from pathlib import Path
 
 import pytest
 import yaml
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from work_bounds import bounded_work  # noqa: E402
 
 from armdyn._yaml import MAX_DEPTH, MAX_NODES, read_text, safe_load
 
@@ -33,14 +35,9 @@ def test_plain_documents_load_as_yaml_safe_load_does() -> None:
 def test_alias_bomb_is_refused_quickly_with_bounded_memory() -> None:
     text = _bomb()
     assert len(text) < 1200
-    tracemalloc.start()
-    t0 = time.process_time()
-    with pytest.raises(_Err, match=f"f.yaml: .*more than {MAX_NODES} nodes"):
-        safe_load(text, source="f.yaml", error=_Err)
-    elapsed = time.process_time() - t0
-    _, peak = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
-    assert elapsed < 2.0 and peak < 20e6
+    with bounded_work(max_calls=30_000, max_megabytes=5.0):
+        with pytest.raises(_Err, match=f"f.yaml: .*more than {MAX_NODES} nodes"):
+            safe_load(text, source="f.yaml", error=_Err)
     # a few aliases are fine
     assert safe_load(_bomb(levels=3, width=3), source="f.yaml", error=_Err)["a2"][2][2][2] == "lol"
 

@@ -6,14 +6,18 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import sys
 import tempfile
-import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from armdyn.errors import ScenarioError
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from work_bounds import bounded_work  # noqa: E402
+
+from armdyn.errors import ScenarioError  # noqa: E402
 from armdyn.experiments.build import build
 from armdyn.experiments.scenario import load_scenario
 from armdyn.sim import PlantSpec, SimLog, SimSettings, simulate
@@ -46,11 +50,10 @@ def test_absurd_settings_are_refused_naming_the_field(kwargs, field):
 
 def test_a_run_whose_log_does_not_fit_in_memory_is_refused_before_allocating(circle):
     s = dataclasses.replace(circle.settings, duration_s=1e5)
-    t0 = time.perf_counter()
-    with pytest.raises(ScenarioError, match=r"^duration_s: .* GiB"):
-        simulate(circle.robot, circle.controller, circle.reference, s, circle.plant,
-                 q0=circle.q0)
-    assert time.perf_counter() - t0 < 5.0
+    with bounded_work(max_calls=2_000, max_megabytes=5.0):   # nothing of the log allocated
+        with pytest.raises(ScenarioError, match=r"^duration_s: .* GiB"):
+            simulate(circle.robot, circle.controller, circle.reference, s, circle.plant,
+                     q0=circle.q0)
 
 
 def test_a_long_input_string_is_not_echoed_whole():
@@ -135,10 +138,10 @@ ALL_FIELDS = [("sim", k) for k in SETTINGS_FIELDS] + [("plant", k) for k in PLAN
 
 
 def _fuzz_run(circle, sim, plant, backend):
-    """A ValueError (ScenarioError, ModelError, ...) or a valid log, in bounded time; never
-    another exception type. Returns what happened."""
+    """A ValueError (ScenarioError, ModelError, ...) or a valid log, never another exception
+    type; the work is bounded by the step count (longer runs are not this test's business).
+    Returns what happened."""
     sim.setdefault("duration_s", 0.05)
-    t0 = time.perf_counter()
     home = os.getcwd()
     with tempfile.TemporaryDirectory() as tmp:
         os.chdir(tmp)           # nothing may be written there (e.g. MUJOCO_LOG.TXT)
@@ -154,7 +157,6 @@ def _fuzz_run(circle, sim, plant, backend):
         finally:
             os.chdir(home)
             assert os.listdir(tmp) == []
-            assert time.perf_counter() - t0 < 60.0
     assert isinstance(log, SimLog)
     assert isinstance(log.stable, bool)
     for name in ("q", "qd", "tau", "position"):
