@@ -1,0 +1,50 @@
+"""The suite's one optional peer that an environment may lack: Pinocchio. PyPI's `pin` wheels
+need numpy >= 2, so an environment at armdyn's floor versions (numpy 1.26, numba 0.59: what
+.ci/run tests as the low end of pyproject.toml's ranges) has none. There, each test module that
+compares with Pinocchio is collected as one skipped test that says so, instead of an import
+error; every other test runs."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+
+def _pinocchio_missing() -> str | None:
+    try:
+        import pinocchio  # noqa: F401
+    except ImportError as exc:
+        import numpy
+
+        return (f"Pinocchio (pip's 'pin') is not importable here ({exc}; numpy "
+                f"{numpy.__version__}; PyPI's pin needs numpy >= 2): its comparisons are skipped")
+    return None
+
+
+PINOCCHIO_MISSING = _pinocchio_missing()
+USES_PINOCCHIO = re.compile(r"^\s*(import pinocchio|from pinocchio|import peers|from peers |"
+                            r"from chains_core import[^\n]*\bpin_for\b)", re.MULTILINE)
+
+
+class _NeedsPinocchio(pytest.Module):
+    """A test module not imported: one test that skips with the reason."""
+
+    def collect(self):
+        yield _Skipped.from_parent(self, name="compares with Pinocchio")
+
+
+class _Skipped(pytest.Item):
+    def runtest(self) -> None:
+        pytest.skip(PINOCCHIO_MISSING)
+
+    def reportinfo(self):
+        return self.path, None, self.name
+
+
+def pytest_pycollect_makemodule(module_path: Path, parent):
+    if PINOCCHIO_MISSING and module_path.name.startswith("test_") and USES_PINOCCHIO.search(
+            module_path.read_text(encoding="utf-8")):
+        return _NeedsPinocchio.from_parent(parent, path=module_path)
+    return None
