@@ -23,6 +23,7 @@ feeding the model (the thesis's non-adaptive controller, with the estimate along
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, fields
 from typing import Any, Literal, Mapping
 
@@ -155,8 +156,9 @@ class AdaptiveTaskSpaceID(ControllerBase):
         self._hist_p: list[FloatArray] = []
         self._hist_ok: list[bool] = []
         self._pi = np.zeros(10)
-        # torque route: the commands sent, (time, torque), while they may still act
-        self._sent: list[tuple[float, FloatArray]] = []
+        # torque route: the commands sent, (time, torque), oldest first, from the one acting
+        # now on (the ones that can no longer act are dropped as the interval passes them)
+        self._sent: deque[tuple[float, FloatArray]] = deque()
         # wrench route: the time of the last sensor sample and the tick states since then
         self._sample_t = 0.0
         self._states: dict[float, tuple[FloatArray, FloatArray]] = {}
@@ -237,25 +239,30 @@ class AdaptiveTaskSpaceID(ControllerBase):
 
     def _applied(self, a: float, b: float) -> FloatArray:
         """The mean torque the actuators applied over [a, b) (commands acting latency_s after
-        they were sent; the first command before that)."""
+        they were sent; the first command before that).
+
+        Work per tick is the number of commands that arrive in [a, b) plus one: the commands
+        are in time order, so the scan stops at the first one still on its way, and the ones
+        replaced by a later arrival are dropped from the front."""
         lat = float(self.config.latency_s)
         sent = self._sent
         if lat == 0.0:
             return sent[-1][1]
         total = np.zeros(self._n)
         # command j acts over [t_j + lat, t_{j+1} + lat); the first also before its arrival
-        for j, (tj, tau) in enumerate(sent):
+        count = len(sent)
+        for j in range(count):
+            tj, tau = sent[j]
             lo = -math.inf if j == 0 else tj + lat
-            hi = sent[j + 1][0] + lat if j + 1 < len(sent) else math.inf
+            if not lo < b:
+                break           # not arrived by b: neither it nor a later one acts in [a, b)
+            hi = sent[j + 1][0] + lat if j + 1 < count else math.inf
             w = min(hi, b) - max(lo, a)
             if w > 0:
                 total += w * tau
-        # forget the commands that can no longer act
-        keep = 0
-        for j in range(len(sent) - 1):
-            if sent[j + 1][0] + lat <= b:
-                keep = j + 1
-        del sent[:keep]
+        # forget the commands that can no longer act (a later one arrived by b)
+        while len(sent) > 1 and sent[1][0] + lat <= b:
+            sent.popleft()
         return total / (b - a)
 
     # ------------------------------------------------------------------ tick
