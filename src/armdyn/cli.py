@@ -34,7 +34,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import importlib
-import json
 import math
 import os
 import sys
@@ -43,6 +42,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NoReturn, TextIO
+
+from armdyn import _json as strict_json
 
 __all__ = ["COMMANDS", "Command", "main"]
 
@@ -157,11 +158,28 @@ def _args_scenarios(p: argparse.ArgumentParser) -> None:
     p.add_argument("--show", metavar="NAME", help="print the bundled scenario file NAME")
 
 
-def _args_info(p: argparse.ArgumentParser) -> None:
+def add_robot_arguments(p: argparse.ArgumentParser) -> None:
+    """The robot of ``armdyn info`` and ``armdyn identify``: ROBOT or --robot, and the URDF
+    chain's ends (read back by :func:`robot_from_args`)."""
     p.add_argument("robot", nargs="?", default=None, help="bundled name or robot file (default itech)")
     p.add_argument("--robot", dest="robot_option", metavar="NAME|FILE",
                    help="the same as the positional ROBOT (as on `armdyn run`)")
     _add_robot_options(p)
+
+
+def robot_from_args(args: argparse.Namespace) -> Any:
+    """The :class:`armdyn.Robot` that :func:`add_robot_arguments`' options name."""
+    import armdyn
+
+    if args.robot is not None and args.robot_option is not None and args.robot != args.robot_option:
+        raise UsageError(f"{args.command}: give the robot once (ROBOT or --robot)")
+    source = args.robot or args.robot_option or "itech"
+    kw = {k: v for k, v in (("base_link", args.base_link), ("tip_link", args.tip_link)) if v is not None}
+    return armdyn.load_robot(source, **kw)
+
+
+def _args_info(p: argparse.ArgumentParser) -> None:
+    add_robot_arguments(p)
 
 
 def _args_none(p: argparse.ArgumentParser) -> None:
@@ -333,7 +351,7 @@ def print_run(summary: dict[str, Any], written: list[Path], *, as_json: bool, ou
     from armdyn.experiments.report import format_report
 
     if as_json:
-        out.write(json.dumps(summary) + "\n")
+        out.write(strict_json.dumps(summary) + "\n")
         if written:
             err.write(f"wrote {len(written)} files to {written[0].parent}\n")
         return
@@ -368,14 +386,9 @@ def _cmd_robots(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 def _cmd_info(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     import numpy as np
 
-    import armdyn
     from armdyn.kinematics import rotations as rot
 
-    if args.robot is not None and args.robot_option is not None and args.robot != args.robot_option:
-        raise UsageError("info: give the robot once (ROBOT or --robot)")
-    source = args.robot or args.robot_option or "itech"
-    kw = {k: v for k, v in (("base_link", args.base_link), ("tip_link", args.tip_link)) if v is not None}
-    robot = armdyn.load_robot(source, **kw)
+    robot = robot_from_args(args)
     m = robot.model
     out.write(f"robot {robot.name}: {robot.dof} joints, gravity {np.round(m.gravity, 4).tolist()} m/s² "
               f"(base frame), total mass {float(np.sum(m.mass)):.4f} kg\n")

@@ -21,7 +21,6 @@ from __future__ import annotations
 import dataclasses
 import errno
 import hashlib
-import json
 import os
 import secrets
 import shutil
@@ -29,6 +28,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any
 
+from armdyn import _json as strict_json
 from armdyn._fields import short
 from armdyn.errors import ScenarioError
 from armdyn.experiments.scenario import Scenario
@@ -165,7 +165,7 @@ class RunFolder:
     def write_json(self, name: str, data: dict[str, Any]) -> Path:
         """Write ``data`` as ``name`` into the staging folder."""
         path = self.staging / name
-        path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+        path.write_text(strict_json.dumps(data, indent=2) + "\n", encoding="utf-8")
         return path
 
     def commit(self) -> list[Path]:

@@ -44,6 +44,7 @@ from typing import Any
 
 import yaml
 
+from armdyn import _json as strict_json
 from armdyn.errors import ScenarioError
 from armdyn.experiments.run import JSON_KEYS
 
@@ -409,7 +410,7 @@ def _write_spec(out: Path, spec: SweepSpec) -> None:
            "cells": [{"run_id": c.run_id, "base": c.base, "overrides": dict(c.overrides),
                       "meta": dict(c.meta)} for c in spec.cells]}
     tmp = out / ".sweep.json.tmp"
-    tmp.write_text(json.dumps(doc, indent=1, default=str) + "\n", encoding="utf-8")
+    tmp.write_text(strict_json.dumps(doc, indent=1, default=str) + "\n", encoding="utf-8")
     os.replace(tmp, out / "sweep.json")
 
 

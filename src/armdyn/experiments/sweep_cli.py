@@ -12,11 +12,12 @@ their commands; :mod:`armdyn.cli` only attaches them).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
 from typing import Any, TextIO
+
+from armdyn import _json as strict_json
 
 __all__ = ["add_report_arguments", "add_sweep_arguments", "add_tune_arguments", "cmd_report", "cmd_sweep", "cmd_tune"]
 
@@ -220,7 +221,7 @@ def cmd_sweep(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         bar.close()
     d = summary.as_dict()
     if args.json:
-        out.write(json.dumps(d) + "\n")
+        out.write(strict_json.dumps(d) + "\n")
     else:
         out.write(f"sweep {spec.name}: {d['runs']} runs ({summary.ran} run now, {summary.skipped} "
                   f"already there): {d['stable']} stable, {d['unstable']} unstable, "
@@ -235,7 +236,7 @@ def cmd_report(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     runs = None if args.runs is None else [r.strip() for r in args.runs.split(",") if r.strip()]
     paths = write_report(args.dir, runs=runs, figures=not args.no_figures)
     if args.json:
-        out.write(json.dumps({k: str(v) for k, v in paths.items()}) + "\n")
+        out.write(strict_json.dumps({k: str(v) for k, v in paths.items()}) + "\n")
     else:
         out.write(f"wrote {paths['markdown']} and {paths['html']}\n")
     return 0
@@ -260,7 +261,7 @@ def cmd_tune(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
                overrides=dict(args.set), out_dir=out_dir, workers=args.workers,
                scheduler=args.scheduler)
     if args.json:
-        out.write(json.dumps(res.as_dict()) + "\n")
+        out.write(strict_json.dumps(res.as_dict()) + "\n")
     else:
         out.write(format_tune(res))
     return 0
