@@ -272,3 +272,46 @@ def test_extreme_options_exit_2_with_one_line_naming_the_field(tmp_path, argv, f
     assert out == "" and err.count("\n") == 1 and err.startswith("armdyn: error: "), err
     assert field in err and len(err) < 700, err
     assert not (tmp_path / "results").exists()
+
+
+def _strict_loads(text: str):
+    """json.loads that refuses NaN, Infinity and -Infinity (not JSON, RFC 8259)."""
+    def refuse(name: str):
+        raise AssertionError(f"not JSON: {name}")
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_printed_and_written_json_is_strict(tmp_path):
+    """`armdyn run push` has no position gains (impedance control): its kp/kd are null, not
+    NaN, on stdout and in summary.json."""
+    code, out, err = cli("run", "push", "--json", "--no-plots", "--out", str(tmp_path / "p"))
+    assert code == 0, err
+    data = _strict_loads(out)
+    assert data["kp"] is None and data["kd"] is None and data["stable"] is True
+    assert _strict_loads((tmp_path / "p" / "summary.json").read_text()) == data
+
+
+def test_one_strict_json_writer(tmp_path):
+    """armdyn._json turns every non-finite number (Python, NumPy scalar or array entry) into
+    null; RunFolder.write_json and sweep.json use it."""
+    import math
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from armdyn import _json
+    from armdyn.experiments.output import RunFolder
+    from armdyn.experiments.sweep import _write_spec
+
+    doc = {"a": math.nan, "b": [math.inf, np.float64(-np.inf), 1.5], "c": np.array([1.0, np.nan]),
+           "d": np.float32(2.0), "e": (np.int64(3), True, None, "NaN"), "f": {"g": -math.inf}}
+    text = _json.dumps(doc)
+    assert _strict_loads(text) == {"a": None, "b": [None, None, 1.5], "c": [1.0, None], "d": 2.0,
+                                   "e": [3, True, None, "NaN"], "f": {"g": None}}
+    with RunFolder(tmp_path / "run") as folder:
+        folder.write_json("summary.json", doc)
+        folder.commit()
+    assert _strict_loads((tmp_path / "run" / "summary.json").read_text()) == _strict_loads(text)
+    cell = SimpleNamespace(run_id="r1", base="circle", overrides={"seed": 1}, meta={"v": math.nan})
+    _write_spec(tmp_path, SimpleNamespace(name="s", description="", source="s.yaml", cells=[cell]))
+    assert _strict_loads((tmp_path / "sweep.json").read_text())["cells"][0]["meta"] == {"v": None}
