@@ -106,8 +106,8 @@ class FourierTrajectory:
 
 
 #: the most harmonics per joint ``identify`` takes (``--harmonics``): the reference is sampled
-#: at every physics step for every harmonic, and a period's top harmonic past the control rate
-#: is not tracked anyway
+#: at every physics step for every harmonic, so memory and time grow with it (an exciting
+#: trajectory needs a handful: 5 by default)
 MAX_HARMONICS = 100
 #: the physics rate [Hz] of the exciting runs
 PHYSICS_HZ = 1000.0
@@ -232,14 +232,14 @@ def _simulate(robot: Robot, traj: FourierTrajectory, backend: str, seed: int
     return qm, qdm, qdd, tau[:-1]
 
 
-def run_bytes(dof: int, steps: int, harmonics: int, every: int) -> int:
+def run_bytes(dof: int, steps: float, harmonics: int, every: int) -> float:
     """An upper estimate of the memory [bytes] one exciting run of ``steps`` physics steps
     holds: its log (:func:`armdyn.sim.loop.log_bytes`), the reference sampled at every step
     (6 arrays of one value per harmonic) and the regressor of every ``every``-th step (the
     regressor stack, its base columns, their scaled copy and the decomposition's: about
     66 n² values per equation set)."""
-    samples = -(-steps // every)
-    return 8 * ((steps + 1) * (14 * dof + 120 + 6 * harmonics + 3 * dof)
+    samples = float(np.ceil(steps / every))
+    return 8.0 * ((steps + 1) * (14 * dof + 120 + 6 * harmonics + 3 * dof)
                 + samples * 66 * dof * dof)
 
 
@@ -249,8 +249,9 @@ def _check_size(dof: int, duration_s: float, period_s: float, harmonics: int, ev
     runs (identification, validation) would not fit in memory."""
     from armdyn.sim.loop import log_memory_limit
 
-    steps = _settings(duration_s, seed).n_steps
-    vsteps = _settings(period_s, seed + 1).n_steps
+    with np.errstate(over="ignore"):           # as SimSettings.n_steps counts them (inf: huge)
+        steps = max(1.0, float(np.rint(duration_s * PHYSICS_HZ)))
+        vsteps = max(1.0, float(np.rint(period_s * PHYSICS_HZ)))
     need_id = run_bytes(dof, steps, harmonics, every)
     need_val = run_bytes(dof, vsteps, harmonics, 1)
     limit = log_memory_limit()
@@ -262,7 +263,7 @@ def _check_size(dof: int, duration_s: float, period_s: float, harmonics: int, ev
             f"needs about {(need_id + need_val) / 2**30:.3g} GiB for the runs and their "
             f"regressors, more than the {limit / 2**30:.3g} GiB allowed (half of this "
             f"machine's memory); shorten it")
-    return steps
+    return int(steps)
 
 
 def _excited(Ys: FloatArray) -> tuple[NDArray[np.bool_], float, int]:
