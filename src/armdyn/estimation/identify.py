@@ -243,8 +243,7 @@ def run_bytes(dof: int, steps: float, harmonics: int, every: int) -> float:
                 + samples * 66 * dof * dof)
 
 
-def _check_size(dof: int, duration_s: float, period_s: float, harmonics: int, every: int,
-                seed: int) -> int:
+def _check_size(dof: int, duration_s: float, period_s: float, harmonics: int, every: int) -> int:
     """The identification run's physics steps; ScenarioError naming the option if the two
     runs (identification, validation) would not fit in memory."""
     from armdyn.sim.loop import log_memory_limit
@@ -319,7 +318,7 @@ def identify(robot: Robot, *, q0: FloatArray | None = None, duration_s: float = 
         raise ScenarioError(f"identify: torque noise must be >= 0, got {torque_noise_std!r}")
     if not (isinstance(every, int) and every >= 1):
         raise ScenarioError(f"identify: every must be an integer >= 1, got {every!r}")
-    steps = _check_size(n, duration_s, period_s, harmonics, every, seed)
+    steps = _check_size(n, duration_s, period_s, harmonics, every)
     m = robot.model
     if q0 is None:
         q0 = np.where(np.isfinite(m.lower) & np.isfinite(m.upper), 0.5 * (m.lower + m.upper), 0.0)
