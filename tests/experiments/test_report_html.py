@@ -55,3 +55,89 @@ def test_report_of_a_plain_grid_and_of_a_missing_dir(tmp_path):
     assert "Table 5.1" not in md and "| a |" in md and "controller.inverse" in md
     with pytest.raises(ScenarioError, match="not a sweep directory"):
         write_report(tmp_path / "nothing")
+
+
+def _rows(rates, kps, kds, payloads):
+    """results rows of a full grid (no simulation: the figures are drawn from the rows)."""
+    return [{"run_id": f"r{rate:g}-kp{kp:g}-kd{kd:g}-p{p:g}", "scenario": "circle", "rate_hz": rate,
+             "kp": kp, "kd": kd, "payload_kg": p, "stable": kp < 1000 or rate > 60,
+             "max_position_error_mm": 0.1 * (1 + p) * 250 / rate, "error": None}
+            for rate in rates for kp in kps for kd in kds for p in payloads]
+
+
+def test_trend_figures_are_small_multiples_with_one_legend():
+    from armdyn.experiments.report_figures import build_trend
+
+    rows = _rows([250, 100, 50], [600, 900, 1200], [25, 50, 75], [0, 1, 2, 3])   # 36 gain sets
+    for x_key, panel_key in (("rate_hz", "payload_kg"), ("payload_kg", "rate_hz")):
+        fig, _ = build_trend(rows, x_key, panel_key, "x [u]")
+        axes = fig.get_axes()
+        assert len(axes) == (12 if x_key == "rate_hz" else 9)
+        assert all(len(ax.get_lines()) == 3 for ax in axes)        # a line per KD
+        labels = [t.get_text() for leg in fig.legends for t in leg.get_texts()]
+        assert labels == ["KD=25", "KD=50", "KD=75"]
+        colours = {tuple(ax.get_lines()[k].get_color()) for ax in axes for k in (0,)}
+        assert len(colours) == 1                                      # one colour per KD
+
+
+def test_stability_maps_need_a_kp_kd_grid_else_a_table(tmp_path):
+    from armdyn.experiments.report_figures import stability_maps, stability_rows
+
+    grid = _rows([250, 100], [600, 900], [25, 50], [0])
+    line = _rows([250, 100], [600], [50], [1, 2])                  # one gain pair per rate
+    figs = stability_maps(grid + line, tmp_path)
+    assert len(figs) == 1 and "payload 0 kg" in figs[0][0]
+    assert {r["run_id"] for r in stability_rows(grid + line)} == {r["run_id"] for r in line}
+
+
+@pytest.fixture(scope="module")
+def grid_dir(tmp_path_factory):
+    """A grid of rates and payloads at one gain pair, without a description."""
+    d = tmp_path_factory.mktemp("grid")
+    cells = tuple(Cell(f"rate{r}-payload{p}", "circle",
+                       (("duration.total_s", 0.2), ("rates.control_hz", r), ("payload.mass_kg", p)))
+                  for r in (250, 125) for p in (0, 1))
+    run_sweep(SweepSpec("circle", cells), d, workers=1)
+    return d
+
+
+def test_report_of_a_grid_without_description_has_its_run_count_and_no_markdown(grid_dir):
+    lines: list[str] = []
+    paths = write_report(grid_dir, progress=lines.append)
+    page = paths["html"].read_text(encoding="utf-8")
+    assert "<p>4 runs: 4 stable, 0 unstable, 0 failed." in page
+    assert "##" not in page
+    assert "No KP × KD map for these runs" in page                 # a table, not one-dot maps
+    assert not list((grid_dir / "report_files").glob("stability_*.png"))
+    assert (grid_dir / "report_files" / "error_vs_payload.png").is_file()
+    # the run re-run for its figures is announced, and when it is done
+    assert lines[0].startswith("re-running rate250-payload0 for its figures (1 of 1)")
+    assert "9 figures" in lines[1]
+
+
+def test_report_md_escapes_names_and_texts(tmp_path):
+    bad = "<img src=x onerror=alert(1)>"
+    spec = SweepSpec("<i>g</i>", (Cell("a", "circle", (("duration.total_s", 0.2),)),
+                                  Cell("b", "circle", (("controller.inverse", bad),))),
+                     description="<script>alert(1)</script> | *loud* [x](javascript:alert(1))")
+    run_sweep(spec, tmp_path, workers=1)
+    paths = write_report(tmp_path, figures=False)
+    md = paths["markdown"].read_text(encoding="utf-8")
+    page = paths["html"].read_text(encoding="utf-8")
+    for text in (md, page):
+        assert "<script" not in text and "<img" not in text and "<i>" not in text
+    assert "&lt;script&gt;alert(1)&lt;/script&gt; \\| \\*loud\\* \\[x\\](javascript:alert(1))" in md
+    assert "# Sweep &lt;i&gt;g&lt;/i&gt;" in md
+    assert "&lt;img src=x onerror=alert(1)&gt;" in md             # the failed row's error text
+
+
+def test_armdyn_report_says_on_stderr_which_run_it_reruns(grid_dir):
+    import io
+
+    from armdyn.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    assert main(["report", str(grid_dir), "--runs", "rate125-payload1"], stdout=out, stderr=err) == 0
+    assert err.getvalue().splitlines()[0] == ("armdyn report: re-running rate125-payload1 for its "
+                                              "figures (1 of 1) ...")
+    assert "wrote" in out.getvalue()

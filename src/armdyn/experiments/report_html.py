@@ -8,13 +8,17 @@ Contents:
   (``DIR/thesis_cells.md``, the table the README shows);
 - every row of ``results.csv`` (run id, settings, stability, the four criteria, error);
 - stability maps: KP × KD for each controller rate (one figure per payload), stable cells
-  coloured by their max position error, unstable cells marked ✕, failed cells ?;
-- max position error against the controller rate and against the payload, one line per
-  gain set that the sweep has at several rates / payloads;
+  coloured by their max position error, unstable cells marked ✕; a scenario and payload
+  without a KP × KD grid gets a table of its runs instead
+  (:mod:`armdyn.experiments.report_figures`);
+- max position error against the controller rate and against the payload: small multiples,
+  a panel per KP and payload (or rate), a line per KD;
 - the figure sets (the thesis's Figures 5.1–5.9) of chosen runs, re-run from ``sweep.json``
   (runs are repeatable: the same figures as in the sweep) into ``DIR/runs/<run id>/``.
 
 Figures go to ``DIR/report_files/*.png`` (the Markdown links them; the HTML embeds them).
+Every name that comes from the sweep (its name and description, run ids, scenario names,
+error texts) is escaped in both: no raw HTML or Markdown from a name reaches the page.
 """
 
 from __future__ import annotations
@@ -23,11 +27,14 @@ import base64
 import html
 import math
 import os
-from collections import defaultdict
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+from urllib.parse import quote
 
 from armdyn.errors import ScenarioError
+from armdyn.experiments.report_figures import stability_maps, stability_rows, trend_figure
 from armdyn.experiments.sweep import read_results, read_spec
 from armdyn.experiments.thesis import CRITERIA, TABLES, ThesisCell, thesis_cells
 
@@ -52,9 +59,21 @@ def _num(v: Any, digits: int = 4) -> str:
     return f"{x:.{digits - 1}f}" if abs(x) < 1 else f"{x:.3f}"
 
 
+_MD_SPECIAL = {c: "\\" + c for c in "\\`*_[]|#"}
+
+
+def md_text(text: Any) -> str:
+    """``text`` as literal Markdown text: HTML's ``& < >`` as entities (no raw HTML), the
+    Markdown punctuation ``\\ ` * _ [ ] | #`` backslash-escaped, on one line."""
+    s = html.escape(" ".join(str(text).split()), quote=False)
+    return "".join(_MD_SPECIAL.get(c, c) for c in s)
+
+
 def _md_table(head: list[str], rows: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    """A Markdown table; its body cells are escaped with :func:`md_text` (``|`` too)."""
+    lines = ["| " + " | ".join(head) + " |",
+             "|" + "|".join("---" for _ in head) + "|"]
+    lines += ["| " + " | ".join(md_text(c) for c in r) + " |" for r in rows]
     return "\n".join(lines) + "\n"
 
 
@@ -120,116 +139,49 @@ def thesis_markdown(cells: list[ThesisCell], rows: dict[str, dict[str, Any]]) ->
 # ---------------------------------------------------------------------------------------------
 
 
-def _ok(r: dict[str, Any]) -> bool:
-    return not r.get("error") and r.get("rate_hz") is not None
-
-
-def _stability_maps(rows: list[dict[str, Any]], out: Path) -> list[tuple[str, Path]]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import LogNorm
-
-    good = [r for r in rows if _ok(r)]
-    figs: list[tuple[str, Path]] = []
-    by_payload: dict[tuple[str, float], list[dict[str, Any]]] = defaultdict(list)
-    for r in good:
-        by_payload[(str(r["scenario"]), float(r["payload_kg"]))].append(r)
-    errs = [r["max_position_error_mm"] for r in good if r.get("stable") and r.get("max_position_error_mm")]
-    if not errs:
-        errs = [1.0]
-    norm = LogNorm(vmin=max(min(errs), 1e-3), vmax=max(max(errs), min(errs) * 1.01 + 1e-9))
-    for scen, pay in sorted(by_payload):
-        rs = by_payload[(scen, pay)]
-        rates = sorted({float(r["rate_hz"]) for r in rs}, reverse=True)
-        fig, axes = plt.subplots(1, len(rates), figsize=(4.4 * len(rates), 3.8), squeeze=False,
-                                 layout="constrained")
-        sc = None
-        for ax, rate in zip(axes[0], rates):
-            sub = [r for r in rs if float(r["rate_hz"]) == rate]
-            st = [r for r in sub if r.get("stable")]
-            un = [r for r in sub if not r.get("stable")]
-            if st:
-                sc = ax.scatter([r["kp"] for r in st], [r["kd"] for r in st],
-                                c=[r["max_position_error_mm"] for r in st], cmap="viridis",
-                                norm=norm, s=120, edgecolors="k", linewidths=0.5, zorder=3)
-            if un:
-                ax.scatter([r["kp"] for r in un], [r["kd"] for r in un], marker="X", s=140,
-                           color="tab:red", zorder=4, label="unstable")
-                ax.legend(loc="best", fontsize=7)
-            ax.set_title(f"{scen}: {rate:g} Hz, payload {pay:g} kg", fontsize=10)
-            ax.set_xlabel("KP [1/s²]")
-            ax.set_ylabel("KD [1/s]")
-            ax.grid(alpha=0.3)
-            ax.margins(0.15)
-        if sc is not None:
-            fig.colorbar(sc, ax=axes[0].tolist(), label="max position error [mm]")
-        fig.suptitle("Stability map: gains × controller rate (✕ unstable)", fontsize=11)
-        p = out / f"stability_{scen}_payload{pay:g}.png"
-        fig.savefig(p, dpi=110)
-        plt.close(fig)
-        figs.append((f"Stability map of {scen}, payload {pay:g} kg: KP x KD per controller rate", p))
-    return figs
-
-
-def _trend(rows: list[dict[str, Any]], out: Path, x_key: str, group_keys: tuple[str, ...],
-           xlabel: str, name: str) -> tuple[str, Path] | None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    groups: dict[tuple, list[dict[str, Any]]] = defaultdict(list)
-    for r in rows:
-        if _ok(r):
-            groups[(r["scenario"], *(r[k] for k in group_keys))].append(r)
-    groups = {g: v for g, v in groups.items() if len({float(r[x_key]) for r in v}) >= 2}
-    if not groups:
-        return None
-    fig, ax = plt.subplots(figsize=(6.4, 4.0))
-    for g, v in sorted(groups.items()):
-        v = sorted(v, key=lambda r: float(r[x_key]))
-        xs = [float(r[x_key]) for r in v]
-        ys = [r["max_position_error_mm"] if r.get("stable") else math.nan for r in v]
-        label = ", ".join([str(g[0])] + [_LABELS[k].format(val) for k, val in zip(group_keys, g[1:])])
-        line, = ax.plot(xs, ys, "o-", label=label)
-        bad = [x for x, r in zip(xs, v) if not r.get("stable")]
-        if bad:
-            top = max([y for y in ys if not math.isnan(y)] or [1.0])
-            ax.scatter(bad, [top] * len(bad), marker="X", color=line.get_color(), s=90)
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel("max position error [mm]")
-    ax.set_yscale("log")
-    ax.grid(alpha=0.3, which="both")
-    ax.set_title(f"Max position error against {xlabel.split(' [')[0]} (✕ unstable, drawn at the top)",
-                 fontsize=10)
-    if len(groups) <= 12:
-        ax.legend(fontsize=7)
-    p = out / f"{name}.png"
-    fig.savefig(p, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return (f"Max position error against {xlabel}", p)
-
-
-def _run_figures(out_dir: Path, spec: dict[str, Any], run_ids: list[str]) -> list[tuple[str, list[Path]]]:
+def _run_figures(out_dir: Path, spec: dict[str, Any], run_ids: list[str],
+                 progress: Callable[[str], None] | None = None) -> list[tuple[str, list[Path]]]:
     from armdyn.experiments.plots import plot_run
     from armdyn.experiments.run import run_scenario
     from armdyn.experiments.scenario import load_scenario
 
     cells = {c["run_id"]: c for c in spec["cells"]}
-    out = []
     for rid in run_ids:
-        c = cells.get(rid)
-        if c is None:
+        if rid not in cells:
             raise ScenarioError(f"--runs: no run {rid!r} in {out_dir}/sweep.json")
+    say = progress or (lambda text: None)
+    out = []
+    for k, rid in enumerate(run_ids):
+        c = cells[rid]
+        t0 = time.monotonic()
+        say(f"re-running {rid} for its figures ({k + 1} of {len(run_ids)}) ...")
         try:
             result = run_scenario(load_scenario(c["base"], c["overrides"]))
-        except ValueError:
+        except ValueError as exc:
+            say(f"{rid}: no figures, the run fails: {exc}")
             continue          # a cell that failed in the sweep has no figures
         d = out_dir / "runs" / rid
         out.append((rid, plot_run(result, d)))
+        say(f"{rid}: {len(out[-1][1])} figures in {time.monotonic() - t0:.1f} s")
     return out
+
+
+_UNMAPPED_NOTE = ("No KP × KD map for these runs: their scenario and payload have fewer than "
+                  "two KP and two KD values at any controller rate (a map would be a dot or a "
+                  "line). Their stability:")
+
+
+def _unmapped_table(rows: list[dict[str, Any]]) -> tuple[list[str], list[list[str]]] | None:
+    """(header, rows) of the runs :func:`stability_rows` lists, or None when every run is mapped."""
+    rs = stability_rows(rows)
+    if not rs:
+        return None
+    head = ["run id", "scenario", "payload [kg]", "rate [Hz]", "KP", "KD", "stable",
+            "max position [mm]"]
+    body = [[str(r["run_id"]), str(r["scenario"]), _num(r.get("payload_kg")), _num(r.get("rate_hz")),
+             _num(r.get("kp")), _num(r.get("kd")), "yes" if r.get("stable") else "no",
+             _num(r.get("max_position_error_mm")) if r.get("stable") else "–"] for r in rs]
+    return head, body
 
 
 # ---------------------------------------------------------------------------------------------
@@ -246,12 +198,13 @@ def _results_rows(rows: list[dict[str, Any]]) -> tuple[list[str], list[list[str]
         body.append([str(r["run_id"]), _num(r.get("rate_hz")), _num(r.get("kp")), _num(r.get("kd")),
                      _num(r.get("payload_kg")), _num(r.get("delay_s")), stable,
                      *[_num(r.get(k)) if r.get("stable") else "–" for k, _, _ in CRITERIA],
-                     (err or "").replace("|", "/")])
+                     err or ""])
     return head, body
 
 
 def write_report(out_dir: str | Path, *, runs: list[str] | None = None,
-                 figures: bool = True) -> dict[str, Path]:
+                 figures: bool = True,
+                 progress: Callable[[str], None] | None = None) -> dict[str, Path]:
     """Write ``report.md``, ``report.html`` (and ``thesis_cells.md`` for a sweep with thesis
     cells) into the sweep directory ``out_dir``; returns their paths.
 
@@ -259,6 +212,8 @@ def write_report(out_dir: str | Path, *, runs: list[str] | None = None,
         runs: run ids whose figure sets to show (default: :data:`FEATURED_RUNS` that the sweep
             has, else its first run).
         figures: False: no figure sets of single runs.
+        progress: called with a line of text before and after each run that is re-run for its
+            figures (they take seconds each), e.g. to print on stderr.
 
     Raises:
         ScenarioError: ``out_dir`` has no ``results.csv`` / ``sweep.json``, or an unknown run id.
@@ -274,14 +229,16 @@ def write_report(out_dir: str | Path, *, runs: list[str] | None = None,
     files.mkdir(exist_ok=True)
     cells = thesis_cells(spec["cells"])
 
-    md: list[str] = [f"# Sweep `{spec['name']}`\n"]
+    md: list[str] = [f"# Sweep {md_text(spec['name'])}\n"]
     if spec.get("description"):
-        md.append(spec["description"] + "\n")
+        md.append(md_text(spec["description"]) + "\n")
     n_fail = sum(1 for r in rows if r.get("error"))
     n_stable = sum(1 for r in rows if not r.get("error") and r.get("stable"))
-    md.append(f"{len(rows)} runs: {n_stable} stable, {len(rows) - n_stable - n_fail} unstable, "
-              f"{n_fail} failed. Position errors in mm (integrals in mm·s), orientation errors in "
-              f"degrees (integrals in deg·s); criteria of thesis eq. 5.1–5.3.\n")
+    summary_line = (f"{len(rows)} runs: {n_stable} stable, {len(rows) - n_stable - n_fail} "
+                    f"unstable, {n_fail} failed. Position errors in mm (integrals in mm·s), "
+                    f"orientation errors in degrees (integrals in deg·s); criteria of thesis "
+                    f"eq. 5.1–5.3.")
+    md.append(summary_line + "\n")
     blocks: list[tuple[str, str, Any]] = []   # (kind, title, payload) for the HTML
     if cells:
         md.append("## The thesis's tables, armdyn beside the thesis\n")
@@ -296,15 +253,19 @@ def write_report(out_dir: str | Path, *, runs: list[str] | None = None,
         md.append("### Every thesis cell in one table\n")
         md.append(all_md)
     figs: list[tuple[str, Path]] = []
-    figs += _stability_maps(rows, files)
-    for t in (_trend(rows, files, "rate_hz", ("kp", "kd", "payload_kg"), "controller rate [Hz]", "error_vs_rate"),
-              _trend(rows, files, "payload_kg", ("kp", "kd", "rate_hz"), "payload [kg]", "error_vs_payload")):
+    figs += stability_maps(rows, files)
+    for t in (trend_figure(rows, files, "rate_hz", "payload_kg", "controller rate [Hz]", "error_vs_rate"),
+              trend_figure(rows, files, "payload_kg", "rate_hz", "payload [kg]", "error_vs_payload")):
         if t is not None:
             figs.append(t)
-    if figs:
+    unmapped = _unmapped_table(rows)
+    if figs or unmapped:
         md.append("## Stability and trends\n")
         for title, p in figs:
-            md.append(f"![{title}](report_files/{p.name})\n")
+            md.append(f"![{md_text(title)}](report_files/{quote(p.name)})\n")
+    if unmapped:
+        md.append(_UNMAPPED_NOTE + "\n")
+        md.append(_md_table(*unmapped))
     head, body = _results_rows(rows)
     md.append("## Every run\n")
     md.append(_md_table(head, body))
@@ -312,16 +273,16 @@ def write_report(out_dir: str | Path, *, runs: list[str] | None = None,
     if figures:
         chosen = runs if runs is not None else (
             [r for r in FEATURED_RUNS if r in by_id] or [str(rows[0]["run_id"])] if rows else [])
-        run_figs = _run_figures(d, spec, chosen)
+        run_figs = _run_figures(d, spec, chosen, progress)
         if run_figs:
             md.append("## Figure sets of chosen runs\n")
             for rid, paths in run_figs:
-                md.append(f"### `{rid}`\n")
-                md += [f"![{p.stem}](runs/{rid}/{p.name})\n" for p in paths]
+                md.append(f"### {md_text(rid)}\n")
+                md += [f"![{md_text(p.stem)}](runs/{quote(rid)}/{quote(p.name)})\n" for p in paths]
     md_path = d / "report.md"
     md_path.write_text("\n".join(md), encoding="utf-8")
     html_path = d / "report.html"
-    _write_html(html_path, spec, rows, blocks, figs, run_figs, md[2])
+    _write_html(html_path, spec, rows, blocks, figs, unmapped, run_figs, summary_line)
     out = {"markdown": md_path, "html": html_path}
     if cells:
         out["thesis_table"] = d / "thesis_cells.md"
@@ -368,6 +329,7 @@ def _html_table(head: list[str], body: list[list[str]]) -> str:
 
 def _write_html(path: Path, spec: dict[str, Any], rows: list[dict[str, Any]],
                 blocks: list[tuple[str, str, Any]], figs: list[tuple[str, Path]],
+                unmapped: tuple[list[str], list[list[str]]] | None,
                 run_figs: list[tuple[str, list[Path]]], summary_line: str) -> None:
     parts = [f"<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\">"
              f"<title>armdyn sweep {html.escape(spec['name'])}</title><style>{_CSS}</style></head><body>",
@@ -382,9 +344,11 @@ def _write_html(path: Path, spec: dict[str, Any], rows: list[dict[str, Any]],
                      "the thesis, Cebe 2017, Tables 5.1–5.7).</p>")
         for _, title, (head, body) in blocks:
             parts.append(f"<h3>{html.escape(title)}</h3>" + _html_table(head, body))
-    if figs:
+    if figs or unmapped:
         parts.append("<h2>Stability and trends</h2>")
         parts += [f"<figure>{_img(p)}<figcaption>{html.escape(t)}</figcaption></figure>" for t, p in figs]
+    if unmapped:
+        parts.append(f"<p class=\"note\">{html.escape(_UNMAPPED_NOTE)}</p>" + _html_table(*unmapped))
     head, body = _results_rows(rows)
     parts.append("<h2>Every run</h2>" + _html_table(head, body))
     if run_figs:

@@ -233,7 +233,12 @@ def cmd_report(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     from armdyn.experiments.report_html import write_report
 
     runs = None if args.runs is None else [r.strip() for r in args.runs.split(",") if r.strip()]
-    paths = write_report(args.dir, runs=runs, figures=not args.no_figures)
+
+    def say(text: str) -> None:
+        err.write(f"armdyn report: {text}\n")
+        err.flush()
+
+    paths = write_report(args.dir, runs=runs, figures=not args.no_figures, progress=say)
     if args.json:
         out.write(json.dumps({k: str(v) for k, v in paths.items()}) + "\n")
     else:

@@ -1,0 +1,191 @@
+"""The sweep-wide figures of ``armdyn report``: stability maps (KP × KD per controller rate)
+and the max position error against the controller rate and against the payload.
+
+- A stability map is drawn for a scenario and payload whose sweep has a KP × KD grid (at least
+  two values of each at one rate); the gain pairs of the others are listed in a table instead
+  (:func:`stability_rows`): a map of one dot says nothing.
+- A trend figure is small multiples: one panel per KP (columns) and per payload or rate (rows),
+  one line per KD in one colour across the panels, with one legend.
+
+Figures are built with :class:`matplotlib.figure.Figure` and its Agg canvas (pyplot's state is
+never touched).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+__all__ = ["MAX_PANELS", "build_trend", "stability_maps", "stability_rows", "trend_figure"]
+
+#: at most this many panels in a trend figure (the caption says when some are left out)
+MAX_PANELS = 48
+
+Row = dict[str, Any]
+
+
+def _ok(r: Row) -> bool:
+    return not r.get("error") and r.get("rate_hz") is not None
+
+
+def _figure(width: float, height: float):  # type: ignore[no-untyped-def]
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _by_map(rows: list[Row]) -> dict[tuple[str, float], list[Row]]:
+    out: dict[tuple[str, float], list[Row]] = defaultdict(list)
+    for r in rows:
+        if _ok(r):
+            out[(str(r["scenario"]), float(r["payload_kg"]))].append(r)
+    return out
+
+
+def _is_grid(rs: list[Row]) -> bool:
+    """At least two KP and two KD values at one controller rate."""
+    by_rate: dict[float, list[Row]] = defaultdict(list)
+    for r in rs:
+        by_rate[float(r["rate_hz"])].append(r)
+    return any(len({float(r["kp"]) for r in v}) >= 2 and len({float(r["kd"]) for r in v}) >= 2
+               for v in by_rate.values())
+
+
+def stability_rows(rows: list[Row]) -> list[Row]:
+    """The runs of the scenarios/payloads that have no KP × KD grid (so no map), in order of
+    scenario, payload, rate (high first), KP, KD."""
+    out = [r for key, rs in _by_map(rows).items() if not _is_grid(rs) for r in rs]
+    return sorted(out, key=lambda r: (str(r["scenario"]), float(r["payload_kg"]),
+                                      -float(r["rate_hz"]), float(r["kp"]), float(r["kd"])))
+
+
+def stability_maps(rows: list[Row], out: Path) -> list[tuple[str, Path]]:
+    """One PNG per scenario and payload with a KP × KD grid: a panel per controller rate,
+    stable cells coloured by their max position error, unstable ones ✕."""
+    from matplotlib.colors import LogNorm
+
+    maps = {k: v for k, v in _by_map(rows).items() if _is_grid(v)}
+    good = [r for v in maps.values() for r in v]
+    errs = [r["max_position_error_mm"] for r in good if r.get("stable") and r.get("max_position_error_mm")]
+    errs = errs or [1.0]
+    norm = LogNorm(vmin=max(min(errs), 1e-3), vmax=max(max(errs), min(errs) * 1.01 + 1e-9))
+    figs: list[tuple[str, Path]] = []
+    for k, (scen, pay) in enumerate(sorted(maps)):
+        rs = maps[(scen, pay)]
+        rates = sorted({float(r["rate_hz"]) for r in rs}, reverse=True)
+        fig = _figure(4.4 * len(rates), 3.8)
+        axes = fig.subplots(1, len(rates), squeeze=False)[0]
+        sc = None
+        for ax, rate in zip(axes, rates):
+            sub = [r for r in rs if float(r["rate_hz"]) == rate]
+            st = [r for r in sub if r.get("stable")]
+            un = [r for r in sub if not r.get("stable")]
+            if st:
+                sc = ax.scatter([r["kp"] for r in st], [r["kd"] for r in st],
+                                c=[r["max_position_error_mm"] for r in st], cmap="viridis",
+                                norm=norm, s=120, edgecolors="k", linewidths=0.5, zorder=3)
+            if un:
+                ax.scatter([r["kp"] for r in un], [r["kd"] for r in un], marker="X", s=140,
+                           color="tab:red", zorder=4, label="unstable")
+                ax.legend(loc="best", fontsize=7)
+            title = f"{scen}: {rate:g} Hz, payload {pay:g} kg"
+            if not _is_grid(sub):
+                title += f"\n(only {len(sub)} gain pair{'s' if len(sub) != 1 else ''} at this rate)"
+            ax.set_title(title, fontsize=9)
+            ax.set_xlabel("KP [1/s²]")
+            ax.set_ylabel("KD [1/s]")
+            ax.grid(alpha=0.3)
+            ax.margins(0.15)
+        if sc is not None:
+            fig.colorbar(sc, ax=axes.tolist(), label="max position error [mm]")
+        fig.suptitle("Stability map: gains × controller rate (✕ unstable)", fontsize=11)
+        p = out / f"stability_{k + 1}_payload{pay:g}.png"
+        fig.savefig(p, dpi=110)
+        figs.append((f"Stability map of {scen}, payload {pay:g} kg: KP x KD per controller rate", p))
+    return figs
+
+
+def trend_figure(rows: list[Row], out: Path, x_key: str, panel_key: str, xlabel: str,
+                 name: str) -> tuple[str, Path] | None:
+    """:func:`build_trend` saved as ``out/<name>.png``: (caption, path), or None."""
+    built = build_trend(rows, x_key, panel_key, xlabel)
+    if built is None:
+        return None
+    fig, caption = built
+    p = out / f"{name}.png"
+    fig.savefig(p, dpi=110)
+    return caption, p
+
+
+def build_trend(rows: list[Row], x_key: str, panel_key: str, xlabel: str):  # type: ignore[no-untyped-def]
+    """(Figure, caption): max position error against ``x_key`` (``rate_hz`` or
+    ``payload_kg``), a panel per (scenario, ``panel_key`` value) row and KP column, a line per
+    KD; None when no gain set was run at two or more values of ``x_key``."""
+    groups: dict[tuple[Any, ...], list[Row]] = defaultdict(list)
+    for r in rows:
+        if _ok(r):
+            groups[(str(r["scenario"]), float(r[panel_key]), float(r["kp"]), float(r["kd"]))].append(r)
+    groups = {g: v for g, v in groups.items() if len({float(r[x_key]) for r in v}) >= 2}
+    if not groups:
+        return None
+    panel_rows = sorted({g[:2] for g in groups})
+    kps = sorted({g[2] for g in groups})
+    kds = sorted({g[3] for g in groups})
+    n_all = len(panel_rows) * len(kps)
+    keep_rows = max(1, MAX_PANELS // len(kps))
+    shown_rows = panel_rows[:keep_rows]
+    ys_all = [r["max_position_error_mm"] for v in groups.values() for r in v
+              if r.get("stable") and r.get("max_position_error_mm")]
+    top = max(ys_all) if ys_all else 1.0
+    fig = _figure(min(2.6 * len(kps) + 1.4, 16.0), min(2.1 * len(shown_rows) + 1.0, 40.0))
+    axes = fig.subplots(len(shown_rows), len(kps), squeeze=False, sharex=True, sharey=True)
+    colours = _colours(len(kds))
+    handles: dict[float, Any] = {}
+    for i, (scen, pv) in enumerate(shown_rows):
+        for j, kp in enumerate(kps):
+            ax = axes[i][j]
+            for c, kd in zip(colours, kds):
+                v = sorted(groups.get((scen, pv, kp, kd), []), key=lambda r: float(r[x_key]))
+                if not v:
+                    continue
+                xs = [float(r[x_key]) for r in v]
+                ys = [r["max_position_error_mm"] if r.get("stable") else math.nan for r in v]
+                line, = ax.plot(xs, ys, "o-", color=c, ms=3.5, lw=1.1)
+                handles.setdefault(kd, line)
+                bad = [x for x, r in zip(xs, v) if not r.get("stable")]
+                if bad:
+                    ax.scatter(bad, [top] * len(bad), marker="X", color=c, s=45, zorder=4)
+            ax.set_yscale("log")
+            ax.grid(alpha=0.3, which="both")
+            unit = "Hz" if panel_key == "rate_hz" else "kg"
+            ax.set_title(f"{scen}, {pv:g} {unit}, KP={kp:g}", fontsize=8)
+            ax.tick_params(labelsize=7)
+            if i == len(shown_rows) - 1:
+                ax.set_xlabel(xlabel, fontsize=8)
+            if j == 0:
+                ax.set_ylabel("max position error [mm]", fontsize=8)
+    fig.legend([handles[k] for k in kds if k in handles], [f"KD={k:g}" for k in kds if k in handles],
+               loc="outside lower center", ncols=min(len(handles), 8), fontsize=8,
+               title="a line per KD [1/s]", title_fontsize=8)
+    what = xlabel.split(" [")[0]
+    fig.suptitle(f"Max position error against {what}: a panel per KP and "
+                 f"{'rate' if panel_key == 'rate_hz' else 'payload'} (✕ unstable, at the top)",
+                 fontsize=9)
+    caption = f"Max position error against {xlabel}"
+    if len(shown_rows) < len(panel_rows):
+        caption += f" (the first {len(shown_rows) * len(kps)} of {n_all} panels)"
+    return fig, caption
+
+
+def _colours(n: int) -> list[Any]:
+    from matplotlib import colormaps
+
+    if n <= 10:
+        return [colormaps["tab10"](k) for k in range(n)]
+    cmap = colormaps["viridis"]
+    return [cmap(k / max(n - 1, 1)) for k in range(n)]
