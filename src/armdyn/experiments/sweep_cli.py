@@ -105,8 +105,13 @@ def add_tune_arguments(t: argparse.ArgumentParser) -> None:
     t.add_argument("scenario", help="bundled scenario name or YAML file")
     t.add_argument("--criterion", default="iae_position_mm_s",
                    help="results column to minimise (default iae_position_mm_s)")
-    t.add_argument("--kp", default="100,3000", metavar="LO,HI", help="KP search range [1/s²]")
-    t.add_argument("--kd", default="5,150", metavar="LO,HI", help="KD search range [1/s]")
+    from armdyn.experiments.tune import KD_RANGE, KP_RANGE
+
+    kp, kd = (f"{lo:g},{hi:g}" for lo, hi in (KP_RANGE, KD_RANGE))
+    t.add_argument("--kp", default=kp, metavar="LO,HI",
+                   help=f"KP search range [1/s²], log scale (default {kp})")
+    t.add_argument("--kd", default=kd, metavar="LO,HI",
+                   help=f"KD search range [1/s], log scale (default {kd})")
     t.add_argument("--trials", type=_count, default=40, help="number of trials (default 40)")
     t.add_argument("--batch", type=_count, default=None,
                    help="trials run at once (default: the workers)")
@@ -118,11 +123,13 @@ def add_tune_arguments(t: argparse.ArgumentParser) -> None:
     t.add_argument("--seed", type=_seed, default=0, help="sampler seed (default 0)")
     t.add_argument("--set", type=_assignment, action="append", default=[], metavar="KEY=VALUE",
                    help="override a dotted scenario field in every trial")
-    t.add_argument("--out", metavar="DIR", help="directory for trials.csv (default "
-                                               "results/tune-<scenario>)")
+    t.add_argument("--out", metavar="DIR", help="directory for the trials' results.csv and "
+                                               "sweep.json (default results/tune-<scenario>)")
     t.add_argument("--workers", type=_count, metavar="N", help="local worker processes")
     t.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="Dask scheduler for the trials")
     t.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    t.add_argument("--progress", action="store_true",
+                   help="show the progress bar even when stderr is not a terminal")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -259,11 +266,18 @@ def cmd_tune(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         return lo, hi
 
     out_dir = Path(args.out) if args.out else None
-    res = tune(args.scenario, criterion=args.criterion, kp_range=rng(args.kp, "kp"),
-               kd_range=rng(args.kd, "kd"), trials=args.trials, batch=args.batch,
-               max_saturation=args.max_saturation, seed=args.seed,
-               overrides=dict(args.set), out_dir=out_dir, workers=args.workers,
-               scheduler=args.scheduler)
+    show = bool(args.progress) or bool(getattr(err, "isatty", lambda: False)())
+    bar = ProgressBar(f"armdyn tune {args.scenario}", err, show)
+    try:
+        res = tune(args.scenario, criterion=args.criterion, kp_range=rng(args.kp, "kp"),
+                   kd_range=rng(args.kd, "kd"), trials=args.trials, batch=args.batch,
+                   max_saturation=args.max_saturation, seed=args.seed,
+                   overrides=dict(args.set), out_dir=out_dir, workers=args.workers,
+                   scheduler=args.scheduler, progress=bar)
+    finally:
+        bar.close()
+    for note in res.edge_notes():
+        err.write(f"armdyn tune: warning: {note}\n")
     if args.json:
         out.write(json.dumps(res.as_dict()) + "\n")
     else:

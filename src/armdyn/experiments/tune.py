@@ -8,18 +8,44 @@ that diverges, fails, or whose torques reach the effort limits in more than
 ``max_saturation`` of the samples is infeasible (Optuna's constraint, > 0 when violated) and
 is never the answer. The same seed gives the same trials and the same answer; a rerun on the
 same directory reuses the rows already there.
+
+A best gain within :data:`EDGE_FRACTION` of its range's width (on the search's scale) from a
+bound is reported as on that edge (:attr:`TuneResult.on_edge`): the optimum may lie outside
+the range searched, and a wider range is worth a try.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from armdyn.errors import ScenarioError
 
-__all__ = ["TuneResult", "format_tune", "tune"]
+__all__ = ["EDGE_FRACTION", "KD_RANGE", "KP_RANGE", "TuneResult", "format_tune", "range_edge", "tune"]
+
+#: the default search ranges: KP [1/s²], KD [1/s]
+KP_RANGE = (100.0, 3000.0)
+KD_RANGE = (5.0, 150.0)
+#: a best gain this close to a bound (a fraction of the range's width) is on that edge
+EDGE_FRACTION = 0.02
+
+
+def range_edge(value: float, bounds: tuple[float, float], log_scale: bool = True) -> str | None:
+    """``"low"`` or ``"high"`` when ``value`` lies within :data:`EDGE_FRACTION` of the width of
+    ``bounds`` from that bound (widths in log scale when the search is), else None."""
+    lo, hi = bounds
+    f = math.log if log_scale and lo > 0 else (lambda x: x)
+    width = f(hi) - f(lo)
+    if width <= 0:
+        return None
+    if f(value) - f(lo) <= EDGE_FRACTION * width:
+        return "low"
+    if f(hi) - f(value) <= EDGE_FRACTION * width:
+        return "high"
+    return None
 
 
 @dataclass(frozen=True)
@@ -34,6 +60,9 @@ class TuneResult:
         row: their results row.
         trials, feasible: number of trials, and of feasible ones.
         results: the trials' ``results.csv``.
+        kp_range, kd_range: the ranges searched.
+        on_edge: ``{"kp" | "kd": "low" | "high"}`` for a best gain on its range's edge
+            (:func:`range_edge`): the optimum may lie outside the range.
     """
 
     scenario: str
@@ -45,6 +74,20 @@ class TuneResult:
     feasible: int
     results: Path
     row: dict[str, Any] = field(default_factory=dict)
+    kp_range: tuple[float, float] = KP_RANGE
+    kd_range: tuple[float, float] = KD_RANGE
+    on_edge: dict[str, str] = field(default_factory=dict)
+
+    def edge_notes(self) -> list[str]:
+        """One sentence per gain on its range's edge."""
+        out = []
+        for key, value, (lo, hi) in (("kp", self.kp, self.kp_range), ("kd", self.kd, self.kd_range)):
+            side = self.on_edge.get(key)
+            if side is not None and value is not None:
+                out.append(f"the best {key.upper()}={value:.6g} lies at the {side} edge of the range "
+                           f"searched ({lo:g} to {hi:g}): the optimum may lie beyond it; try a "
+                           f"wider --{key}")
+        return out
 
     def as_dict(self) -> dict[str, Any]:
         return {"scenario": self.scenario, "criterion": self.criterion, "kp": self.kp,
@@ -52,7 +95,9 @@ class TuneResult:
                 "feasible": self.feasible, "results": str(self.results),
                 "stable": self.row.get("stable"),
                 "max_position_error_mm": self.row.get("max_position_error_mm"),
-                "saturation_fraction": self.row.get("saturation_fraction")}
+                "saturation_fraction": self.row.get("saturation_fraction"),
+                "kp_range": list(self.kp_range), "kd_range": list(self.kd_range),
+                "on_edge": dict(self.on_edge)}
 
 
 def _feasible(row: dict[str, Any], criterion: str, max_saturation: float) -> bool:
@@ -65,14 +110,16 @@ def _feasible(row: dict[str, Any], criterion: str, max_saturation: float) -> boo
 
 
 def tune(scenario: str, *, criterion: str = "iae_position_mm_s",
-         kp_range: tuple[float, float] = (100.0, 3000.0),
-         kd_range: tuple[float, float] = (5.0, 150.0), trials: int = 40, batch: int | None = None,
+         kp_range: tuple[float, float] = KP_RANGE,
+         kd_range: tuple[float, float] = KD_RANGE, trials: int = 40, batch: int | None = None,
          max_saturation: float = 0.0, seed: int = 0, overrides: dict[str, Any] | None = None,
          out_dir: str | Path | None = None, workers: int | None = None,
-         scheduler: str | None = None, log_scale: bool = True) -> TuneResult:
+         scheduler: str | None = None, log_scale: bool = True,
+         progress: Callable[[int, int], None] | None = None) -> TuneResult:
     """Search KP ∈ ``kp_range`` [1/s²] and KD ∈ ``kd_range`` [1/s] (position and orientation
     alike, as the thesis's tables) minimising ``criterion`` (a numeric results column, e.g.
-    ``iae_position_mm_s``, ``max_position_error_mm``).
+    ``iae_position_mm_s``, ``max_position_error_mm``). ``progress(done, trials)`` is called
+    after each batch of trials.
 
     Raises:
         ScenarioError: Optuna missing, an unknown criterion, bad ranges, a bad scenario.
@@ -130,13 +177,20 @@ def tune(scenario: str, *, criterion: str = "iae_position_mm_s",
                     if best is None or value < best[0]:
                         best = (value, r)
             done += len(asked)
+            if progress is not None:
+                progress(done, trials)
     finally:
         ex.close()
+    ranges = {"kp_range": tuple(kp_range), "kd_range": tuple(kd_range)}
     if best is None:
-        return TuneResult(base.name, criterion, None, None, None, trials, 0, out / "results.csv")
+        return TuneResult(base.name, criterion, None, None, None, trials, 0, out / "results.csv",
+                          **ranges)  # type: ignore[arg-type]
     v, r = best
-    return TuneResult(base.name, criterion, float(r["kp"]), float(r["kd"]), v, trials,
-                      n_feasible, out / "results.csv", r)
+    kp, kd = float(r["kp"]), float(r["kd"])
+    edges = {k: e for k, e in (("kp", range_edge(kp, kp_range, log_scale)),
+                               ("kd", range_edge(kd, kd_range, log_scale))) if e is not None}
+    return TuneResult(base.name, criterion, kp, kd, v, trials, n_feasible, out / "results.csv", r,
+                      on_edge=edges, **ranges)  # type: ignore[arg-type]
 
 
 def format_tune(res: TuneResult) -> str:
@@ -144,6 +198,7 @@ def format_tune(res: TuneResult) -> str:
     if res.kp is None:
         return (f"tune {res.scenario}: no feasible gains in {res.trials} trials (every trial "
                 f"diverged, failed or reached the torque limits); results: {res.results}\n")
+    notes = "".join(f"note: {n}\n" for n in res.edge_notes())
     return (f"tune {res.scenario}: best of {res.trials} trials ({res.feasible} feasible) by "
             f"{res.criterion}: KP={res.kp:.6g}, KD={res.kd:.6g} -> {res.value:.6g}\n"
-            f"results: {res.results}\n")
+            f"{notes}results: {res.results}\n")
