@@ -272,3 +272,78 @@ def test_extreme_options_exit_2_with_one_line_naming_the_field(tmp_path, argv, f
     assert out == "" and err.count("\n") == 1 and err.startswith("armdyn: error: "), err
     assert field in err and len(err) < 700, err
     assert not (tmp_path / "results").exists()
+
+
+# ---------------------------------------------------------------------------------------------
+# Shell completion
+# ---------------------------------------------------------------------------------------------
+
+_BASH_COMPLETE = r'''
+source "$1"
+complete -p armdyn
+shift
+for line in "$@"; do
+    read -ra COMP_WORDS <<< "$line"
+    [[ "$line" == *" " ]] && COMP_WORDS+=("")
+    COMP_CWORD=$((${#COMP_WORDS[@]} - 1))
+    COMPREPLY=()
+    _armdyn
+    echo "${COMPREPLY[*]}"
+done
+'''
+
+
+def _script(shell: str, tmp_path: Path) -> Path:
+    code, out, err = cli("completion", shell)
+    assert code == 0 and err == ""
+    p = tmp_path / f"armdyn.{shell}"
+    p.write_text(out, encoding="utf-8")
+    return p
+
+
+def test_bash_completion_sourced_in_bash_completes_commands_options_and_choices(tmp_path):
+    import shutil
+
+    if shutil.which("bash") is None:
+        pytest.skip("bash is not installed")
+    from armdyn.cli import COMMANDS
+
+    script = _script("bash", tmp_path)
+    lines = ["armdyn ", "armdyn ru", "armdyn run --ra", "armdyn run --rate 5 --k",
+             "armdyn ros ", "armdyn ros run --clock ", "armdyn completion ", "armdyn tune c --kp 1,2 --kd",
+             "armdyn run --out "]
+    r = subprocess.run(["bash", "-c", _BASH_COMPLETE, "bash", str(script), *lines],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    got = r.stdout.splitlines()
+    assert got[0] == "complete -o default -F _armdyn armdyn"
+    assert got[1].split() == [c.name for c in COMMANDS]          # every subcommand
+    assert got[2:8] == ["run", "--rate", "--kp --kd", "run", "sim wall", "bash zsh fish"]
+    assert got[8] == "--kd"
+    assert got[9] == ""                     # a value: no words, bash completes file names
+
+
+def test_zsh_and_fish_completion_scripts(tmp_path):
+    import shutil
+
+    code, _, err = cli("completion", "tcsh")
+    assert code == 2 and "tcsh" in err and "bash" in err
+    ran = []
+    if shutil.which("fish"):
+        script = _script("fish", tmp_path)
+        r = subprocess.run(["fish", "-c", f"source {script}; complete -C 'armdyn ro'; "
+                                          f"complete -C 'armdyn ros run --clock '"],
+                           capture_output=True, text=True, timeout=60)
+        words = [line.split("\t")[0] for line in r.stdout.splitlines()]
+        assert words == ["robots", "ros", "sim", "wall"], r.stderr
+        ran.append("fish")
+    if shutil.which("zsh"):
+        script = _script("zsh", tmp_path)
+        assert subprocess.run(["zsh", "-n", str(script)], capture_output=True).returncode == 0
+        r = subprocess.run(["zsh", "-fc", f"autoload -U compinit; compinit -u -D; source {script}; "
+                                          "print ${_comps[armdyn]}"],
+                           capture_output=True, text=True, timeout=60)
+        assert r.stdout.strip() == "_armdyn", r.stderr
+        ran.append("zsh")
+    if not ran:
+        pytest.skip("neither zsh nor fish is installed")

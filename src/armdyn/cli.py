@@ -20,6 +20,7 @@
     armdyn ros run circle                               # over ROS 1 topics (armdyn.ros)
     armdyn run circle --video circle.mp4                # and a video of the run (armdyn[video])
     armdyn view results/circle/<run-id>                 # the run in a browser (armdyn[view])
+    source <(armdyn completion bash)                    # complete armdyn's commands in bash
 
 Subcommands are rows of :data:`COMMANDS` (name, help, arguments, handler): a new one is one
 more row. Each run writes its own folder (``results/<scenario>/<run-id>``, or ``--out DIR``
@@ -438,6 +439,8 @@ COMMANDS: list[Command] = [
                         "trajectory",
             _lazy("armdyn.estimation.identify", "add_arguments"),
             _lazy("armdyn.estimation.identify", "run_command")),
+    Command("completion", "print a shell completion script: bash, zsh or fish",
+            _lazy("armdyn.completion", "add_arguments"), _lazy("armdyn.completion", "run_command")),
 ]
 
 
