@@ -310,7 +310,7 @@ def _skew(v: FloatArray) -> FloatArray:
 def shift_parameters(pi: ArrayLike, R: ArrayLike, p: ArrayLike) -> FloatArray:
     """A body's parameters (10,) about frame B, expressed about frame A, where B's pose in A is
     (R, p) (x_A = R x_B + p):  m' = m, h' = m p + R h,
-    I'_A = R I_B Rᵀ − m [p×]² − [p×][(Rh)×] − [(Rh)×][p×]. Linear in ``pi``."""
+    ``I'_A = R I_B Rᵀ − m [p×]² − [p×][(Rh)×] − [(Rh)×][p×]``. Linear in ``pi``."""
     v = np.asarray(pi, dtype=float)
     Rm = np.asarray(R, dtype=float)
     pv = np.asarray(p, dtype=float)

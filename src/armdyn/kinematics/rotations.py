@@ -473,7 +473,7 @@ def axis_angle_to_rotation(axis: ArrayLike, angle: float) -> FloatArray:
 
 
 def rotation_log(R: ArrayLike) -> FloatArray:
-    """(3,) rotation vector θ k of ``R`` (3, 3), with ‖θ k‖ = θ ∈ [0, π] [rad].
+    """(3,) rotation vector θ k of ``R`` (3, 3), with ‖θ k‖ = θ ∈ ``[0, π]`` [rad].
 
     Inverse of :func:`rotation_exp` on that range; accurate near 0 and π.
     """

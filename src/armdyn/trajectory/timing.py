@@ -158,12 +158,12 @@ class TimingLaw(ABC):
 
     @property
     def peak_velocity(self) -> float:
-        """max ṙ over [0, t_f] [1/s]."""
+        """max ṙ over ``[0, t_f]`` [1/s]."""
         return self.velocity_factor / self._duration
 
     @property
     def peak_acceleration(self) -> float:
-        """max |r̈| over [0, t_f] [1/s²] (0 for Linear, whose accelerations are end impulses)."""
+        """max |r̈| over ``[0, t_f]`` [1/s²] (0 for Linear, whose accelerations are end impulses)."""
         return self.acceleration_factor / self._duration**2
 
     # -- minimum time ----------------------------------------------------------------------------
