@@ -194,3 +194,33 @@ def test_pyplot_and_the_global_backend_are_left_alone(tmp_path):
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
                           timeout=600)
     assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr[-2000:]
+
+
+def test_titles_name_the_robot(figs, circle):
+    for name, fig in figs.items():
+        assert "circle on itech:" in fig.get_suptitle(), name
+    log_figs = run_figures(circle.log, name="circle")    # a SimLog: the robot from its info
+    assert all("circle on itech: builtin" in f.get_suptitle() for f in log_figs.values())
+
+
+def test_the_segment_strip_reaches_the_end_of_the_run(circle):
+    # segments that end before the run does: the rest is the strip's last band
+    fig = run_figures(circle.log, segment_times={"a": (0.0, 0.5), "b": (0.5, 1.0)})["fig_5_2_position"]
+    strip = fig.axes[0]
+    t_end = float(circle.log.t[-1])
+    assert max(p.get_x() + p.get_width() for p in strip.patches) == pytest.approx(t_end)
+    assert strip.get_xlim() == pytest.approx((0.0, t_end))
+    assert [t.get_text() for t in strip.texts] == ["a", "b", "end hold"]
+    # segments that cover the run get no extra band
+    fig = run_figures(circle.log, segment_times={"a": (0.0, 0.5), "b": (0.5, 9.0)})["fig_5_2_position"]
+    assert [t.get_text() for t in fig.axes[0].texts] == ["a", "b"]
+
+
+def test_a_3d_path_has_equal_axes(pick):
+    (ax,) = _drawn(run_figures(pick)["fig_5_22_path"]).axes
+    assert ax.name == "3d" and ax.get_aspect() == "equal"
+    spans = np.array([abs(b - a) for a, b in (ax.get_xlim(), ax.get_ylim(), ax.get_zlim())])
+    box = np.asarray(ax.get_box_aspect())
+    assert np.allclose(box / box.max(), spans / spans.max(), rtol=1e-6)   # a metre is a metre
+    steps = {round(float(np.diff(t)[0]), 9) for t in (ax.get_xticks(), ax.get_yticks(), ax.get_zticks())}
+    assert len(steps) == 1                                   # one tick step on the three axes

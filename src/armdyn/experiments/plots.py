@@ -22,11 +22,14 @@ circle with an unknown payload (5.12–5.20) and the pick-and-place task (5.22�
 | 5.9 / 5.20 / 5.30                      | torques_b           | torques of the second half               |
 
 Names are ``fig_<chapter>_<number>_<suffix>`` (files add ``.png``). Every time axis carries a
-strip that names the reference's segments (approach, circle, grasp, release, ...). Torques are
+strip that names the reference's segments (approach, circle, grasp, release, ...) up to the
+end of the run (the time after the reference's last segment, while its end pose is held, is
+the strip's last band, "end hold"). Titles name the scenario and the robot. Torques are
 in N·m, one panel per joint scaled to that joint's own range, with its limit drawn where it is
 within reach of the data and stated in the panel where it is not. Errors are drawn in µm, mm or
 m as their size calls for. Tick labels are plain numbers (no offset, no ×10ⁿ). Paths are drawn
-with the model's gravity pointing down on the page (ITECH: +x0 is down).
+with the model's gravity pointing down on the page (ITECH: +x0 is down), at equal scale on
+every axis (a 3D path in an orthographic view, one tick step on its three axes).
 
 A run that diverged (``stable`` False) gets the figures of what it did up to the divergence
 (marked), and no error figures (the thesis's "Unstable": no error figures); the title says so.
@@ -150,9 +153,11 @@ def _merge_segments(times: Mapping[str, tuple[float, float]]) -> list[tuple[str,
     return [(str(n), a, b) for n, a, b in out]
 
 
-def _title_of_log(log: "SimLog", name: str) -> str:
+def _title_of_log(log: "SimLog", name: str, robot_name: str) -> str:
     s = log.settings
-    return (f"{name}: {log.backend}, {s.control_rate_hz:g} Hz controller, {s.physics_rate_hz:g} Hz physics"
+    on = f" on {robot_name}" if robot_name and robot_name != name else ""
+    return (f"{name}{on}: {log.backend}, {s.control_rate_hz:g} Hz controller, "
+            f"{s.physics_rate_hz:g} Hz physics"
             + (f", payload {log.plant.payload_kg:g} kg" if log.plant.payload_kg > 0 else "")
             + (f", delay {s.delay_s:g} s" if s.delay_s > 0 else ""))
 
@@ -168,7 +173,8 @@ def _source(source: "RunResult | SimLog", robot: "Robot | Model | None",
         seq = euler_sequence or "ZYZ"
         errors = error_series(log, seq)
         run_name = name or str(log.info.get("scenario", log.info.get("robot", "run")))
-        head = title or _title_of_log(log, run_name)
+        robot_name = str(getattr(robot, "name", None) or log.info.get("robot", ""))
+        head = title or _title_of_log(log, run_name, robot_name)
         times = segment_times or {}
     else:
         log = source.log
@@ -178,7 +184,8 @@ def _source(source: "RunResult | SimLog", robot: "Robot | Model | None",
             else error_series(log, seq)
         robot = robot if robot is not None else source.built.robot
         run_name = name or s.name
-        head = title or (f"{run_name}: {s.control_hz:g} Hz, KP={s.controller.kp_position:g}, "
+        head = title or (f"{run_name} on {source.built.robot.name}: {s.control_hz:g} Hz, "
+                         f"KP={s.controller.kp_position:g}, "
                          f"KD={s.controller.kd_position:g}"
                          + (f", payload {s.payload.mass_kg:g} kg" if s.payload.mass_kg > 0 else "")
                          + (f", delay {s.delay_s:g} s" if s.delay_s > 0 else ""))
@@ -234,10 +241,13 @@ def _time_axes(fig: "Figure", src: _Source, rows: int,
     for side in ("top", "right", "left", "bottom"):
         strip.spines[side].set_visible(False)
     shown = [(n, a, min(b, t_end)) for n, a, b in src.segments if a < t_end]
+    if shown and shown[-1][2] < t_end - 1e-9:     # the run goes on after the reference ends
+        shown.append(("end hold", shown[-1][2], t_end))
     for k, (name, a, b) in enumerate(shown):
         strip.axvspan(a, b, ymin=0.2, ymax=1.0, color="0.93" if k % 2 else "0.84", lw=0)
-        strip.text(0.5 * (a + b), 2.15 if k % 2 else 1.2, name, ha="center", va="center",
-                   fontsize=6.5)
+        last = k == len(shown) - 1 and b - a < 0.1 * t_end     # a short last band: its label
+        strip.text(b if last else 0.5 * (a + b), 2.15 if k % 2 else 1.2, name,   # ends with it
+                   ha="right" if last else "center", va="center", fontsize=6.5)
         if a > 0:
             for ax in axs:
                 ax.axvline(a, color="0.75", lw=0.6, zorder=0)
@@ -336,9 +346,15 @@ def _fig_path(src: _Source) -> "Figure":
         ax.set_xlim(lo[h1], hi[h1])
         ax.set_ylim(lo[h2], hi[h2])
         ax.set_zlim(*((hi[v], lo[v]) if inverted else (lo[v], hi[v])))
-        ax.set_box_aspect((hi[h1] - lo[h1], hi[h2] - lo[h2], hi[v] - lo[v]))
+        ax.set_aspect("equal", adjustable="box")      # a metre is as long on every axis
+        ax.set_proj_type("ortho")                     # and stays so in the projection
         ax.view_init(elev=20, azim=-60)
         _plain(ax)
+        from matplotlib.ticker import MaxNLocator, MultipleLocator
+
+        step = MaxNLocator(nbins=8, steps=[1, 2, 2.5, 5, 10]).tick_values(0.0, float(np.max(hi - lo)))
+        for axis in (ax.xaxis, ax.yaxis, ax.zaxis):   # one tick step on the three axes
+            axis.set_major_locator(MultipleLocator(float(step[1] - step[0])))
         ax.legend(fontsize=8, loc="upper left")
         return _finish(fig, src, f"end-effector path in x-y-z (base frame{down})")
     i, j = plane

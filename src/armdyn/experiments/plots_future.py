@@ -24,7 +24,7 @@ _DPI = 150
 
 def _title(result: Any) -> str:
     s = result.scenario
-    return f"{s.name}: {result.log.backend}, {s.control_hz:g} Hz" + (
+    return f"{s.name} on {result.built.robot.name}: {result.log.backend}, {s.control_hz:g} Hz" + (
         "" if result.log.stable else " — UNSTABLE")
 
 
