@@ -17,6 +17,8 @@ plugins:
         python:
           paths: [src]
           options:
+            extensions:
+              - scripts/mkdocs_roles.py:ReSTRoles
             docstring_style: google
             docstring_options:
               # "q, qd, qdd: ..." documents several parameters in one entry, and the types

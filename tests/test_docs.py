@@ -62,6 +62,9 @@ def test_every_function_of_the_readme_table_has_an_api_page(site):
     ids = set()
     for page in (out / "api").rglob("index.html"):
         ids |= set(re.findall(r'id="(armdyn\.[\w.]+)"', page.read_text(encoding="utf-8")))
+    roles = [p for p in (out / "api").rglob("index.html")
+             if re.search(r":(func|class|meth|mod|data|attr):", p.read_text(encoding="utf-8"))]
+    assert not roles, f"reST roles shown as typed on {roles}"
     missing = []
     for name in _readme_api_names():
         if "." in name:            # kinematics.rotations: a module, kinematics.analytic_jacobian: a function

@@ -142,7 +142,8 @@ def build_trend(rows: list[Row], x_key: str, panel_key: str, xlabel: str):  # ty
     ys_all = [r["max_position_error_mm"] for v in groups.values() for r in v
               if r.get("stable") and r.get("max_position_error_mm")]
     top = max(ys_all) if ys_all else 1.0
-    fig = _figure(min(2.6 * len(kps) + 1.4, 16.0), min(2.1 * len(shown_rows) + 1.0, 40.0))
+    width = max(6.4, min(2.6 * len(kps) + 1.4, 16.0))
+    fig = _figure(width, min(2.1 * len(shown_rows) + 1.0, 40.0))
     axes = fig.subplots(len(shown_rows), len(kps), squeeze=False, sharex=True, sharey=True)
     colours = _colours(len(kds))
     handles: dict[float, Any] = {}
@@ -173,9 +174,11 @@ def build_trend(rows: list[Row], x_key: str, panel_key: str, xlabel: str):  # ty
                loc="outside lower center", ncols=min(len(handles), 8), fontsize=8,
                title="a line per KD [1/s]", title_fontsize=8)
     what = xlabel.split(" [")[0]
-    fig.suptitle(f"Max position error against {what}: a panel per KP and "
-                 f"{'rate' if panel_key == 'rate_hz' else 'payload'} (✕ unstable, at the top)",
-                 fontsize=9)
+    import textwrap
+
+    fig.suptitle(textwrap.fill(f"Max position error against {what}: a panel per KP and "
+                               f"{'rate' if panel_key == 'rate_hz' else 'payload'} (✕ unstable, "
+                               "at the top)", int(13 * width)), fontsize=9)
     caption = f"Max position error against {xlabel}"
     if len(shown_rows) < len(panel_rows):
         caption += f" (the first {len(shown_rows) * len(kps)} of {n_all} panels)"
