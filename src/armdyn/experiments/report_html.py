@@ -43,7 +43,6 @@ __all__ = ["FEATURED_RUNS", "thesis_markdown", "write_report"]
 #: the runs whose figure sets the thesis shows (Figs. 5.1–5.9, 5.12–5.20, 5.22–5.30)
 FEATURED_RUNS = ("t5.1-kp1000-kd50", "t5.4-kp1200-kd50-payload2", "t5.7-kp1000-kd50")
 
-_LABELS = {"kp": "KP={:g}", "kd": "KD={:g}", "payload_kg": "{:g} kg", "rate_hz": "{:g} Hz"}
 _SHORT = ("IAE position [mm·s]", "max position [mm]", "IAE orientation [deg·s]",
           "max orientation [deg]")
 
