@@ -38,7 +38,7 @@ from armdyn.experiments.report_figures import stability_maps, stability_rows, tr
 from armdyn.experiments.sweep import read_results, read_spec
 from armdyn.experiments.thesis import CRITERIA, TABLES, ThesisCell, thesis_cells
 
-__all__ = ["FEATURED_RUNS", "thesis_markdown", "write_report"]
+__all__ = ["FEATURED_RUNS", "md_text", "thesis_markdown", "write_report"]
 
 #: the runs whose figure sets the thesis shows (Figs. 5.1–5.9, 5.12–5.20, 5.22–5.30)
 FEATURED_RUNS = ("t5.1-kp1000-kd50", "t5.4-kp1200-kd50-payload2", "t5.7-kp1000-kd50")
