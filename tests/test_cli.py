@@ -59,10 +59,41 @@ def test_run_writes_figures_and_log(circle_json):
     assert "wrote" in err and "{" not in err          # nothing JSON-like on stderr
 
 
+def test_run_reports_the_passed_velocity_limit_in_json_summary_and_stderr(circle_json):
+    # the bundled circle drives ITECH's joint 1 to 3.85 rad/s against its 3.74 rad/s limit
+    code, out, err, d = circle_json
+    data = json.loads(out)
+    assert data["stable"] is True and data["velocity_limits"] == "report"
+    assert data["velocity_limit_passed"] == ["joint1"] and data["effort_limit_passed"] == []
+    assert data["joint_velocity_limit_rad_s"][0] == 3.74
+    assert data["joint_peak_speed_rad_s"][0] == pytest.approx(3.852, abs=0.01)
+    assert data["joint_velocity_ratio"][0] == pytest.approx(3.852 / 3.74, abs=0.003)
+    assert all(r < 1.0 for r in data["joint_velocity_ratio"][1:])
+    assert len(data["joint_torque_ratio"]) == 6 and max(data["joint_torque_ratio"]) < 1.0
+    warnings = [line for line in err.splitlines() if line.startswith("armdyn: warning:")]
+    assert warnings == ["armdyn: warning: joint 'joint1' reached 3.852 rad/s, above its "
+                        "velocity limit 3.74 rad/s (1.03x)"]
+    saved = json.loads((Path(d) / "summary.json").read_text())
+    assert saved["velocity_limit_passed"] == ["joint1"]
+    assert saved["joint_peak_speed_rad_s"] == data["joint_peak_speed_rad_s"]
+
+
+def test_run_fail_at_the_velocity_limit_is_a_result_naming_the_joint():
+    code, out, err = cli("run", "circle", "--set", "stability.velocity_limits=fail",
+                         "--json", "--no-save")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["stable"] is False and data["velocity_limits"] == "fail"
+    assert "joint 'joint1' passed its velocity limit" in data["reason"]
+    assert data["velocity_limit_passed"] == [] and "warning" not in err
+
+
 def test_run_table_and_options(tmp_path):
     code, out, err = cli("run", "circle", "--rate", "100", "--kp", "900", "--kd", "50",
                          "--no-save")
-    assert code == 0 and err == ""
+    # nothing on stderr but the warning of joint 1's velocity limit, which the circle passes
+    assert code == 0 and all(line.startswith("armdyn: warning: joint 'joint1'")
+                             for line in err.splitlines())
     assert "100 Hz" in out and "KP=900" in out and "mm·s" in out and "deg·s" in out
     code, out, _ = cli("run", "circle", "--payload", "2", "--json", "--no-save")
     data = json.loads(out)
@@ -143,7 +174,9 @@ def test_subprocess_json_and_exit_codes(tmp_path):
                        capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     assert list(json.loads(p.stdout))[:len(DOCUMENTED_KEYS)] == DOCUMENTED_KEYS
-    assert p.stderr == ""            # not a TTY: no progress line
+    # not a TTY: no progress line (only the warning of joint 1's velocity limit)
+    assert all(line.startswith("armdyn: warning: joint 'joint1'")
+               for line in p.stderr.splitlines())
     p = subprocess.run(_armdyn() + ["run", "circle", "--backend", "foo"],
                        capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert p.returncode == 2 and p.stdout == "" and len(p.stderr.splitlines()) == 1

@@ -38,11 +38,17 @@ __all__ = [
 
 def load_robot(source: str | Path, *, base_link: str | None = None,
                tip_link: str | None = None,
-               locked: Mapping[str, float] | None = None) -> Robot:
+               locked: Mapping[str, float] | None = None,
+               kinematics_only: bool = False) -> Robot:
     """A :class:`Robot` from a bundled name ("itech", "ur5", "panda"), a YAML file or a URDF.
 
     For a URDF, ``base_link`` defaults to the root link and ``tip_link`` to the only leaf;
     joints off the base-to-tip chain are locked (at 0 clipped into their limits, or at
     ``locked={joint: position}``) and the bodies behind them merged into the chain.
+
+    A model that cannot move (a moving link whose subtree has no mass or inertia, e.g. a URDF
+    without ``<inertial>``) raises ModelError naming the link; ``kinematics_only=True`` loads
+    it for kinematics, and its dynamics methods then raise ModelError.
     """
-    return Robot(load_model(source, base_link=base_link, tip_link=tip_link, locked=locked))
+    return Robot(load_model(source, base_link=base_link, tip_link=tip_link, locked=locked,
+                            kinematics_only=kinematics_only))

@@ -323,6 +323,8 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     if args.video:                               # says where it went, on stderr
         write_run_video(result, args.video, err, fps=args.video_fps)
     print_run(result.summary(), written, as_json=args.json, out=out, err=err)
+    for line in result.limit_warnings():
+        err.write(f"armdyn: warning: {line}\n")
     return 0
 
 
@@ -375,10 +377,13 @@ def _cmd_info(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         raise UsageError("info: give the robot once (ROBOT or --robot)")
     source = args.robot or args.robot_option or "itech"
     kw = {k: v for k, v in (("base_link", args.base_link), ("tip_link", args.tip_link)) if v is not None}
-    robot = armdyn.load_robot(source, **kw)
+    robot = armdyn.load_robot(source, kinematics_only=True, **kw)
     m = robot.model
     out.write(f"robot {robot.name}: {robot.dof} joints, gravity {np.round(m.gravity, 4).tolist()} m/s² "
               f"(base frame), total mass {float(np.sum(m.mass)):.4f} kg\n")
+    if robot.kinematics_only:
+        out.write(f"kinematics only: {robot.kinematics_only}; it cannot be simulated or "
+                  f"controlled (armdyn run refuses it)\n")
     head = (f"{'joint':<10} {'type':<10} {'lower [rad]':>11} {'upper [rad]':>11} "
             f"{'vel [rad/s]':>11} {'effort [N·m]':>12} {'mass [kg]':>9}")
     out.write(head + "\n" + "-" * len(head) + "\n")
@@ -393,8 +398,9 @@ def _cmd_info(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         out.write(f"\nend frame at q = 0 (base frame):\n{T}\n")
     out.write(f"position [m]: {np.round(T[:3, 3], 5).tolist()}; ZYZ Euler angles [deg]: "
               f"{np.round(eul, 3).tolist()}\n")
-    g = robot.gravity_torques(q)
-    out.write(f"gravity torques at q = 0 [N·m]: {np.round(g, 4).tolist()}\n")
+    if not robot.kinematics_only:
+        g = robot.gravity_torques(q)
+        out.write(f"gravity torques at q = 0 [N·m]: {np.round(g, 4).tolist()}\n")
     return 0
 
 

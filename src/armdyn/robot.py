@@ -33,7 +33,9 @@ from armdyn.kinematics import forward as _fk
 from armdyn.kinematics import jacobian as _jac
 from armdyn.kinematics import jacobian_dot as _jdot
 from armdyn.kinematics import task_terms as _tt
+from armdyn.errors import ModelError
 from armdyn.model.model import Model
+from armdyn.model.movable import is_kinematics_only
 from armdyn.model.packed import pack_extended
 
 FloatArray = NDArray[np.float64]
@@ -61,6 +63,21 @@ class RobotData:
     jdqd: FloatArray
 
 
+#: the methods a robot loaded for kinematics only refuses (:mod:`armdyn.model.movable`)
+DYNAMICS_METHODS = ("inverse_dynamics", "mass_matrix", "gravity_torques", "nonlinear_effects",
+                    "coriolis_matrix", "forward_dynamics", "kinetic_energy",
+                    "potential_energy", "center_of_mass")
+
+
+def _refuse_dynamics(method: str, name: str, reason: str) -> Callable[..., Any]:
+    """A stand-in for ``method`` of a kinematics-only robot: raises ModelError saying why."""
+    def refuse(*args: Any, **kwargs: Any) -> Any:
+        raise ModelError(f"{method}: robot {name!r} was loaded for kinematics only "
+                         f"({reason}); dynamics need a mass and an inertia on every moving link")
+    refuse.__name__ = method
+    return refuse
+
+
 class _Singular(Exception):
     """ABA met a non-positive pivot (internal: turned into a ValueError)."""
 
@@ -73,6 +90,9 @@ class Robot:
 
     Attributes:
         model: the model.
+        kinematics_only: "" for a full model; for one loaded with
+            ``load_robot(..., kinematics_only=True)`` that cannot move, the reason: its
+            dynamics methods (:data:`DYNAMICS_METHODS`) then raise ModelError.
         dof: number of joints n.
         joint_names: names of the moving joints, base to tip.
         packed: the read-only (n + 1, ROW) packed model the kernels read
@@ -98,6 +118,10 @@ class Robot:
         self._packed_view.flags.writeable = False
         self._zeros = np.zeros(self._n)   # read-only by convention: passed as q̇ = 0 or q̈ = 0
         self._zeros.flags.writeable = True
+        self.kinematics_only = is_kinematics_only(model)
+        if self.kinematics_only:
+            for method in DYNAMICS_METHODS:
+                setattr(self, method, _refuse_dynamics(method, model.name, self.kinematics_only))
 
     # ----------------------------------------------------------------- description
     @property
@@ -131,7 +155,8 @@ class Robot:
                          Jd=np.empty((6, n)), jdqd=np.empty(6))
 
     def __repr__(self) -> str:
-        return f"Robot({self.model.name!r}, dof={self._n})"
+        kin = ", kinematics_only=True" if self.kinematics_only else ""
+        return f"Robot({self.model.name!r}, dof={self._n}{kin})"
 
     def with_model(self, model: Model) -> "Robot":
         """A robot over another model (e.g. ``robot.model.with_payload(2.0)``)."""

@@ -81,6 +81,9 @@ CASES = {
     "diverges-torque": ({"rates.control_hz": 50.0}, {"max_torque_factor": 0.1}, {}),
     "diverges-position": ({}, {"max_position_error_m": 1e-4}, {}),
     "diverges-velocity": ({"payload.mass_kg": 2.0}, {"max_joint_velocity_abs": 0.5}, {}),
+    # the plant's velocity limits: clipped, or the run ends at joint 1's (near 1.83 s)
+    "velocity-clip": ({}, {"velocity_limits": "clip"}, {}),
+    "diverges-velocity-limit": ({}, {"velocity_limits": "fail"}, {}),
 }
 
 

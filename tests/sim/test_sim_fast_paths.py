@@ -84,7 +84,7 @@ def test_packed_plant_step_equals_the_kernel(itech, friction, integrator):
         else:
             r = ig.advance_kernel(P.packs, which, q, qd, taus, s.dt, be._method, be._mode,
                                   be._fv, be._fc, be._fs, be._vs, be._band, True, be._lower,
-                                  be._upper, be._vbound, oq, oqd, oqdd, bad)
+                                  be._upper, be._vbound, be._vclip, oq, oqd, oqdd, bad)
         outs.append((tuple(r), q, qd, oq, oqd, oqdd))
     assert outs[0][0] == outs[1][0] == (8, ig.OK, -1)
     for a, b in zip(outs[0][1:], outs[1][1:]):

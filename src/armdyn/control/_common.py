@@ -94,6 +94,9 @@ def resolve_robot(robot: Robot, model: Model | None) -> Robot:
     if not isinstance(robot, Robot):
         raise ControlError(f"robot: expected an armdyn Robot (armdyn.load_robot(...)), "
                            f"got {type(robot).__name__}")
+    if robot.kinematics_only:
+        raise ControlError(f"robot: {robot.name!r} was loaded for kinematics only "
+                           f"({robot.kinematics_only}); a controller needs its dynamics")
     if model is None:
         return robot
     if not isinstance(model, Model):

@@ -7,7 +7,10 @@
 - integral absolute error IAE = Σ_k e(t_k) Δt_k (eq. 5.1, rectangle rule) with
   Δt_k = t_{k+1} − t_k over the samples of the log (the physics rate), from the start of the
   run to its end; and the maximum of e;
-- peak speed max ‖v‖ and peak acceleration max ‖a‖ of the actual end frame (base frame).
+- peak speed max ‖v‖ and peak acceleration max ‖a‖ of the actual end frame (base frame);
+- per joint, the peak speed max |q̇_i| and the peak commanded torque max |τ_c,i| and their
+  ratios to the joint's velocity and effort limits (:func:`joint_peaks`): a ratio above 1 is a
+  limit the run passed.
 
 The functions take plain arrays so they can be checked on synthetic data; :func:`compute_metrics`
 reads them from a :class:`armdyn.sim.SimLog` (or any object with the same attributes).
@@ -37,6 +40,8 @@ __all__ = [
     "euler_angles",
     "geodesic_angles",
     "integral_absolute_error",
+    "JointPeaks",
+    "joint_peaks",
     "position_errors",
     "saturation_fraction",
     "wrap_angle",
@@ -253,3 +258,101 @@ def compute_metrics(log: Any, euler_sequence: str = "ZYZ",
         saturation_fraction=sat,
         euler_sequence=es.sequence,
     )
+
+
+#: a ratio above 1 + this counts as a passed limit (a clipped or saturated joint sits at 1)
+LIMIT_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class JointPeaks:
+    """Per-joint peaks of a log and their ratios to the model's limits (SI units).
+
+    Attributes:
+        joint_names: n names.
+        speed: (n,) max |q̇_i| over the log [rad/s or m/s].
+        velocity_limit: (n,) the limits [rad/s or m/s] (inf where unknown).
+        torque_command: (n,) max |τ_c,i| of the commanded torque [N·m or N].
+        effort_limit: (n,) the limits [N·m or N] (inf where unknown).
+    """
+
+    joint_names: tuple[str, ...]
+    speed: FloatArray
+    velocity_limit: FloatArray
+    torque_command: FloatArray
+    effort_limit: FloatArray
+
+    @property
+    def velocity_ratio(self) -> FloatArray:
+        """(n,) speed / velocity limit (NaN where the limit is not finite or zero)."""
+        return _ratio(self.speed, self.velocity_limit)
+
+    @property
+    def torque_ratio(self) -> FloatArray:
+        """(n,) commanded torque / effort limit (NaN where the limit is not finite or zero)."""
+        return _ratio(self.torque_command, self.effort_limit)
+
+    def velocity_passed(self) -> list[int]:
+        """Indices of the joints whose speed passed their velocity limit."""
+        return [int(i) for i in np.flatnonzero(self.velocity_ratio > 1.0 + LIMIT_TOLERANCE)]
+
+    def torque_passed(self) -> list[int]:
+        """Indices of the joints whose commanded torque passed their effort limit."""
+        return [int(i) for i in np.flatnonzero(self.torque_ratio > 1.0 + LIMIT_TOLERANCE)]
+
+    def as_dict(self) -> dict[str, Any]:
+        """The JSON-able figures: one list per quantity (null where a limit is unknown), and
+        the names of the joints that passed a limit."""
+        def numbers(a: FloatArray) -> list[float | None]:
+            return [float(x) if math.isfinite(float(x)) else None for x in a]
+
+        return {
+            "joint_names": list(self.joint_names),
+            "joint_peak_speed_rad_s": numbers(self.speed),
+            "joint_velocity_limit_rad_s": numbers(self.velocity_limit),
+            "joint_velocity_ratio": numbers(self.velocity_ratio),
+            "joint_peak_torque_command_Nm": numbers(self.torque_command),
+            "joint_effort_limit_Nm": numbers(self.effort_limit),
+            "joint_torque_ratio": numbers(self.torque_ratio),
+            "velocity_limit_passed": [self.joint_names[i] for i in self.velocity_passed()],
+            "effort_limit_passed": [self.joint_names[i] for i in self.torque_passed()],
+        }
+
+    def warnings(self) -> list[str]:
+        """One line per passed limit, naming the joint, its peak and its limit."""
+        lines = []
+        for i in self.velocity_passed():
+            lines.append(f"joint {self.joint_names[i]!r} reached {self.speed[i]:.4g} rad/s, "
+                         f"above its velocity limit {self.velocity_limit[i]:.4g} rad/s "
+                         f"({self.velocity_ratio[i]:.2f}x)")
+        for i in self.torque_passed():
+            lines.append(f"joint {self.joint_names[i]!r}: commanded torque reached "
+                         f"{self.torque_command[i]:.4g} N·m, above its effort limit "
+                         f"{self.effort_limit[i]:.4g} N·m ({self.torque_ratio[i]:.2f}x)")
+        return lines
+
+
+def _ratio(peak: FloatArray, limit: FloatArray) -> FloatArray:
+    out = np.full(peak.shape, np.nan)
+    ok = np.isfinite(limit) & (limit > 0)
+    out[ok] = peak[ok] / limit[ok]
+    return out
+
+
+def _column_peaks(x: Any, n: int) -> FloatArray:
+    a = np.asarray(x if x is not None else np.zeros((0, n)), dtype=np.float64)
+    if a.ndim != 2 or a.shape[0] == 0 or a.shape[1] != n:
+        return np.zeros(n)
+    return np.max(np.abs(a), axis=0)
+
+
+def joint_peaks(log: Any, joint_names: Any, velocity_limit: ArrayLike,
+                effort_limit: ArrayLike) -> JointPeaks:
+    """Per-joint peak speed (``log.qd``) and commanded torque (``log.tau_command``) over the
+    log's samples, with the limits (n,) they are compared with."""
+    vl = np.asarray(velocity_limit, dtype=np.float64)
+    n = vl.shape[0]
+    return JointPeaks(joint_names=tuple(str(x) for x in joint_names),
+                      speed=_column_peaks(getattr(log, "qd", None), n), velocity_limit=vl,
+                      torque_command=_column_peaks(getattr(log, "tau_command", None), n),
+                      effort_limit=np.asarray(effort_limit, dtype=np.float64))

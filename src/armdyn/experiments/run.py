@@ -19,7 +19,8 @@ import numpy as np
 
 from armdyn.errors import ScenarioError
 from armdyn.experiments.build import Built, build
-from armdyn.experiments.metrics import ErrorSeries, Metrics, compute_metrics, error_series
+from armdyn.experiments.metrics import (ErrorSeries, JointPeaks, Metrics, compute_metrics,
+                                        error_series, joint_peaks)
 from armdyn.experiments.output import RunFolder
 from armdyn.experiments.scenario import Scenario
 from armdyn.sim import SimLog, simulate
@@ -70,7 +71,9 @@ class RunResult:
     def summary(self) -> dict[str, Any]:
         """The figures as a JSON-able dict: the documented keys first, then extras.
 
-        An unstable run has ``"stable": false`` and every figure null.
+        An unstable run has ``"stable": false`` and every criterion null; the per-joint peaks
+        and limit ratios (``joint_peak_speed_rad_s``, ``joint_velocity_ratio``, ...,
+        ``velocity_limit_passed``) are of the samples logged, for any run.
         """
         s = self.scenario
         out: dict[str, Any] = {
@@ -104,10 +107,23 @@ class RunResult:
             "q0_rad": [float(x) for x in self.built.q0],
             "q0_searched": bool(self.built.q0_searched),
         })
+        out["velocity_limits"] = self.built.settings.velocity_limits
+        out.update(self.joint_peaks().as_dict())
         # keys of the scenarios beyond the thesis (push, payload estimate); none for the others
         from armdyn.experiments.future_metrics import future_summary
         out.update(future_summary(self))
         return out
+
+    def joint_peaks(self) -> JointPeaks:
+        """Per-joint peak speed and commanded torque of the log (stable or not) and their
+        ratios to the robot's limits (:class:`~armdyn.experiments.metrics.JointPeaks`)."""
+        m = self.built.robot.model
+        return joint_peaks(self.log, m.joint_names, m.velocity_limit, m.effort_limit)
+
+    def limit_warnings(self) -> list[str]:
+        """One line per joint limit the run passed (velocity, commanded torque), naming the
+        joint, its peak and its limit; empty if none."""
+        return self.joint_peaks().warnings()
 
     def save(self, folder: RunFolder, *, plots: bool = True,
              note: Callable[[str], None] | None = None) -> list[Path]:

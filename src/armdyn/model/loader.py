@@ -9,6 +9,7 @@ from typing import Mapping
 from armdyn.errors import ModelError
 from armdyn.model.description import load_yaml
 from armdyn.model.model import Model
+from armdyn.model.movable import kinematics_only_reason, mark_kinematics_only
 
 
 def bundled_robots() -> list[str]:
@@ -24,8 +25,14 @@ def bundled_robot_path(name: str) -> Path:
 
 def load_model(source: str | Path, *, base_link: str | None = None,
                tip_link: str | None = None,
-               locked: Mapping[str, float] | None = None) -> Model:
+               locked: Mapping[str, float] | None = None,
+               kinematics_only: bool = False) -> Model:
     """Build a :class:`Model` from a bundled name, a YAML path or a URDF path.
+
+    A model that cannot move (a link whose subtree carries no mass or inertia for its joint,
+    e.g. a URDF without ``<inertial>`` elements: the mass matrix is singular) is refused,
+    unless ``kinematics_only``: then it is kept, flagged, for kinematics (a
+    :class:`~armdyn.robot.Robot` over it refuses dynamics calls with the reason).
 
     Args:
         source: "itech" (see :func:`bundled_robots`), "path/to/arm.yaml" or "arm.urdf".
@@ -33,14 +40,35 @@ def load_model(source: str | Path, *, base_link: str | None = None,
             only leaf).
         locked: URDF only: positions [rad or m] of joints off the chain (default 0 clipped
             into the joint's limits); see :func:`armdyn.model.urdf.load_urdf`.
+        kinematics_only: accept a model that cannot move, for kinematics only (see above; a
+            model that can move is returned as it is).
 
     Raises:
-        ModelError: unknown name, unreadable or broken file (the message names what).
+        ModelError: unknown name, unreadable or broken file, or a model that cannot move
+            without ``kinematics_only`` (the message names what: file, link, joint).
     """
+    model = _load(source, base_link, tip_link, locked)
+    reason = kinematics_only_reason(model)
+    if not reason:
+        return model
+    if not kinematics_only:
+        raise ModelError(f"{_shown(source)}: {reason}; give the link a mass and an inertia "
+                         f"(URDF: an <inertial> element), or load it with "
+                         f"kinematics_only=True for kinematics alone")
+    return mark_kinematics_only(model, f"{_shown(source)}: {reason}")
+
+
+def _shown(source: object) -> str:
+    text = str(source)
+    return text if len(text) <= 200 else text[:200] + f"... ({len(text)} characters)"
+
+
+def _load(source: str | Path, base_link: str | None, tip_link: str | None,
+          locked: Mapping[str, float] | None) -> Model:
     if not isinstance(source, (str, Path)):
         raise ModelError(f"robot: expected a name or a path, got {type(source).__name__}")
     text = str(source)
-    shown = text if len(text) <= 200 else text[:200] + f"... ({len(text)} characters)"
+    shown = _shown(text)
     if not text or "\x00" in text:
         raise ModelError(f"robot: {shown!r} is not a robot name or file")
     path = Path(text)

@@ -217,8 +217,7 @@ def run_wall(built: Built, inbox: wire.CommandInbox, events: safety.Events,
             end, steps = i, i + 1
             tf = (i + 1) * dt
             if status == ig.VELOCITY:
-                reason = dv.velocity_reason(float(be.bad[1, joint]), joint,
-                                            float(bounds.velocity[joint]), tf)
+                reason = dv.velocity_bound_reason(float(be.bad[1, joint]), joint, bounds, tf)
             elif status == ig.SINGULAR:
                 reason = f"mass matrix singular at t={tf:.3f} s"
             elif status == BACKEND_ERROR:

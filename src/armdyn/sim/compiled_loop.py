@@ -290,7 +290,7 @@ def run_builtin(k0, k1, m, N, q, qd, state, result,
         done, status, joint = ig.advance_kernel(
             packs, plant_index[i0:i1], q, qd, TAU[i0:i1], dt, options[0], options[1],
             fv, per_joint[1], per_joint[2], per_joint[3], scalars[1],
-            options[2] != 0, per_joint[4], per_joint[5], per_joint[6],
+            options[2] != 0, per_joint[4], per_joint[5], per_joint[6], per_joint[7],
             Q[i0:i1], QD[i0:i1], QDD[i0:i1], bad)
         if status != ig.OK:
             result[1] = LOOP_PLANT
@@ -448,7 +448,8 @@ def _plant_signature(be: Any, plant_index: NDArray[np.int64], q: FloatArray, qd:
     pj = be._per_joint
     args = (be._packs, plant_index[:1], q, qd, TAU[:1], be._scalars[0], be._options[0],
             be._options[1], ig.viscous_argument(int(be._options[1]), pj[0]), pj[1], pj[2],
-            pj[3], be._scalars[1], True, pj[4], pj[5], pj[6], Q[:1], QD[:1], QDD[:1], be.bad)
+            pj[3], be._scalars[1], True, pj[4], pj[5], pj[6], pj[7], Q[:1], QD[:1], QDD[:1],
+            be.bad)
     return tuple(typeof(a) for a in args)
 
 

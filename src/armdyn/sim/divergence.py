@@ -4,13 +4,18 @@ A run diverges at the first instant where
 
 - the end-frame position error ‖p_ref − p‖ exceeds ``max_position_error_m``;
 - a joint speed |q̇_i| exceeds ``max_joint_velocity_factor`` · velocity_limit_i (where that limit
-  is finite) or ``max_joint_velocity_abs``;
+  is finite) or ``max_joint_velocity_abs`` — or velocity_limit_i itself with
+  ``velocity_limits: fail``;
 - a commanded torque |τ_i| exceeds ``max_torque_factor`` · effort_limit_i (where finite) or
   ``max_torque_abs``;
 - a state or a command is not finite, or the mass matrix is singular, or the controller fails
   with an arithmetic or linear-algebra error.
 
 The loop stops there; the log keeps the samples up to the last finite one.
+
+With ``velocity_limits: clip`` the plant instead holds each |q̇_i| at velocity_limit_i
+(``Bounds.velocity_clip``, applied by :func:`armdyn.sim.integrators.advance_kernel` after every
+physics step).
 """
 
 from __future__ import annotations
@@ -30,7 +35,7 @@ from armdyn.sim.settings import SimSettings
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["Bounds", "bounds_for", "torque_violation", "first_position_violation", "tick_check", "tick_check_core",
+__all__ = ["Bounds", "bounds_for", "velocity_bound_reason", "torque_violation", "first_position_violation", "tick_check", "tick_check_core",
            "TICK_OK", "TICK_TORQUE", "TICK_POSITION"]
 
 # results of tick_check
@@ -41,11 +46,19 @@ TICK_POSITION = 2
 
 @dataclass(frozen=True, eq=False)
 class Bounds:
-    """Per-joint divergence bounds: velocity (n,) [rad/s], torque (n,) [N·m], position error [m]."""
+    """Per-joint divergence bounds: velocity (n,) [rad/s], torque (n,) [N·m], position error [m].
+
+    ``velocity_clip`` (n,) [rad/s]: the plant holds |q̇_i| at it (inf: no clip);
+    ``at_limit`` (n,) bool: True where ``velocity`` is the joint's velocity limit itself
+    (``velocity_limits: fail``); ``joint_names``: for the reasons.
+    """
 
     velocity: FloatArray
     torque: FloatArray
     position_error: float
+    velocity_clip: FloatArray | None = None
+    at_limit: NDArray[np.bool_] | None = None
+    joint_names: tuple[str, ...] = ()
 
 
 def bounds_for(model: Model, settings: SimSettings) -> Bounds:
@@ -60,7 +73,17 @@ def bounds_for(model: Model, settings: SimSettings) -> Bounds:
         finite = np.isfinite(model.effort_limit)
         tq[finite] = np.minimum(tq[finite],
                                 settings.max_torque_factor * model.effort_limit[finite])
-    return Bounds(velocity=vel, torque=tq, position_error=float(settings.max_position_error_m))
+    limit = np.asarray(model.velocity_limit, dtype=np.float64)
+    finite = np.isfinite(limit)
+    clip = np.full(model.dof, np.inf)
+    at_limit = np.zeros(model.dof, dtype=np.bool_)
+    if settings.velocity_limits == "clip":
+        clip[finite] = limit[finite]
+    elif settings.velocity_limits == "fail":
+        at_limit = finite & (limit <= vel)
+        vel[at_limit] = limit[at_limit]
+    return Bounds(velocity=vel, torque=tq, position_error=float(settings.max_position_error_m),
+                  velocity_clip=clip, at_limit=at_limit, joint_names=tuple(model.joint_names))
 
 
 def torque_violation(tau: FloatArray, bounds: Bounds, t: float) -> str:
@@ -79,6 +102,17 @@ def torque_violation(tau: FloatArray, bounds: Bounds, t: float) -> str:
 def velocity_reason(qd: float, joint: int, bound: float, t: float) -> str:
     return (f"joint velocity |qd{joint + 1}| = {abs(qd):.4g} rad/s > {bound:.4g} rad/s "
             f"at t={t:.3f} s")
+
+
+def velocity_bound_reason(qd: float, joint: int, bounds: Bounds, t: float) -> str:
+    """The reason of a plant step whose |q̇| of ``joint`` passed ``bounds.velocity``: the
+    divergence bound, or (``velocity_limits: fail``) the joint's velocity limit, named."""
+    bound = float(bounds.velocity[joint])
+    if bounds.at_limit is not None and bool(bounds.at_limit[joint]):
+        name = bounds.joint_names[joint] if joint < len(bounds.joint_names) else str(joint + 1)
+        return (f"joint {name!r} passed its velocity limit (velocity_limits: fail): "
+                f"|qd{joint + 1}| = {abs(qd):.4g} rad/s > {bound:.4g} rad/s at t={t:.3f} s")
+    return velocity_reason(qd, joint, bound, t)
 
 
 def position_reason(err: float, bound: float, t: float) -> str:

@@ -31,6 +31,7 @@ the next step) instead of being pushed through zero by a friction of the wrong s
 
 Position limits (if on): after each step a joint beyond a limit is put on the limit and its
 velocity is zeroed if it points outward (an inelastic stop, no impulse on the other joints).
+Velocity clip (``velocity_limits: clip``): then each |q̇_i| above its limit is set to the limit.
 """
 
 from __future__ import annotations
@@ -224,7 +225,8 @@ def _karnopp_lock(packed, q, qd, tau, fv, fc, fs, band, locked, sdir,
 
 @njit(cache=True)
 def advance_kernel(packs, plant_index, q, qd, taus, dt, method, mode, fv, fc, fs, vs, band,
-                   limits, lower, upper, vbound, out_q, out_qd, out_qdd, bad):  # pragma: no cover
+                   limits, lower, upper, vbound, vclip, out_q, out_qd, out_qdd,
+                   bad):  # pragma: no cover
     """Run ``taus.shape[0]`` physics steps from (q, q̇), in place.
 
     Args:
@@ -239,6 +241,8 @@ def advance_kernel(packs, plant_index, q, qd, taus, dt, method, mode, fv, fc, fs
         band: Karnopp zero-velocity half band [rad/s].
         limits: apply the position limits ``lower``, ``upper`` (n,).
         vbound: (n,) |q̇| bound; passing it is a divergence.
+        vclip: (n,) after each step (and the position limits) q̇_i is clipped to
+            [−vclip_i, vclip_i], a drive's speed limit; inf leaves q̇_i as it is, bit for bit.
         out_q, out_qd: (m, n) written with the state at the start of each step.
         out_qdd: (m, n) written with q̈ at the start of each step (the plant's acceleration at
             that state under that step's torque, friction and stiction).
@@ -334,6 +338,11 @@ def advance_kernel(packs, plant_index, q, qd, taus, dt, method, mode, fv, fc, fs
                     q1[i] = lower[i]
                     if qd1[i] < 0.0:
                         qd1[i] = 0.0
+        for i in range(n):
+            if qd1[i] > vclip[i]:
+                qd1[i] = vclip[i]
+            elif qd1[i] < -vclip[i]:
+                qd1[i] = -vclip[i]
         status = OK
         joint = -1
         for i in range(n):
@@ -367,7 +376,7 @@ def advance_packed(packs, plant_index, q, qd, taus, options, scalars, per_joint,
     Args:
         options: (3,) int64: method | friction mode | position limits on (1) / off (0).
         scalars: (2,) float64: dt [s] | Karnopp band [rad/s].
-        per_joint: (7, n) float64 rows fv | fc | fs | vs | lower | upper | vbound.
+        per_joint: (8, n) float64 rows fv | fc | fs | vs | lower | upper | vbound | vclip.
         The others as in :func:`advance_kernel`.
 
     Returns:
@@ -376,4 +385,4 @@ def advance_packed(packs, plant_index, q, qd, taus, options, scalars, per_joint,
     return advance_kernel(packs, plant_index, q, qd, taus, scalars[0], options[0], options[1],
                           per_joint[0], per_joint[1], per_joint[2], per_joint[3], scalars[1],
                           options[2] != 0, per_joint[4], per_joint[5], per_joint[6],
-                          out_q, out_qd, out_qdd, bad)
+                          per_joint[7], out_q, out_qd, out_qdd, bad)

@@ -278,7 +278,7 @@ def plant_failure_reason(status: int, joint: int, bad: FloatArray, bounds: dv.Bo
                          name: str, message: str, tf: float) -> str:
     """The divergence reason of a plant step that failed with ``status`` at time tf [s]."""
     if status == ig.VELOCITY:
-        return dv.velocity_reason(float(bad[1, joint]), joint, float(bounds.velocity[joint]), tf)
+        return dv.velocity_bound_reason(float(bad[1, joint]), joint, bounds, tf)
     if status == ig.SINGULAR:
         return f"mass matrix singular at t={tf:.3f} s"
     if status == BACKEND_ERROR:

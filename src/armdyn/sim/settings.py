@@ -17,7 +17,7 @@ import numpy as np
 from armdyn.errors import ScenarioError
 
 __all__ = ["SimSettings", "PlantSpec", "INTEGRATORS", "FRICTION_MODELS", "BACKENDS",
-           "PAYLOAD_PLACEMENTS"]
+           "PAYLOAD_PLACEMENTS", "VELOCITY_LIMIT_MODES"]
 
 INTEGRATORS = ("rk4", "semi_implicit")
 FRICTION_MODELS = ("none", "model", "smooth", "stick_slip")
@@ -25,6 +25,8 @@ VELOCITY_SOURCES = ("true", "difference")
 INITIAL_TORQUES = ("first_command", "zero")
 BACKENDS = ("builtin", "mujoco")
 PAYLOAD_PLACEMENTS = ("end_frame", "link_com")
+#: what the plant does with the joints' velocity limits (``SimSettings.velocity_limits``)
+VELOCITY_LIMIT_MODES = ("report", "clip", "fail")
 
 #: the range of physics rates [Hz] a run accepts (a step of 1 s down to 0.1 µs)
 PHYSICS_RATE_RANGE = (1.0, 1.0e7)
@@ -148,6 +150,12 @@ class SimSettings:
         max_torque_factor: ... once a commanded |τ_i| exceeds factor · effort_limit_i (where
             finite) or ``max_torque_abs``.
         max_joint_velocity_abs: absolute joint velocity bound [rad/s or m/s].
+        velocity_limits: what the plant does with the model's (finite) joint velocity limits:
+            ``"report"`` (nothing: a speed above a limit is only reported, beside the
+            divergence bound above), ``"clip"`` (builtin plant: after each physics step a
+            joint faster than its limit is set back to ±limit, as a drive's speed limit would;
+            the other joints and q are left as they are) or ``"fail"`` (the run ends, unstable,
+            at the first step where a joint passes its limit, naming the joint).
         max_torque_abs: absolute commanded torque bound [N·m or N].
         initial_torque: what the actuators apply before the first command arrives (when there is
             a delay): the first command itself (``"first_command"``: as if the loop had been
@@ -172,6 +180,7 @@ class SimSettings:
     max_torque_factor: float = 20.0
     max_joint_velocity_abs: float = 100.0
     max_torque_abs: float = 1.0e6
+    velocity_limits: Literal["report", "clip", "fail"] = "report"
     initial_torque: Literal["first_command", "zero"] = "first_command"
     #: wrist force/torque sensor (:mod:`armdyn.sim.ft_sensor`); None = none
     ft_sensor: Any = None
@@ -228,6 +237,7 @@ class SimSettings:
         _store(self, "max_torque_factor", positive=True)
         _store(self, "max_joint_velocity_abs", positive=True)
         _store(self, "max_torque_abs", positive=True)
+        _choice("velocity_limits", self.velocity_limits, VELOCITY_LIMIT_MODES)
         _choice("initial_torque", self.initial_torque, INITIAL_TORQUES)
 
     # ------------------------------------------------------------------ derived

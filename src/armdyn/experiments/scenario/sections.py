@@ -44,7 +44,7 @@ _SIM_SECTIONS: dict[str, dict[str, str]] = {
                   "max_joint_velocity_factor": "max_joint_velocity_factor",
                   "max_torque_factor": "max_torque_factor",
                   "max_joint_velocity_abs": "max_joint_velocity_abs",
-                  "max_torque_abs": "max_torque_abs"},
+                  "max_torque_abs": "max_torque_abs", "velocity_limits": "velocity_limits"},
 }
 #: payload key -> PlantSpec field (other keys: ``payload_<key>`` or the key, if PlantSpec has it)
 _PAYLOAD = {"mass_kg": "payload_kg", "com_m": "payload_com_m"}
@@ -219,7 +219,8 @@ def parse_settings(m: dict[str, Any], f: Fields, controller: ControllerSpec) -> 
                 v = "true"
             if target == "encoder_counts_per_motor_turn" and v is not None:
                 v = f.integer(v, f"{section}.{k}", minimum=1, maximum=10**9)
-            elif isinstance(v, str) and target not in ("integrator", "velocity_from", "initial_torque") \
+            elif isinstance(v, str) and target not in ("integrator", "velocity_from", "initial_torque",
+                                                       "velocity_limits") \
                     and target not in free:
                 v = f.number(v, f"{section}.{k}")
             data[target] = v

@@ -38,12 +38,15 @@ class BuiltinBackend:
         self._lower = np.ascontiguousarray(plant.model.lower, dtype=np.float64)
         self._upper = np.ascontiguousarray(plant.model.upper, dtype=np.float64)
         self._vbound = np.ascontiguousarray(bounds.velocity, dtype=np.float64)
+        clip = bounds.velocity_clip if bounds.velocity_clip is not None else np.full(n, np.inf)
+        self._vclip = np.ascontiguousarray(clip, dtype=np.float64)
         # the constant arguments of ig.advance_packed
         self._options = np.array([self._method, self._mode, 1 if self._limits else 0],
                                  dtype=np.int64)
         self._scalars = np.array([self._dt, self._band])
         self._per_joint = np.ascontiguousarray(np.stack(
-            (self._fv, self._fc, self._fs, self._vs, self._lower, self._upper, self._vbound)))
+            (self._fv, self._fc, self._fs, self._vs, self._lower, self._upper, self._vbound,
+             self._vclip)))
         self.q = np.zeros(n)
         self.qd = np.zeros(n)
         self.bad = np.zeros((2, n))

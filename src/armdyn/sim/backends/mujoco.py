@@ -126,6 +126,9 @@ class MujocoBackend:
     fills_qdd = False
 
     def __init__(self, plant: Plant, settings: SimSettings, bounds: Bounds) -> None:
+        if settings.velocity_limits == "clip":
+            raise ScenarioError("velocity_limits: clip is applied by the builtin plant only; "
+                                "with backend mujoco use fail (or report)")
         import mujoco
 
         from armdyn.sim.compiled_loop import mujoco_step_function
