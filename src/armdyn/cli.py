@@ -322,28 +322,33 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
             progress.close()
     if args.video:                               # says where it went, on stderr
         write_run_video(result, args.video, err, fps=args.video_fps)
-    print_run(result.summary(), written, as_json=args.json, out=out, err=err)
+    replaced = folder is not None and folder.replaced
+    print_run(result.summary(), written, as_json=args.json, out=out, err=err, replaced=replaced)
     for line in result.limit_warnings():
         err.write(f"armdyn: warning: {line}\n")
     return 0
 
 
 def print_run(summary: dict[str, Any], written: list[Path], *, as_json: bool, out: TextIO,
-              err: TextIO, note: str = "") -> None:
+              err: TextIO, note: str = "", replaced: bool = False) -> None:
     """A run's figures: one JSON object on ``out`` (``as_json``), else the criteria table and
-    ``note`` (a line of its own after the table); then which files were written."""
+    ``note`` (a line of its own after the table); then which files were written (and, with
+    ``replaced``, that they replaced an earlier run's)."""
     from armdyn.experiments.report import format_report
 
+    again = (" (replacing the earlier run with these options; --out DIR keeps runs apart)"
+             if replaced else "")
     if as_json:
         out.write(json.dumps(summary) + "\n")
         if written:
-            err.write(f"wrote {len(written)} files to {written[0].parent}\n")
+            err.write(f"wrote {len(written)} files to {written[0].parent}{again}\n")
         return
     out.write(format_report(summary))
     if note:
         out.write(f"\n{note}\n")
     if written:
-        out.write(f"\nwrote {', '.join(p.name for p in written)} to {written[0].parent}/\n")
+        out.write(f"\nwrote {', '.join(p.name for p in written)} to {written[0].parent}/"
+                  f"{again}\n")
 
 
 def _cmd_scenarios(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:

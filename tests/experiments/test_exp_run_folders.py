@@ -45,9 +45,16 @@ def test_two_runs_with_different_options_keep_both_results(tmp_path, monkeypatch
         kps.add(summary["kp"])
         assert d.name.startswith(f"250hz-kp{summary['kp']:g}-kd50-")
     assert kps == {900.0, 1000.0}
-    # the same options again replace their own folder, whole
-    assert cli("run", "circle", "--kp", "900", *SHORT)[0] == 0
+    first = cli("run", "circle", "--kp", "800", *SHORT)
+    assert first[0] == 0 and "replacing" not in first[1]
+    runs = sorted((tmp_path / "results" / "circle").iterdir())
+    # the same options again replace their own folder, whole, and say so
+    code, out, _ = cli("run", "circle", "--kp", "900", *SHORT)
+    assert code == 0
+    assert "replacing the earlier run with these options" in out.splitlines()[-1]
     assert sorted((tmp_path / "results" / "circle").iterdir()) == runs
+    code, _, err = cli("run", "circle", "--kp", "900", "--json", *SHORT)
+    assert code == 0 and "replacing the earlier run" in err
     assert not [p for p in (tmp_path / "results" / "circle").iterdir() if p.name.startswith(".")]
 
 

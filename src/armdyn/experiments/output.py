@@ -11,7 +11,8 @@ mixing its files with the first one's. A lock whose process is gone is taken ove
 
 Each run has its own folder by default: ``results/<scenario>/<run-id>``, the id derived from
 the run's options (:func:`run_id`), so two runs with different options keep both results and a
-rerun with the same options replaces its own earlier folder (whole, atomically). ``--out DIR``
+rerun with the same options replaces its own earlier folder (whole, atomically; a seed makes
+the run repeatable, and ``armdyn run`` says that it replaced one). ``--out DIR``
 is used exactly; a DIR that holds files already is refused unless ``overwrite`` is asked for
 (then the old folder is moved aside and removed once the new one is in place).
 """
@@ -99,6 +100,8 @@ class RunFolder:
         self.lock: Path | None = None
         self.staging: Path = self.target
         self.committed = False
+        #: True once :meth:`commit` replaced files of an earlier run at the target
+        self.replaced = False
 
     # -- claim ---------------------------------------------------------------------------------
 
@@ -193,6 +196,7 @@ class RunFolder:
                 raise ScenarioError(f"{self.what} {t}: another run wrote it meanwhile") from None
             raise
         self.committed = True
+        self.replaced = aside is not None
         if aside is not None:
             shutil.rmtree(aside, ignore_errors=True)
         return [t / n for n in names]

@@ -200,5 +200,6 @@ def cmd_ros(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
             f"{summary['messages_lost']} lost, round trip median "
             f"{summary['round_trip_median_ms']} ms / p99 {summary['round_trip_p99_ms']} ms, "
             f"{summary['real_time_factor']:g}x real time")
-    print_run(summary, written, as_json=args.json, out=out, err=err, note=note)
+    print_run(summary, written, as_json=args.json, out=out, err=err, note=note,
+              replaced=folder is not None and folder.replaced)
     return 0
