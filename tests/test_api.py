@@ -113,3 +113,15 @@ def test_model_is_immutable(robot: armdyn.Robot) -> None:
         robot.model.mass[0] = 3.0
     with pytest.raises(Exception):
         robot.model.name = "other"  # type: ignore[misc]
+
+
+def test_the_namespace_exports_only_the_api() -> None:
+    import types
+
+    public = {k for k, v in vars(armdyn).items()
+              if not k.startswith("_") and not isinstance(v, types.ModuleType)}
+    assert public == set(armdyn.__all__) - {"__version__"}
+    for name in ("os", "Path", "Mapping", "annotations"):
+        assert not hasattr(armdyn, name), name
+    for name in armdyn.__all__:
+        assert hasattr(armdyn, name), name

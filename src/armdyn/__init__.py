@@ -10,17 +10,17 @@ See docs/conventions.md for units and frames, docs/robot-format.md for the robot
 
 from __future__ import annotations
 
-import os
+import os as _os
 
 # numba colours the messages of the type-inference attempts that fail on the way (tens of
 # thousands per first run, none of them shown), which re-initialises colorama each time: about
 # 5 % of a cold first run. Without colours numba skips that; set before numba is imported (a
 # value already set, or numba imported first, is left as it is). Only the colours of numba's
 # own error messages are affected.
-os.environ.setdefault("NUMBA_DISABLE_ERROR_MESSAGE_HIGHLIGHTING", "1")
+_os.environ.setdefault("NUMBA_DISABLE_ERROR_MESSAGE_HIGHLIGHTING", "1")
 
-from pathlib import Path  # noqa: E402
-from typing import Mapping  # noqa: E402
+from pathlib import Path as _Path  # noqa: E402
+from typing import Mapping as _Mapping  # noqa: E402
 
 from armdyn.errors import (ArmdynError, ControlError, IKError, ModelError,  # noqa: E402
                            ScenarioError, TrajectoryError)
@@ -36,9 +36,9 @@ __all__ = [
 ]
 
 
-def load_robot(source: str | Path, *, base_link: str | None = None,
+def load_robot(source: str | _Path, *, base_link: str | None = None,
                tip_link: str | None = None,
-               locked: Mapping[str, float] | None = None,
+               locked: _Mapping[str, float] | None = None,
                kinematics_only: bool = False) -> Robot:
     """A :class:`Robot` from a bundled name ("itech", "ur5", "panda"), a YAML file or a URDF.
 
@@ -52,3 +52,8 @@ def load_robot(source: str | Path, *, base_link: str | None = None,
     """
     return Robot(load_model(source, base_link=base_link, tip_link=tip_link, locked=locked,
                             kinematics_only=kinematics_only))
+
+
+# the namespace holds the API (``__all__``) and armdyn's subpackages, nothing borrowed: the
+# ``from __future__`` feature above is not part of it
+del annotations
