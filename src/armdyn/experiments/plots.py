@@ -202,9 +202,10 @@ def _source(source: "RunResult | SimLog", robot: "Robot | Model | None",
 
 def _new_figure(width: float, height: float) -> "Figure":
     from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(width, height), layout="constrained")
+    from armdyn.experiments.figure_display import InlineFigure
+
+    fig = InlineFigure(figsize=(width, height), layout="constrained")
     FigureCanvasAgg(fig)
     return fig
 
@@ -496,6 +497,10 @@ def run_figures(source: "RunResult | SimLog", *, robot: "Robot | Model | None" =
                 title: str | None = None, kind: str | None = None) -> dict[str, "Figure"]:
     """The figure set of one run, as ``{name: Figure}`` in the thesis's order.
 
+    The dict (a :class:`~armdyn.experiments.figure_display.FigureSet`) and each Figure display
+    inline in Jupyter as the last expression of a cell (they have HTML / PNG representations;
+    nothing is closed or shown through pyplot).
+
     Args:
         source: a :class:`~armdyn.experiments.run.RunResult`, or a
             :class:`~armdyn.sim.SimLog` (e.g. ``SimLog.load("results/circle/log.npz")``).
@@ -516,6 +521,8 @@ def run_figures(source: "RunResult | SimLog", *, robot: "Robot | Model | None" =
         ValueError: a log with fewer than 2 samples, a robot with another number of joints, an
             unknown kind.
     """
+    from armdyn.experiments.figure_display import FigureSet
+
     src = _source(source, robot, segment_times, euler_sequence, name, title, kind)
     n = src.log.dof
     half = (n + 1) // 2
@@ -536,7 +543,7 @@ def run_figures(source: "RunResult | SimLog", *, robot: "Robot | Model | None" =
         if suffix == "torques_b" and half >= n:
             continue
         out[fig_name] = makers[suffix]()
-    return out
+    return FigureSet(out)
 
 
 def write_figures(figures: Mapping[str, "Figure"], directory: str | Path, *,

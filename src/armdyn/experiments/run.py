@@ -64,6 +64,16 @@ class RunResult:
     def scenario(self) -> Scenario:
         return self.built.scenario
 
+    def __repr__(self) -> str:
+        from armdyn.experiments.notebook import result_repr
+
+        return result_repr(self)
+
+    def _repr_html_(self) -> str:
+        from armdyn.experiments.notebook import result_html
+
+        return result_html(self)
+
     @property
     def stable(self) -> bool:
         return bool(self.log.stable)

@@ -205,6 +205,16 @@ class Scenario:
     def setting(self, name: str, default: Any = None) -> Any:
         return dict(self.settings).get(name, default)
 
+    def __repr__(self) -> str:
+        from armdyn.experiments.notebook import scenario_repr
+
+        return scenario_repr(self)
+
+    def _repr_html_(self) -> str:
+        from armdyn.experiments.notebook import scenario_html
+
+        return scenario_html(self)
+
     def __getattr__(self, name: str) -> Any:
         """Any other SimSettings or PlantSpec field by name, as its owner holds it (e.g.
         ``scenario.external_wrench``, ``scenario.ft_sensor``, ``scenario.mass_scale``)."""
