@@ -59,7 +59,8 @@ def scenario_repr(s: Any) -> str:
 def _table(title: str, rows: list[tuple[str, str]]) -> str:
     body = "".join(f'<tr><th style="text-align:left">{html.escape(k)}</th>'
                    f'<td style="text-align:left">{html.escape(v)}</td></tr>' for k, v in rows)
-    return f"<table><caption style=\"text-align:left\"><b>{html.escape(title)}</b></caption>{body}</table>"
+    caption = f'<caption style="text-align:left"><b>{html.escape(title)}</b></caption>'
+    return f"<table>{caption}{body}</table>"
 
 
 def scenario_html(s: Any) -> str:

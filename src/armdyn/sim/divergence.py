@@ -35,7 +35,8 @@ from armdyn.sim.settings import SimSettings
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["Bounds", "bounds_for", "velocity_bound_reason", "torque_violation", "first_position_violation", "tick_check", "tick_check_core",
+__all__ = ["Bounds", "bounds_for", "velocity_bound_reason", "torque_violation",
+           "first_position_violation", "tick_check", "tick_check_core",
            "TICK_OK", "TICK_TORQUE", "TICK_POSITION"]
 
 # results of tick_check

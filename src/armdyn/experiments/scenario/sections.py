@@ -29,6 +29,9 @@ TOP_FIELDS = ("name", "description", "robot", "backend", "seed", "initial", "tra
               "controller", "rates", "latency", "sensors", "payload", "plant", "duration",
               "metrics", "stability", "joint_limits", "placement")
 
+#: SimSettings fields whose values are names, not numbers
+_NAMED_SETTINGS = ("integrator", "velocity_from", "initial_torque", "velocity_limits")
+
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._\-]{0,99}$")
 
 #: scenario section -> {scenario key: SimSettings field}
@@ -219,8 +222,7 @@ def parse_settings(m: dict[str, Any], f: Fields, controller: ControllerSpec) -> 
                 v = "true"
             if target == "encoder_counts_per_motor_turn" and v is not None:
                 v = f.integer(v, f"{section}.{k}", minimum=1, maximum=10**9)
-            elif isinstance(v, str) and target not in ("integrator", "velocity_from", "initial_torque",
-                                                       "velocity_limits") \
+            elif isinstance(v, str) and target not in _NAMED_SETTINGS \
                     and target not in free:
                 v = f.number(v, f"{section}.{k}")
             data[target] = v
