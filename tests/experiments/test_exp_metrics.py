@@ -96,3 +96,20 @@ def test_bad_shapes_are_value_errors():
         M.position_errors(np.zeros((3, 3)), np.zeros((2, 3)))
     with pytest.raises(ValueError):
         M.geodesic_angles(np.zeros((2, 3, 3)), np.zeros((3, 3, 3)))
+
+
+def test_joint_peaks_and_their_ratios_to_the_limits():
+    qd = np.array([[0.5, -3.0, 0.0], [-2.5, 1.0, 9.0]])
+    tau_c = np.array([[10.0, -1.0, 0.0], [-30.0, 2.0, 1.0]])
+    log = SimpleNamespace(qd=qd, tau_command=tau_c)
+    peaks = M.joint_peaks(log, ["a", "b", "c"], [2.0, 3.0, np.inf], [20.0, 4.0, np.inf])
+    d = peaks.as_dict()
+    assert d["joint_peak_speed_rad_s"] == [2.5, 3.0, 9.0]
+    assert d["joint_velocity_ratio"] == [1.25, 1.0, None]        # at the limit: not passed
+    assert d["joint_velocity_limit_rad_s"] == [2.0, 3.0, None]
+    assert d["joint_peak_torque_command_Nm"] == [30.0, 2.0, 1.0]
+    assert d["joint_torque_ratio"] == [1.5, 0.5, None]
+    assert d["velocity_limit_passed"] == ["a"] and d["effort_limit_passed"] == ["a"]
+    assert peaks.warnings() == [
+        "joint 'a' reached 2.5 rad/s, above its velocity limit 2 rad/s (1.25x)",
+        "joint 'a': commanded torque reached 30 N·m, above its effort limit 20 N·m (1.50x)"]
