@@ -80,3 +80,10 @@ def test_clip_on_mujoco_is_refused_naming_the_option(monkeypatch):
     pytest.importorskip("mujoco")
     with pytest.raises(ScenarioError, match="velocity_limits: clip"):
         _log("clip", True, monkeypatch, backend="mujoco")
+
+
+def test_fail_on_mujoco_names_the_joint_too(monkeypatch):
+    pytest.importorskip("mujoco")
+    limit, log = _log("fail", True, monkeypatch, backend="mujoco")
+    assert not log.stable and "joint 'joint1' passed its velocity limit" in log.reason
+    assert (np.abs(log.qd) <= limit).all()

@@ -202,4 +202,6 @@ def cmd_ros(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
             f"{summary['real_time_factor']:g}x real time")
     print_run(summary, written, as_json=args.json, out=out, err=err, note=note,
               replaced=folder is not None and folder.replaced)
+    for line in result.limit_warnings():
+        err.write(f"armdyn: warning: {line}\n")
     return 0
