@@ -29,11 +29,11 @@ from armdyn.dynamics import aba as _aba
 from armdyn.dynamics import coriolis as _cor
 from armdyn.dynamics import crba as _crba
 from armdyn.dynamics import rnea as _rnea
+from armdyn.errors import ModelError
 from armdyn.kinematics import forward as _fk
 from armdyn.kinematics import jacobian as _jac
 from armdyn.kinematics import jacobian_dot as _jdot
 from armdyn.kinematics import task_terms as _tt
-from armdyn.errors import ModelError
 from armdyn.model.model import Model
 from armdyn.model.movable import is_kinematics_only
 from armdyn.model.packed import pack_extended

@@ -54,7 +54,7 @@ def load_model(source: str | Path, *, base_link: str | None = None,
     if not kinematics_only:
         raise ModelError(f"{_shown(source)}: {reason}; give the link a mass and an inertia "
                          f"(URDF: an <inertial> element), or load it with "
-                         f"kinematics_only=True for kinematics alone")
+                         f"kinematics_only=True for kinematics alone (armdyn info does)")
     return mark_kinematics_only(model, f"{_shown(source)}: {reason}")
 
 
