@@ -265,8 +265,9 @@ def _robot_of_run(run_dir: Path, log: "SimLog", base_link: str | None, tip_link:
     name = str(log.info.get("robot", ""))
     if robot:
         try:
-            return armdyn.load_robot(robot, base_link=base_link, tip_link=tip_link) \
-                if (base_link or tip_link) else armdyn.load_robot(robot)
+            return armdyn.load_robot(robot, base_link=base_link, tip_link=tip_link,
+                                     kinematics_only=True) \
+                if (base_link or tip_link) else armdyn.load_robot(robot, kinematics_only=True)
         except (ValueError, OSError) as exc:
             raise ValueError(f"--robot: {exc}") from exc
     summary = run_dir / "summary.json"
@@ -278,8 +279,10 @@ def _robot_of_run(run_dir: Path, log: "SimLog", base_link: str | None, tip_link:
         if not candidate:
             continue
         try:
-            return armdyn.load_robot(str(candidate), base_link=base_link, tip_link=tip_link) \
-                if (base_link or tip_link) else armdyn.load_robot(str(candidate))
+            return armdyn.load_robot(str(candidate), base_link=base_link, tip_link=tip_link,
+                                     kinematics_only=True) \
+                if (base_link or tip_link) else armdyn.load_robot(str(candidate),
+                                                                  kinematics_only=True)
         except (ValueError, OSError):
             continue
     raise ValueError(f"{run_dir}: cannot find the run's robot ({name!r}); give a bundled name "
@@ -440,8 +443,10 @@ def open_view(target: str | Path, *, port: int = 0, base_link: str | None = None
             raise ValueError(f"{path}: no log.npz here and no run folders (with log.npz) in it")
         return _open_sweep(path, runs, port, base_link, tip_link, robot)
     try:
-        robot = armdyn.load_robot(str(target), base_link=base_link, tip_link=tip_link) \
-            if (base_link or tip_link) else armdyn.load_robot(str(target))
+        # the view draws poses only: a robot file without inertials is shown as well
+        robot = armdyn.load_robot(str(target), base_link=base_link, tip_link=tip_link,
+                                  kinematics_only=True) \
+            if (base_link or tip_link) else armdyn.load_robot(str(target), kinematics_only=True)
     except (ValueError, OSError) as exc:
         raise ValueError(f"view: {target!r} is not a run folder and not a robot: {exc}") from exc
     view = View(_new_server(port, robot.name, robot.model.gravity), "robot", robot.name)
