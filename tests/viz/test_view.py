@@ -197,3 +197,19 @@ def test_a_run_with_another_robot_name_takes_robot(run_dir, tmp_path):
         assert view.kind == "run"
     finally:
         view.stop()
+
+
+def test_a_urdf_without_inertials_is_viewed_for_its_kinematics(tmp_path):
+    path = tmp_path / "bare.urdf"
+    path.write_text(
+        '<robot name="bare"><link name="base"/><link name="l1"/><link name="l2"/>'
+        '<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>'
+        '<axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>'
+        '<joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>'
+        '<origin xyz="0.3 0 0"/><axis xyz="0 1 0"/>'
+        '<limit lower="-2" upper="2" effort="1" velocity="1"/></joint></robot>')
+    view = open_view(str(path))
+    try:
+        assert view.kind == "robot" and len(view.joint_sliders) == 2
+    finally:
+        view.stop()
