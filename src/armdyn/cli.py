@@ -168,15 +168,16 @@ def add_robot_arguments(p: argparse.ArgumentParser) -> None:
     _add_robot_options(p)
 
 
-def robot_from_args(args: argparse.Namespace) -> Any:
-    """The :class:`armdyn.Robot` that :func:`add_robot_arguments`' options name."""
+def robot_from_args(args: argparse.Namespace, *, kinematics_only: bool = False) -> Any:
+    """The :class:`armdyn.Robot` that :func:`add_robot_arguments`' options name
+    (``kinematics_only``: a robot whose links carry no mass loads too, for kinematics)."""
     import armdyn
 
     if args.robot is not None and args.robot_option is not None and args.robot != args.robot_option:
         raise UsageError(f"{args.command}: give the robot once (ROBOT or --robot)")
     source = args.robot or args.robot_option or "itech"
     kw = {k: v for k, v in (("base_link", args.base_link), ("tip_link", args.tip_link)) if v is not None}
-    return armdyn.load_robot(source, **kw)
+    return armdyn.load_robot(source, kinematics_only=kinematics_only, **kw)
 
 
 def _args_info(p: argparse.ArgumentParser) -> None:
@@ -341,26 +342,33 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
             progress.close()
     if args.video:                               # says where it went, on stderr
         write_run_video(result, args.video, err, fps=args.video_fps)
-    print_run(result.summary(), written, as_json=args.json, out=out, err=err)
+    replaced = folder is not None and folder.replaced
+    print_run(result.summary(), written, as_json=args.json, out=out, err=err, replaced=replaced)
+    for line in result.limit_warnings():
+        err.write(f"armdyn: warning: {line}\n")
     return 0
 
 
 def print_run(summary: dict[str, Any], written: list[Path], *, as_json: bool, out: TextIO,
-              err: TextIO, note: str = "") -> None:
+              err: TextIO, note: str = "", replaced: bool = False) -> None:
     """A run's figures: one JSON object on ``out`` (``as_json``), else the criteria table and
-    ``note`` (a line of its own after the table); then which files were written."""
+    ``note`` (a line of its own after the table); then which files were written (and, with
+    ``replaced``, that they replaced an earlier run's)."""
     from armdyn.experiments.report import format_report
 
+    again = (" (replacing the earlier run with these options; --out DIR keeps runs apart)"
+             if replaced else "")
     if as_json:
         out.write(strict_json.dumps(summary) + "\n")
         if written:
-            err.write(f"wrote {len(written)} files to {written[0].parent}\n")
+            err.write(f"wrote {len(written)} files to {written[0].parent}{again}\n")
         return
     out.write(format_report(summary))
     if note:
         out.write(f"\n{note}\n")
     if written:
-        out.write(f"\nwrote {', '.join(p.name for p in written)} to {written[0].parent}/\n")
+        out.write(f"\nwrote {', '.join(p.name for p in written)} to {written[0].parent}/"
+                  f"{again}\n")
 
 
 def _cmd_scenarios(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
@@ -389,10 +397,13 @@ def _cmd_info(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
     from armdyn.kinematics import rotations as rot
 
-    robot = robot_from_args(args)
+    robot = robot_from_args(args, kinematics_only=True)
     m = robot.model
     out.write(f"robot {robot.name}: {robot.dof} joints, gravity {np.round(m.gravity, 4).tolist()} m/s² "
               f"(base frame), total mass {float(np.sum(m.mass)):.4f} kg\n")
+    if robot.kinematics_only:
+        out.write(f"kinematics only: {robot.kinematics_only}; it cannot be simulated or "
+                  f"controlled (armdyn run refuses it)\n")
     head = (f"{'joint':<10} {'type':<10} {'lower [rad]':>11} {'upper [rad]':>11} "
             f"{'vel [rad/s]':>11} {'effort [N·m]':>12} {'mass [kg]':>9}")
     out.write(head + "\n" + "-" * len(head) + "\n")
@@ -407,8 +418,9 @@ def _cmd_info(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         out.write(f"\nend frame at q = 0 (base frame):\n{T}\n")
     out.write(f"position [m]: {np.round(T[:3, 3], 5).tolist()}; ZYZ Euler angles [deg]: "
               f"{np.round(eul, 3).tolist()}\n")
-    g = robot.gravity_torques(q)
-    out.write(f"gravity torques at q = 0 [N·m]: {np.round(g, 4).tolist()}\n")
+    if not robot.kinematics_only:
+        g = robot.gravity_torques(q)
+        out.write(f"gravity torques at q = 0 [N·m]: {np.round(g, 4).tolist()}\n")
     return 0
 
 
