@@ -29,8 +29,9 @@ __all__ = ["INSTALL_HINT", "package_path", "require_rospy"]
 
 #: what to do when rospy is missing (the message of every "ROS is not installed" error)
 INSTALL_HINT = ("ROS 1 (rospy) is not installed for this Python; install it with: "
-                "sudo bash scripts/install_ros.sh (Debian's python3-rospy, python3-roslaunch, "
-                "python3-sensor-msgs, python3-std-msgs, linked onto the end of sys.path)")
+                "PYTHON=$(command -v python3) bash scripts/install_ros.sh as root (Debian's "
+                "python3-rospy, python3-roslaunch, python3-sensor-msgs, python3-std-msgs, linked "
+                "onto the end of this Python's sys.path)")
 
 
 def package_path() -> Path:

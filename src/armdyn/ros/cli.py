@@ -113,11 +113,11 @@ def run_over_ros(scenario: str, overrides: dict[str, object] | None = None, *,
     from armdyn.ros.session import NodeFailed, RosSession
     from armdyn.sim.log import SimLog
 
+    overrides = dict(overrides or {})
+    built = build(load_scenario(scenario, overrides))
     require_rospy()
     if nice is None:
         nice = WALL_NICE if clock == "wall" else 0
-    overrides = dict(overrides or {})
-    built = build(load_scenario(scenario, overrides))
     own_dir = work_dir is None
     work = Path(tempfile.mkdtemp(prefix="armdyn-ros-") if own_dir else work_dir)
     res_dir = work / "sim"
@@ -152,6 +152,11 @@ def cmd_ros(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     if getattr(args, "ros_command", None) != "run":
         err.write("armdyn: error: usage: armdyn ros run SCENARIO [options]\n")
         return 2
+    from armdyn.experiments.output import RunFolder, default_out
+    from armdyn.experiments.scenario import load_scenario
+
+    overrides = _overrides(args)
+    scenario = load_scenario(args.scenario, overrides)   # a bad scenario is named, ROS or not
     try:
         from armdyn.ros import require_rospy
 
@@ -159,16 +164,13 @@ def cmd_ros(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     except ImportError:
         err.write(f"armdyn: error: {INSTALL_HINT}\n")
         return 2
-    from armdyn.experiments.output import RunFolder, default_out
-    from armdyn.experiments.scenario import load_scenario
     from armdyn.ros.scenario_args import interrupt
     from armdyn.ros.session import NodeFailed
 
-    overrides = _overrides(args)
     folder: RunFolder | None = None
     if not args.no_save:                         # --out is checked before anything starts
         target = (args.out if args.out is not None
-                  else f"{default_out(load_scenario(args.scenario, overrides))}-ros")
+                  else f"{default_out(scenario)}-ros")
         folder = RunFolder(target, overwrite=args.overwrite or args.out is None, what="--out")
     written: list[Path] = []
     with contextlib.ExitStack() as stack:
