@@ -126,3 +126,57 @@ def test_importing_armdyn_does_not_import_rospy():
     code = ("import sys, armdyn, armdyn.ros, armdyn.cli; "
             "sys.exit(1 if 'rospy' in sys.modules else 0)")
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
+
+
+def _state_msg(names, k, rate=250.0):
+    stamp = types.SimpleNamespace(to_sec=lambda: k / rate)
+    n = len(names)
+    return types.SimpleNamespace(header=types.SimpleNamespace(stamp=stamp), name=list(names),
+                                 position=[0.0] * n, velocity=[0.0] * n, effort=[0.0] * n)
+
+
+def test_wrong_named_joint_states_are_counted_with_bounded_events_and_stderr(capsys):
+    import json
+
+    from armdyn.experiments.build import build
+    from armdyn.experiments.scenario import load_scenario
+    from armdyn.ros.controller_node import ControllerNode
+
+    node = ControllerNode(build(load_scenario("circle", {"duration.total_s": 0.1})))
+    capsys.readouterr()
+    bad = [f"wrong{j}" for j in range(node.n)]
+    for k in range(3301):
+        node.on_state(_state_msg(bad, k))
+    # a stream of names that are each new and long: one kind all the same
+    for k in range(200):
+        node.on_state(_state_msg([f"x{k}_{j}" * 50 for j in range(200)], k))
+    err = capsys.readouterr().err
+    report = node.report()
+    assert report["counts"]["states_refused"] == 3501
+    assert report["counts"]["commands"] == 0
+    events = report["events"]
+    first = safety.Events.FIRST_OF_KIND
+    assert len(events) == first + 1
+    assert events[-1]["repeats"] == 3501 - first and "counted, not listed" in events[-1]["event"]
+    assert len(json.dumps(events)) < (first + 1) * (safety.Events.MAX_TEXT + 200)
+    assert err.count("\n") == first + 1 and len(err) < (first + 1) * (safety.Events.MAX_TEXT + 150)
+
+
+def test_events_of_many_kinds_stop_at_the_bound_and_count_the_rest(capsys):
+    ev = safety.Events("armdyn_sim")
+    for i in range(5000):
+        ev.add(i * 0.004, i * 0.004, f"event number {i}")
+    assert len(ev.items) == safety.Events.MAX_ENTRIES
+    assert sum(ev.counts.values()) == 5000
+    listed = [e for e in ev.items if "repeats" not in e]
+    assert len(listed) + ev.items[-1]["repeats"] == 5000
+    assert capsys.readouterr().err.count("\n") == safety.Events.MAX_ENTRIES
+    # repeated kinds each keep their first events and one summary
+    ev = safety.Events("armdyn_controller")
+    for i in range(300):
+        assert ev.add(i, i, "no /joint_states", key="lost") == (i < safety.Events.FIRST_OF_KIND)
+        ev.add(i, i, f"controller failed ({i})", key="failed")
+    assert [e.get("repeats") for e in ev.items].count(None) == 2 * safety.Events.FIRST_OF_KIND
+    assert sorted(e["repeats"] for e in ev.items if "repeats" in e) == \
+        [300 - safety.Events.FIRST_OF_KIND] * 2
+    assert ev.items[-1]["t_last"] == 299

@@ -196,7 +196,9 @@ def cmd_ros(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
                 plot_run(result, folder.staging)
             written = folder.commit()
     for e in summary["ros_events"]:
-        err.write(f"[{e['node']}] t={e['t']:.3f} s: {e['event']}\n")
+        more = (f" [{e['repeats']} more, the last at t={e['t_last']:.3f} s]"
+                if "repeats" in e else "")
+        err.write(f"[{e['node']}] t={e['t']:.3f} s: {e['event']}{more}\n")
     note = (f"ROS: clock {summary['clock']}, commands {summary['command_form']}, "
             f"{summary['ticks']} ticks, {summary['messages_late']} late, "
             f"{summary['messages_lost']} lost, round trip median "

@@ -136,8 +136,8 @@ class ControllerNode:
         self._holding = False
         self._failing = False
         self._stop = threading.Event()
-        self.counts = {"states": 0, "commands": 0, "hold_commands": 0, "failures": 0,
-                       "restarts": 0, "non_finite_replaced": 0}
+        self.counts = {"states": 0, "states_refused": 0, "commands": 0, "hold_commands": 0,
+                       "failures": 0, "restarts": 0, "non_finite_replaced": 0}
         self._t0 = time.perf_counter()
         self._walls: list[tuple[int, float, float]] = []
         self.warm_up()
@@ -248,7 +248,8 @@ class ControllerNode:
         try:
             idx = self._joint_order(tuple(msg.name))
         except ControlError as exc:
-            self.events.add(stamp, wall - self._t0, str(exc))
+            self.counts["states_refused"] += 1
+            self.events.add(stamp, wall - self._t0, str(exc), key="joint_states: joints")
             return
         q = np.array(msg.position, dtype=np.float64)[idx]
         qd = np.array(msg.velocity, dtype=np.float64)[idx]
