@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import os
 import shutil
 import signal
 import tempfile
@@ -34,6 +35,41 @@ WALL_NICE = -10
 #: the nodes' SCHED_FIFO priority in wall-clock mode where the system permits it (0: none; the
 #: kernel's interrupt threads run at 50)
 WALL_REALTIME = 10
+#: seconds without a command (beyond the simulator's first watchdog) after which the run ends,
+#: controller lost, while the controller's process is still there (hung, or cut off)
+LOST_LIMIT_S = 2.0
+#: seconds the simulator has to end its run once told that the controller's process exited
+LOST_END_S = 30.0
+#: the run's own work folders in the temporary directory: armdyn-ros-<pid>-<random>
+WORK_PREFIX = "armdyn-ros-"
+
+
+def remove_stale_work_dirs(tmp: str | Path | None = None) -> list[Path]:
+    """Remove the work folders that runs killed without a chance to clean up (``kill -9``)
+    left in the temporary directory: those of this user named for a process that is gone.
+    Returns the folders removed."""
+    gone = []
+    root = Path(tmp if tmp is not None else tempfile.gettempdir())
+    try:
+        candidates = list(root.glob(f"{WORK_PREFIX}*-*"))
+    except OSError:
+        return gone
+    for d in candidates:
+        pid_text = d.name[len(WORK_PREFIX):].split("-", 1)[0]
+        if not pid_text.isdigit() or int(pid_text) == os.getpid():
+            continue
+        try:
+            if not d.is_dir() or d.is_symlink() or d.stat().st_uid != os.getuid():
+                continue
+            os.kill(int(pid_text), 0)
+            continue                              # its process is still there
+        except ProcessLookupError:
+            pass
+        except OSError:                           # not ours to ask about, or not readable
+            continue
+        shutil.rmtree(d, ignore_errors=True)
+        gone.append(d)
+    return gone
 
 
 def add_ros_arguments(r: argparse.ArgumentParser) -> None:
@@ -61,12 +97,21 @@ class RosRun:
     simulator's ``result.json`` and the controller's report."""
 
     def __init__(self, result: Any, sim: dict[str, Any], controller: dict[str, Any],
-                 clock: str, command_form: str) -> None:
+                 clock: str, command_form: str, controller_exit: int | None = None) -> None:
         self.result = result
         self.sim = sim
         self.controller = controller
         self.clock = clock
         self.command_form = command_form
+        #: the controller process's status where it exited before the run's end, else None
+        self.controller_exit = controller_exit
+
+    @property
+    def controller_lost(self) -> bool:
+        """True where the simulator ended the run for want of a controller (not stable)."""
+        from armdyn.ros.safety import CONTROLLER_LOST
+
+        return self.result.log.reason.startswith(CONTROLLER_LOST)
 
     def summary(self) -> dict[str, Any]:
         """``armdyn run``'s summary plus ``transport`` and the ROS figures."""
@@ -87,6 +132,8 @@ class RosRun:
             "round_trip_median_ms": None if med is None else round(med * 1e3, 4),
             "round_trip_p99_ms": None if p99 is None else round(p99 * 1e3, 4),
             "real_time_factor": round(float(st.get("real_time_factor", 0.0)), 3),
+            "controller_lost": self.controller_lost,
+            "controller_exit": self.controller_exit,
             "ros_events": events,
         })
         return s
@@ -101,17 +148,21 @@ def run_over_ros(scenario: str, overrides: dict[str, object] | None = None, *,
     """Run ``scenario`` (bundled name or YAML file, with ``overrides`` as ``armdyn run``'s
     options give them) with both nodes over ROS; every process started is stopped on return.
 
+    A controller whose process exits before the run's end (or that sends no command for
+    :data:`LOST_LIMIT_S`) ends the run: the simulator is told at once, and the result is the
+    log up to there, not stable, reason ``controller lost at t=... s: ...``
+    (:attr:`RosRun.controller_lost`). The work folder (a new one in the temporary directory
+    unless ``work_dir`` is given) is removed on return, also on an exception or Ctrl-C; those
+    left by runs that were killed outright are removed at the next start.
+
     Raises:
         ScenarioError: a scenario that cannot be built (before anything is started).
         ImportError: ROS is not installed (naming the install script).
         armdyn.ros.session.NodeFailed / TimeoutError: the simulator failed or did not finish.
     """
     from armdyn.experiments.build import build
-    from armdyn.experiments.run import result_from_log
     from armdyn.experiments.scenario import load_scenario
     from armdyn.ros import require_rospy
-    from armdyn.ros.session import NodeFailed, RosSession
-    from armdyn.sim.log import SimLog
 
     overrides = dict(overrides or {})
     built = build(load_scenario(scenario, overrides))
@@ -119,34 +170,77 @@ def run_over_ros(scenario: str, overrides: dict[str, object] | None = None, *,
     if nice is None:
         nice = WALL_NICE if clock == "wall" else 0
     own_dir = work_dir is None
-    work = Path(tempfile.mkdtemp(prefix="armdyn-ros-") if own_dir else work_dir)
+    if own_dir:
+        remove_stale_work_dirs()
+    work = Path(tempfile.mkdtemp(prefix=f"{WORK_PREFIX}{os.getpid()}-") if own_dir
+                else work_dir)
+    try:
+        return _run_in(work, built, scenario, overrides, clock=clock,
+                       command_form=command_form, timeout_s=timeout_s,
+                       sim_args=list(sim_args or []), controller_args=list(controller_args or []),
+                       nice=nice, realtime=realtime)
+    finally:
+        if own_dir:
+            shutil.rmtree(work, ignore_errors=True)
+
+
+def _run_in(work: Path, built: Any, scenario: str, overrides: dict[str, object], *,
+            clock: str, command_form: str, timeout_s: float | None, sim_args: list[str],
+            controller_args: list[str], nice: int, realtime: int) -> RosRun:
+    """:func:`run_over_ros` in the work folder ``work``."""
+    from armdyn.experiments.run import result_from_log
+    from armdyn.ros.controller_node import DONE_PARAM
+    from armdyn.ros.session import PEER_EXITED_SIGNAL, NodeFailed, RosSession
+    from armdyn.sim.log import SimLog
+
     res_dir = work / "sim"
     report = work / "controller.json"
     limit = timeout_s if timeout_s is not None else 60.0 + 20.0 * built.settings.duration_s
     rt = ["--realtime", str(realtime)] if clock == "wall" and realtime else []
+    lost_limit = max(1, int(round(LOST_LIMIT_S * built.settings.control_rate_hz)))
+    exits: dict[str, int] = {}
     with RosSession(work, use_sim_time=(clock == "sim"), nice=nice) as ros:
         ros.start_controller(scenario, overrides=overrides, clock=clock,
                              command_form=command_form, report=report,
-                             extra=rt + list(controller_args or []))
-        ros.start_simulator(scenario, overrides=overrides, clock=clock, result=res_dir,
-                            extra=rt + list(sim_args or []))
-        code = ros.wait("sim", limit)
+                             extra=rt + controller_args)
+        sim = ros.start_simulator(scenario, overrides=overrides, clock=clock, result=res_dir,
+                                  extra=rt + ["--lost-limit", str(lost_limit)] + sim_args)
+
+        def controller_exited(status: int) -> float | None:
+            try:
+                if status == 0 and ros.get_param(DONE_PARAM, False):
+                    return None                   # it ended after the run, as it does
+            except OSError:
+                pass
+            exits["controller"] = status
+            try:
+                os.kill(sim.pid, PEER_EXITED_SIGNAL)
+            except ProcessLookupError:
+                pass
+            return LOST_END_S
+
+        try:
+            code = ros.wait("sim", limit, on_exit={"controller": controller_exited})
+        except TimeoutError as exc:
+            if "controller" in exits:
+                raise TimeoutError(f"the controller node exited with status "
+                                   f"{exits['controller']} and the simulator did not end its "
+                                   f"run within {LOST_END_S:g} s") from exc
+            raise
         if code != 0 or not (res_dir / "result.json").exists():
             tail = " ".join(ros.output("sim")[-600:].split())
             raise NodeFailed(f"the simulator node exited with status {code}: {tail}")
         ros.stop("controller")
-    sim = json.loads((res_dir / "result.json").read_text())
+    sim_doc = json.loads((res_dir / "result.json").read_text())
     ctl = json.loads(report.read_text()) if report.exists() else {}
     log = SimLog.load(res_dir / "log.npz")
-    result = result_from_log(built, log, float(sim.get("wall_time_s", 0.0)))
-    if own_dir:
-        shutil.rmtree(work, ignore_errors=True)
-    return RosRun(result, sim, ctl, clock, command_form)
+    result = result_from_log(built, log, float(sim_doc.get("wall_time_s", 0.0)))
+    return RosRun(result, sim_doc, ctl, clock, command_form, exits.get("controller"))
 
 
 def cmd_ros(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     """``armdyn ros ...``; returns the exit status (2: bad options or no ROS, 1: a node
-    failed)."""
+    failed, or the controller was lost: the run is reported and saved as far as it went)."""
     from armdyn.cli import _overrides, print_run
 
     if getattr(args, "ros_command", None) != "run":
@@ -205,4 +299,9 @@ def cmd_ros(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
             f"{summary['round_trip_median_ms']} ms / p99 {summary['round_trip_p99_ms']} ms, "
             f"{summary['real_time_factor']:g}x real time")
     print_run(summary, written, as_json=args.json, out=out, err=err, note=note)
+    if run.controller_lost:
+        how = "" if run.controller_exit is None else f" (status {run.controller_exit})"
+        err.write(f"armdyn: error: {summary['reason']}{how}; the run ended there, not "
+                  f"stable\n")
+        return 1
     return 0

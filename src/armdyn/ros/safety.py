@@ -19,10 +19,12 @@ from armdyn.robot import Robot
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["DEFAULT_DAMPING", "hold_torques", "Events"]
+__all__ = ["CONTROLLER_LOST", "DEFAULT_DAMPING", "hold_torques", "Events"]
 
 #: damping rate of the safe state [1/s]
 DEFAULT_DAMPING = 20.0
+#: how the reason of a run that the simulator ended for want of a controller begins
+CONTROLLER_LOST = "controller lost"
 
 
 def hold_torques(robot: Robot, q: FloatArray, qd: FloatArray,

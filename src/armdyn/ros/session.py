@@ -24,19 +24,26 @@ import sys
 import time
 import xmlrpc.client
 from pathlib import Path
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from armdyn.ros import wire
 
-__all__ = ["RosSession", "NodeFailed"]
+__all__ = ["RosSession", "NodeFailed", "PEER_EXITED_SIGNAL"]
+
+#: what the simulator node is sent when its controller's process has exited (it ends the run,
+#: controller lost); blocked in the node from its start until it has a handler for it
+PEER_EXITED_SIGNAL = signal.SIGUSR1
 
 
 class NodeFailed(RuntimeError):
     """A node exited with an error (its status and the tail of its output in the message)."""
 
 
-def _child_setup(nice: int):  # type: ignore[no-untyped-def]
+def _child_setup(nice: int, blocked: tuple[int, ...] = ()):  # type: ignore[no-untyped-def]
     def setup() -> None:  # runs in the child between fork and exec
+        if blocked:     # held pending across exec until the program takes them
+            signal.pthread_sigmask(signal.SIG_BLOCK, blocked)
         try:
             libc = ctypes.CDLL("libc.so.6", use_errno=True)
             libc.prctl(1, signal.SIGTERM)   # PR_SET_PDEATHSIG
@@ -86,16 +93,18 @@ class RosSession:
             self.env["PYTHONPATH"] = os.pathsep.join(path)
 
     # ------------------------------------------------------------------ processes
-    def start(self, name: str, argv: list[str], nice: int | None = None) -> subprocess.Popen:
+    def start(self, name: str, argv: list[str], nice: int | None = None,
+              blocked: tuple[int, ...] = ()) -> subprocess.Popen:
         """Start ``argv`` as the session's process ``name`` (output to ``<name>.log``) at
-        priority ``nice`` (default: the session's)."""
+        priority ``nice`` (default: the session's), with the signals ``blocked`` blocked."""
         log = self.work_dir / f"{name}.log"
         self._logs[name] = log
         fh = open(log, "ab")
         try:
             p = subprocess.Popen(argv, env=self.env, stdin=subprocess.DEVNULL, stdout=fh,
                                  stderr=subprocess.STDOUT, start_new_session=True,
-                                 preexec_fn=_child_setup(self.nice if nice is None else nice))
+                                 preexec_fn=_child_setup(self.nice if nice is None else nice,
+                                                         blocked))
         finally:
             fh.close()
         self.procs[name] = p
@@ -164,6 +173,12 @@ class RosSession:
         self.set_param("/use_sim_time", bool(self.use_sim_time))
         return self.master_uri
 
+    def get_param(self, key: str, default: Any = None) -> Any:
+        """Parameter ``key`` of the master (``default`` where it is not set)."""
+        code, _, value = xmlrpc.client.ServerProxy(self.master_uri).getParam("/armdyn_session",
+                                                                            key)
+        return value if code == 1 else default
+
     def set_param(self, key: str, value: Any) -> None:
         proxy = xmlrpc.client.ServerProxy(self.master_uri)
         code, msg, _ = proxy.setParam("/armdyn_session", key, value)
@@ -181,7 +196,8 @@ class RosSession:
                         extra: list[str] | None = None, name: str = "sim") -> subprocess.Popen:
         args = ["--clock", clock, "--result", str(result)] + list(extra or [])
         return self.start(name, self._node_argv("armdyn.ros.sim_node", scenario,
-                                                overrides or {}, args))
+                                                overrides or {}, args),
+                          blocked=(PEER_EXITED_SIGNAL,))
 
     def start_controller(self, scenario: str, *, overrides: dict[str, object] | None = None,
                          clock: str = "sim", command_form: str = "array",
@@ -191,11 +207,17 @@ class RosSession:
         return self.start(name, self._node_argv("armdyn.ros.controller_node", scenario,
                                                 overrides or {}, args + list(extra or [])))
 
-    def wait(self, name: str, timeout: float, watch: tuple[str, ...] = ()) -> int:
+    def wait(self, name: str, timeout: float, watch: tuple[str, ...] = (),
+             on_exit: Mapping[str, Callable[[int], float | None]] | None = None) -> int:
         """Wait for process ``name`` to exit (status); NodeFailed if one of ``watch`` exits
-        with an error first, TimeoutError after ``timeout`` s."""
+        with an error first, TimeoutError after ``timeout`` s.
+
+        ``on_exit`` maps other processes to a call made once, with the status, when that one
+        exits first; a call that returns a number of seconds shortens the wait to that many
+        from then on."""
         p = self.procs[name]
         end = time.monotonic() + timeout
+        pending = dict(on_exit or {})
         while True:
             code = p.poll()
             if code is not None:
@@ -205,6 +227,11 @@ class RosSession:
                 if c is not None and c != 0:
                     raise NodeFailed(f"{w} node exited with status {c}: "
                                      f"{' '.join(self.output(w)[-400:].split())}")
+            for w in [w for w in pending if self.procs[w].poll() is not None]:
+                more = pending.pop(w)(int(self.procs[w].returncode))
+                if more is not None:
+                    end = min(end, time.monotonic() + more)
+                    timeout = min(timeout, more)
             if time.monotonic() > end:
                 raise TimeoutError(f"{name} did not finish within {timeout:g} s")
             time.sleep(0.05)

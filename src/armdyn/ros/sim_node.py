@@ -29,6 +29,11 @@ within ``--lockstep-timeout`` wall seconds of a state (lockstep) → the safe st
 :func:`armdyn.ros.safety.hold_torques` on the plant's true state); the next complete command ends it (a restarted controller is picked
 up again). Non-finite or wrongly sized commands are refused and counted.
 
+Controller lost: after ``--lost-limit N`` ticks in a row without a command (0, the default:
+never — a restarted controller is waited for), or at SIGUSR1 (``armdyn ros run`` sends it when
+the controller's process has exited), the run ends at the next tick as a result, not an error:
+the log up to there, ``stable`` false, reason ``controller lost at t=... s: ...``.
+
 Output in ``--result DIR``: ``log.npz`` (:class:`armdyn.sim.SimLog`, the same as ``armdyn run``)
 and ``result.json`` (wall time, events, messages received/refused/lost, round-trip times).
 """
@@ -49,13 +54,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armdyn.errors import ScenarioError
+from armdyn.errors import ControlError, ScenarioError
 from armdyn.experiments.build import Built
 from armdyn.model.urdf_export import to_urdf
 from armdyn.ros import safety, timing, wire
 from armdyn.ros.controller_node import DONE_PARAM
 from armdyn.ros.scenario_args import (CLOCKS, add_node_arguments, built_from_args, interrupt,
                                       strip_ros_arguments)
+from armdyn.ros.session import PEER_EXITED_SIGNAL
 from armdyn.ros.wall_loop import run_wall
 from armdyn.sim import divergence as dv
 from armdyn.sim.backends import make_backend
@@ -66,9 +72,13 @@ from armdyn.sim.sensors import Sensors
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["SimulatorNode", "SimOutcome", "main", "SAFE_MODES", "CLOCKS"]
+__all__ = ["SimulatorNode", "SimOutcome", "main", "SAFE_MODES", "CLOCKS", "CONTROLLER_LOST"]
 
 SAFE_MODES = ("brake", "hold")
+#: how the reason of a run that ended for want of a controller begins
+CONTROLLER_LOST = safety.CONTROLLER_LOST
+#: how long one slice of a lockstep tick's wait is [s] (a lost controller is noticed between)
+_WAIT_SLICE_S = 0.05
 
 
 @dataclass
@@ -145,11 +155,14 @@ class SimulatorNode:
         lockstep_timeout_s: wall seconds a lockstep tick waits for its command before the
             safe state (then each tick waits one controller period of wall time).
         connect_timeout_s: wall seconds to wait for the controller to connect.
+        lost_limit: ticks in a row without a command after which the run ends, controller
+            lost (0: never).
     """
 
     def __init__(self, built: Built, *, clock: str = "sim", safe: str = "hold",
                  damping: float = safety.DEFAULT_DAMPING, lockstep_timeout_s: float = 2.0,
-                 brake_after_s: float = 0.05, connect_timeout_s: float = 30.0) -> None:
+                 brake_after_s: float = 0.05, connect_timeout_s: float = 30.0,
+                 lost_limit: int = 0) -> None:
         if clock not in CLOCKS:
             raise ScenarioError(f"clock: must be one of {', '.join(CLOCKS)}; got {clock!r}")
         if safe not in SAFE_MODES:
@@ -170,6 +183,10 @@ class SimulatorNode:
         self.events = safety.Events("armdyn_sim")
         self.inbox = wire.CommandInbox(self.n)
         self._lost = False
+        self.lost_limit = max(0, int(lost_limit))
+        self._lost_run = 0                  # lockstep: ticks in a row without a command
+        #: why the run is to end for want of a controller ("" while it goes on)
+        self.peer_lost = ""
         self._effort = np.zeros(self.n)
         self._last_cmd = np.zeros(self.n)
         self._rtt: list[float] = []
@@ -281,18 +298,45 @@ class SimulatorNode:
         return np.clip(tau, -lim, lim)
 
     # ------------------------------------------------------------------ lockstep
+    def controller_exited(self, signum: int = 0, frame: object = None) -> None:
+        """The controller's process has exited (a signal handler): the run ends at the next
+        tick."""
+        self.peer_lost = self.peer_lost or "the controller node exited"
+
+    def _lost_reason(self, t: float) -> str:
+        return f"{CONTROLLER_LOST} at t={t:.3f} s: {self.peer_lost}"
+
+    def _wait_command(self, marker: tuple[int, tuple[int, ...]], timeout: float
+                      ) -> wire.Command | None:
+        """The command newer than ``marker``, waited for at most ``timeout`` s of wall time
+        (less once the controller is known to be lost)."""
+        end = time.perf_counter() + timeout
+        while True:
+            left = end - time.perf_counter()
+            got = self.inbox.wait(marker, max(0.0, min(left, _WAIT_SLICE_S)))
+            if got is not None or left <= _WAIT_SLICE_S or self.peer_lost:
+                return got
+
     def _lockstep_tick(self, t: float, q: FloatArray, qd: FloatArray) -> FloatArray:
+        if self.peer_lost and self._ticks > 0:
+            self.events.add(t, time.perf_counter() - self._t_wall0,
+                            f"{self.peer_lost}: the run ends")
+            # simulate() ends the run here; its reason is replaced by the node's
+            raise ControlError(self._lost_reason(t))
         marker = self.inbox.marker()
         wall = self._publish(t, q, qd, clock=self._ticks == 0)
         self._ticks += 1
         timeout = self.period if self._lost else self.lockstep_timeout_s
-        got = self.inbox.wait(marker, timeout)
+        got = self._wait_command(marker, timeout)
         if self._ticks > 1:
             # /clock off the round trip's path: simulated time is t while the tick's
             # physics steps run
             self._publish_clock(t)
         if got is None:
             self._lost_ticks += 1
+            self._lost_run += 1
+            if self.lost_limit and self._lost_run >= self.lost_limit and not self.peer_lost:
+                self.peer_lost = f"no command for {self._lost_run} ticks in a row"
             if not self._lost:
                 self._lost = True
                 self._lost_since = t
@@ -310,6 +354,7 @@ class SimulatorNode:
                    else self._last_cmd.copy())
         else:
             self._braking = False
+            self._lost_run = 0
             self._rtt.append(got.wall - wall)
             if self._lost:
                 self._lost = False
@@ -325,8 +370,12 @@ class SimulatorNode:
     def _run_lockstep(self) -> SimLog:
         b = self.built
         backend = b.scenario.backend
-        return simulate(b.robot, _RemoteController(self), b.reference, b.settings, b.plant,
-                        backend=backend, q0=b.q0)  # type: ignore[arg-type]
+        log = simulate(b.robot, _RemoteController(self), b.reference, b.settings, b.plant,
+                       backend=backend, q0=b.q0)  # type: ignore[arg-type]
+        if self.peer_lost and CONTROLLER_LOST in log.reason:
+            # "controller failed at t=...: ControlError: controller lost at ...": the node's
+            log.reason = log.reason[log.reason.index(CONTROLLER_LOST):]
+        return log
 
     # ------------------------------------------------------------------ wall clock
     def _run_wall(self) -> SimLog:
@@ -338,7 +387,8 @@ class SimulatorNode:
         run = run_wall(self.built, self.inbox, self.events, publish, self._saturated,
                        safe_mode=self.safe_mode, damping=self.damping,
                        brake_after_s=self.brake_after_s,
-                       on_done=lambda: self._rospy.set_param(DONE_PARAM, True))
+                       on_done=lambda: self._rospy.set_param(DONE_PARAM, True),
+                       lost_limit=self.lost_limit, peer_lost=lambda: self.peer_lost)
         self._wall = run
         self._t_wall0 = run.t0
         self._last_cmd = run.last_command
@@ -361,6 +411,8 @@ class SimulatorNode:
             finally:
                 timing.drop_priority()
         wall = time.perf_counter() - self._t_wall0
+        if not log.stable:                      # ended early: the controller may stop too
+            self._rospy.set_param(DONE_PARAM, True)
         late: list[int] = []
         walls: dict[str, list[float | None]] = {}
         if self.clock == "sim":
@@ -402,7 +454,7 @@ class SimulatorNode:
 
 
 def _parser() -> argparse.ArgumentParser:
-    from armdyn.cli import _number
+    from armdyn.cli import _number, _seed
 
     p = argparse.ArgumentParser(prog="armdyn_sim", description=__doc__.split("\n\n")[0])
     add_node_arguments(p)
@@ -413,21 +465,31 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--connect-timeout", type=_number("positive"), default=30.0, metavar="S")
     p.add_argument("--result", default="", metavar="DIR",
                    help="write log.npz and result.json there")
+    p.add_argument("--lost-limit", type=_seed, default=0, metavar="TICKS",
+                   help="end the run (controller lost, not stable) after this many ticks in a "
+                        "row without a command (0: never, the default)")
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(strip_ros_arguments(list(sys.argv[1:] if argv is None else argv)))
     signal.signal(signal.SIGTERM, interrupt)
+    lost: list[str] = []           # a signal before the node exists
+    signal.signal(PEER_EXITED_SIGNAL, lambda *_: lost.append("the controller node exited"))
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {PEER_EXITED_SIGNAL})   # blocked by the session
     try:
         built = built_from_args(args)
         node = SimulatorNode(built, clock=args.clock, safe=args.safe, damping=args.damping,
                              brake_after_s=args.brake_after,
                              lockstep_timeout_s=args.lockstep_timeout,
-                             connect_timeout_s=args.connect_timeout)
+                             connect_timeout_s=args.connect_timeout,
+                             lost_limit=int(args.lost_limit))
     except ValueError as exc:
         sys.stderr.write(f"armdyn_sim: error: {exc}\n")
         return 2
+    signal.signal(PEER_EXITED_SIGNAL, node.controller_exited)
+    if lost:
+        node.controller_exited()
     try:
         node.scheduling = timing.raise_priority(args.realtime, "armdyn_sim")
         node.connect()

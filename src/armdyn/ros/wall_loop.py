@@ -9,7 +9,8 @@ arrived (plus the scenario's ``delay_s``/``jitter_s``), held, saturated. Without
 command for two controller periods the plant goes to the safe state (``hold``: the last command,
 then after ``brake_after_s`` the brake; ``brake``: the brake at once — gravity compensation with
 damping on the plant's true state, :func:`armdyn.ros.safety.hold_torques`); the next complete
-command ends it. After the run each tick is paired with its answer
+command ends it. The run ends early, ``controller lost``, once ``peer_lost()`` names a reason
+(checked at each tick) or after ``lost_limit`` ticks' worth of steps without a command. After the run each tick is paired with its answer
 (:func:`armdyn.ros.timing.match_answers`): tick k's answer is due when the step of tick k+1
 begins.
 
@@ -74,7 +75,8 @@ class WallRun:
 def run_wall(built: Built, inbox: wire.CommandInbox, events: safety.Events,
              publish: Callable[[float, FloatArray, FloatArray, FloatArray], float],
              saturated: Callable[[FloatArray], FloatArray], *, safe_mode: str, damping: float,
-             brake_after_s: float, on_done: Callable[[], None]) -> WallRun:
+             brake_after_s: float, on_done: Callable[[], None], lost_limit: int = 0,
+             peer_lost: Callable[[], str] = lambda: "") -> WallRun:
     """Run ``built`` paced to the wall clock (see the module docstring).
 
     Args:
@@ -89,6 +91,9 @@ def run_wall(built: Built, inbox: wire.CommandInbox, events: safety.Events,
         damping: the brake's damping rate [1/s].
         brake_after_s: how long ``"hold"`` holds the last command [s].
         on_done: called once the last step is done (before the last answer is awaited).
+        lost_limit: controller periods without a command after which the run ends (0: never).
+        peer_lost: why the controller is lost ("" while it is not): the run ends at the tick
+            after it says so.
     """
     b = built
     s = b.settings
@@ -122,6 +127,7 @@ def run_wall(built: Built, inbox: wire.CommandInbox, events: safety.Events,
     marker = inbox.marker()
     last_cmd_step: int | None = None
     lost_after = 2 * m              # steps without a command before the safe state
+    give_up = lost_limit * m if lost_limit > 0 else N + 1
     brake_steps = max(lost_after, int(round(brake_after_s / dt)))
     fixed_extra = None if s.jitter_s > 0 else int(round(s.delay_s / dt))
     delayed: list[tuple[int, int, FloatArray]] = []
@@ -203,6 +209,15 @@ def run_wall(built: Built, inbox: wire.CommandInbox, events: safety.Events,
             k = i // m
             if k_last >= 0 and not answered[k_last]:
                 tick_cmd[k_last] = cur_c
+            silent = i - (last_cmd_step if last_cmd_step is not None else 0)
+            why = peer_lost() or (f"no command for {silent // m} ticks in a row"
+                                  if silent >= give_up else "")
+            if why:
+                events.add(t, time.perf_counter() - t0, f"{why}: the run ends")
+                reason = f"{safety.CONTROLLER_LOST} at t={t:.3f} s: {why}"
+                end, steps = i, i + 1
+                Q[i], QD[i], TAU[i], TAUC[i] = be.q, be.qd, cur_s, cur_c
+                break
             qm, qdm = sensors.measure(be.q, be.qd)
             tick_qm[k] = qm
             tick_qdm[k] = qdm
