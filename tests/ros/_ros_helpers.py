@@ -14,7 +14,8 @@ from armdyn.cli import main
 def _ros_missing() -> str:
     for mod in ("rospy", "rosmaster", "rosgraph_msgs", "sensor_msgs", "std_msgs"):
         if importlib.util.find_spec(mod) is None:
-            return (f"ROS 1 is not installed ({mod} missing): run scripts/install_ros.sh "
+            return (f"ROS 1 is not installed ({mod} missing): as root, run "
+                    f"PYTHON=$(command -v python3) bash scripts/install_ros.sh "
                     f"(Debian's python3-rospy & co.)")
     return ""
 

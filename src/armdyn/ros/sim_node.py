@@ -250,6 +250,8 @@ class SimulatorNode:
                                                tcp_nodelay=True))
         end = time.monotonic() + self.connect_timeout_s
         while not self._peer_connected():
+            if self.peer_lost:
+                raise TimeoutError(f"{self.peer_lost} before it connected")
             if time.monotonic() > end:
                 raise TimeoutError(f"no controller connected to {wire.JOINT_STATES} and "
                                    f"{wire.array_topic(name)} (or the per-joint command "
