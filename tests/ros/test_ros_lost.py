@@ -19,7 +19,7 @@ import armdyn
 
 from armdyn.ros.cli import LOST_LIMIT_S, WORK_PREFIX, remove_stale_work_dirs
 
-from _ros_helpers import needs_ros
+from _ros_helpers import needs_ros, wait_for_output
 
 psutil = pytest.importorskip("psutil")
 
@@ -159,3 +159,31 @@ def test_stale_work_folders_are_those_of_processes_that_are_gone(tmp_path):
     finally:
         live.kill()
         live.wait()
+
+
+@needs_ros
+def test_a_hung_controller_ends_a_lockstep_run_after_the_lost_limit_of_ticks(tmp_path):
+    from armdyn.ros.session import RosSession
+    from armdyn.sim.log import SimLog
+
+    limit = 40
+    overrides = {"duration.total_s": 60.0}
+    with RosSession(tmp_path, use_sim_time=True) as ros:
+        ros.start_controller("circle", overrides=overrides, clock="sim")
+        ros.start_simulator("circle", overrides=overrides, clock="sim", result=tmp_path / "sim",
+                            extra=["--lockstep-timeout", "0.2", "--lost-limit", str(limit)])
+        wait_for_output(ros, "sim", "running", timeout=300)
+        time.sleep(0.5)
+        ctl = psutil.Process(ros.procs["controller"].pid)
+        ctl.suspend()                          # there, but silent
+        assert ros.wait("sim", 300) == 0, ros.output("sim")
+        procs = [psutil.Process(pid) for pid in ros.pids() if psutil.pid_exists(pid)]
+    assert not _gone(procs), "left running"
+    result = json.loads((tmp_path / "sim" / "result.json").read_text())
+    log = SimLog.load(tmp_path / "sim" / "log.npz")
+    assert not log.stable
+    assert log.reason.startswith("controller lost at t=") and \
+        log.reason.endswith(f"no command for {limit} ticks in a row"), log.reason
+    assert result["stats"]["lost_ticks"] == limit
+    assert log.control_times.size < 60.0 * RATE_HZ
+    assert any(e["event"].endswith("the run ends") for e in result["events"]), result["events"]

@@ -23,8 +23,8 @@ import subprocess
 import sys
 import time
 import xmlrpc.client
-from pathlib import Path
 from collections.abc import Callable, Mapping
+from pathlib import Path
 from typing import Any
 
 from armdyn.ros import wire

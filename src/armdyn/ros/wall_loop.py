@@ -10,9 +10,9 @@ command for two controller periods the plant goes to the safe state (``hold``: t
 then after ``brake_after_s`` the brake; ``brake``: the brake at once — gravity compensation with
 damping on the plant's true state, :func:`armdyn.ros.safety.hold_torques`); the next complete
 command ends it. The run ends early, ``controller lost``, once ``peer_lost()`` names a reason
-(checked at each tick) or after ``lost_limit`` ticks' worth of steps without a command. After the run each tick is paired with its answer
-(:func:`armdyn.ros.timing.match_answers`): tick k's answer is due when the step of tick k+1
-begins.
+(checked at each tick) or after ``lost_limit`` ticks' worth of steps without a command. After
+the run each tick is paired with its answer (:func:`armdyn.ros.timing.match_answers`): tick
+k's answer is due when the step of tick k+1 begins.
 
 :func:`run_wall` is the loop; the ROS side (publishing, the inbox's subscribers, the done
 parameter) is :class:`armdyn.ros.sim_node.SimulatorNode`'s, handed in as callables.
