@@ -26,6 +26,27 @@ def _pinocchio_missing() -> str | None:
 PINOCCHIO_MISSING = _pinocchio_missing()
 USES_PINOCCHIO = re.compile(r"^\s*(import pinocchio|from pinocchio|import peers|from peers |"
                             r"from chains_core import[^\n]*\bpin_for\b)", re.MULTILINE)
+LOCAL_IMPORT = re.compile(r"^\s*(?:from\s+(\w+)\s+import|import\s+(\w+))", re.MULTILINE)
+TOP_LEVEL_IMPORT = re.compile(r"^(?:from\s+(\w+)\s+import|import\s+(\w+))", re.MULTILINE)
+TESTS = Path(__file__).resolve().parent
+
+
+def uses_pinocchio(path: Path, seen: frozenset[Path] = frozenset()) -> bool:
+    """True if the test module ``path`` imports Pinocchio (anywhere in it), or imports a
+    test-side module (beside it or in tests/) that imports it when imported itself (at its top
+    level, at any depth: a helper that imports Pinocchio inside a function does not count)."""
+    text = path.read_text(encoding="utf-8")
+    if not seen and 'importorskip("pinocchio")' in text:
+        return False            # the module skips its own Pinocchio tests
+    if USES_PINOCCHIO.search(text):
+        return True
+    imports = TOP_LEVEL_IMPORT if seen else LOCAL_IMPORT
+    for match in imports.finditer(text):
+        name = match.group(1) or match.group(2)
+        for place in (path.parent / f"{name}.py", TESTS / f"{name}.py"):
+            if place.is_file() and place not in seen and uses_pinocchio(place, seen | {path}):
+                return True
+    return False
 
 
 class _NeedsPinocchio(pytest.Module):
@@ -44,7 +65,7 @@ class _Skipped(pytest.Item):
 
 
 def pytest_pycollect_makemodule(module_path: Path, parent):
-    if PINOCCHIO_MISSING and module_path.name.startswith("test_") and USES_PINOCCHIO.search(
-            module_path.read_text(encoding="utf-8")):
+    if PINOCCHIO_MISSING and module_path.name.startswith("test_") and uses_pinocchio(
+            module_path):
         return _NeedsPinocchio.from_parent(parent, path=module_path)
     return None
