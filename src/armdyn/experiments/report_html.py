@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from armdyn.errors import ScenarioError
-from armdyn.experiments.sweep import read_results, read_spec
+from armdyn.experiments.sweep_files import check_run_id, read_results, read_spec
 from armdyn.experiments.thesis import CRITERIA, TABLES, ThesisCell, thesis_cells
 
 __all__ = ["FEATURED_RUNS", "thesis_markdown", "write_report"]
@@ -120,8 +120,13 @@ def thesis_markdown(cells: list[ThesisCell], rows: dict[str, dict[str, Any]]) ->
 # ---------------------------------------------------------------------------------------------
 
 
+def _finite(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
 def _ok(r: dict[str, Any]) -> bool:
-    return not r.get("error") and r.get("rate_hz") is not None
+    """A row that can be drawn: no error, and finite settings (a hand-edited ``nan`` is not)."""
+    return not r.get("error") and all(_finite(r.get(k)) for k in ("rate_hz", "kp", "kd", "payload_kg"))
 
 
 def _stability_maps(rows: list[dict[str, Any]], out: Path) -> list[tuple[str, Path]]:
@@ -136,7 +141,8 @@ def _stability_maps(rows: list[dict[str, Any]], out: Path) -> list[tuple[str, Pa
     by_payload: dict[tuple[str, float], list[dict[str, Any]]] = defaultdict(list)
     for r in good:
         by_payload[(str(r["scenario"]), float(r["payload_kg"]))].append(r)
-    errs = [r["max_position_error_mm"] for r in good if r.get("stable") and r.get("max_position_error_mm")]
+    errs = [r["max_position_error_mm"] for r in good
+            if r.get("stable") and _finite(r.get("max_position_error_mm")) and r["max_position_error_mm"] > 0]
     if not errs:
         errs = [1.0]
     norm = LogNorm(vmin=max(min(errs), 1e-3), vmax=max(max(errs), min(errs) * 1.01 + 1e-9))
@@ -148,7 +154,7 @@ def _stability_maps(rows: list[dict[str, Any]], out: Path) -> list[tuple[str, Pa
         sc = None
         for ax, rate in zip(axes[0], rates):
             sub = [r for r in rs if float(r["rate_hz"]) == rate]
-            st = [r for r in sub if r.get("stable")]
+            st = [r for r in sub if r.get("stable") and _finite(r.get("max_position_error_mm"))]
             un = [r for r in sub if not r.get("stable")]
             if st:
                 sc = ax.scatter([r["kp"] for r in st], [r["kd"] for r in st],
@@ -191,7 +197,8 @@ def _trend(rows: list[dict[str, Any]], out: Path, x_key: str, group_keys: tuple[
     for g, v in sorted(groups.items()):
         v = sorted(v, key=lambda r: float(r[x_key]))
         xs = [float(r[x_key]) for r in v]
-        ys = [r["max_position_error_mm"] if r.get("stable") else math.nan for r in v]
+        ys = [r["max_position_error_mm"] if r.get("stable") and _finite(r.get("max_position_error_mm"))
+              else math.nan for r in v]
         label = ", ".join([str(g[0])] + [_LABELS[k].format(val) for k, val in zip(group_keys, g[1:])])
         line, = ax.plot(xs, ys, "o-", label=label)
         bad = [x for x, r in zip(xs, v) if not r.get("stable")]
@@ -218,16 +225,20 @@ def _run_figures(out_dir: Path, spec: dict[str, Any], run_ids: list[str]) -> lis
     from armdyn.experiments.scenario import load_scenario
 
     cells = {c["run_id"]: c for c in spec["cells"]}
+    runs = out_dir / "runs"
     out = []
     for rid in run_ids:
         c = cells.get(rid)
         if c is None:
             raise ScenarioError(f"--runs: no run {rid!r} in {out_dir}/sweep.json")
+        check_run_id(c["run_id"], f"{out_dir / 'sweep.json'}: cell {rid}")
+        d = runs / c["run_id"]
+        if d.resolve().parent != runs.resolve():     # never a figure outside DIR/runs/
+            raise ScenarioError(f"{out_dir / 'sweep.json'}: run id {rid!r} is not a folder of {runs}")
         try:
             result = run_scenario(load_scenario(c["base"], c["overrides"]))
         except ValueError:
             continue          # a cell that failed in the sweep has no figures
-        d = out_dir / "runs" / rid
         out.append((rid, plot_run(result, d)))
     return out
 
@@ -270,9 +281,12 @@ def write_report(out_dir: str | Path, *, runs: list[str] | None = None,
     spec = read_spec(d)
     rows = read_results(d / "results.csv")
     by_id = {str(r["run_id"]): r for r in rows}
+    try:
+        cells = thesis_cells(spec["cells"])
+    except (ValueError, TypeError) as exc:
+        raise ScenarioError(f"{d / 'sweep.json'}: {' '.join(str(exc).split())[:300]}") from None
     files = d / "report_files"
     files.mkdir(exist_ok=True)
-    cells = thesis_cells(spec["cells"])
 
     md: list[str] = [f"# Sweep `{spec['name']}`\n"]
     if spec.get("description"):

@@ -35,6 +35,7 @@ import itertools
 import json
 import math
 import os
+import re
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -42,13 +43,18 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from armdyn import _yaml
+from armdyn._fields import short
 from armdyn.errors import ScenarioError
 from armdyn.experiments.run import JSON_KEYS
+from armdyn.experiments.sweep_files import check_run_id, drop_torn_tail, read_results, read_spec
 
-__all__ = ["COLUMNS", "Cell", "SweepSpec", "SweepSummary", "bundled_sweeps", "grid_cells",
-           "load_sweep", "read_results", "run_cell", "run_cells", "run_sweep"]
+__all__ = ["COLUMNS", "MAX_CELLS", "Cell", "SweepSpec", "SweepSummary", "bundled_sweeps",
+           "check_cells", "grid_cells", "load_sweep", "read_results", "read_spec", "run_cell",
+           "run_cells", "run_sweep"]
+
+#: the most cells a sweep may have (a grid is refused from the product of its list lengths)
+MAX_CELLS = 100_000
 
 #: figures of :meth:`RunResult.summary` written after the documented keys
 EXTRA_KEYS = ("iae_geodesic_deg_s", "max_geodesic_error_deg", "rms_position_error_mm",
@@ -104,7 +110,11 @@ class SweepSpec:
 
     def __post_init__(self) -> None:
         seen: set[str] = set()
-        for c in self.cells:
+        if len(self.cells) > MAX_CELLS:
+            raise ScenarioError(f"{self.source or self.name}: {len(self.cells)} cells; at most "
+                                f"{MAX_CELLS} are accepted")
+        for i, c in enumerate(self.cells):
+            check_run_id(c.run_id, f"{self.source or self.name}: cell {i + 1}")
             if c.run_id in seen:
                 raise ScenarioError(f"{self.source or self.name}: run id {c.run_id!r} appears "
                                     f"twice; give the cells distinct ids")
@@ -121,13 +131,17 @@ def _fmt_value(v: object) -> str:
     return str(v).replace("/", "_").replace(" ", "")
 
 
+_NOT_IN_ID = re.compile(r"[^A-Za-z0-9.+_\-]")
+
+
 def cell_id(overrides: Sequence[tuple[str, Any]], prefix: str = "") -> str:
-    """A readable run id from overrides, e.g. ``rate250-kp600-kd50-payload0``."""
+    """A readable run id from overrides, e.g. ``rate250-kp600-kd50-payload0`` (characters
+    other than letters, digits and ``.-_+`` become ``_``)."""
     parts = [prefix] if prefix else []
     for key, value in overrides:
-        short = _SHORT.get(key, key.split(".")[-1])
-        parts.append(f"{short}{_fmt_value(value)}")
-    return "-".join(parts) or "base"
+        name = _SHORT.get(key, str(key).split(".")[-1])
+        parts.append(_NOT_IN_ID.sub("_", f"{name}{_fmt_value(value)}")[:60])
+    return "-".join(parts).lstrip(".") or "base"
 
 
 def grid_cells(base: str, grid: Mapping[str, Sequence[Any]],
@@ -135,10 +149,15 @@ def grid_cells(base: str, grid: Mapping[str, Sequence[Any]],
     """Cells of the Cartesian product of ``grid`` (dotted key -> values; the first key varies
     slowest), each with ``common`` overrides too."""
     keys = list(grid)
+    n = 1
     for k in keys:
         vals = grid[k]
         if not isinstance(vals, (list, tuple)) or not vals:
-            raise ScenarioError(f"grid.{k}: expected a non-empty list of values, got {vals!r}")
+            raise ScenarioError(f"grid.{k}: expected a non-empty list of values, got {short(vals)}")
+        n *= len(vals)
+    if n > MAX_CELLS:
+        sizes = " x ".join(str(len(grid[k])) for k in keys)
+        raise ScenarioError(f"grid: {sizes} = {n} cells; at most {MAX_CELLS} are accepted")
     cells = []
     for combo in itertools.product(*(grid[k] for k in keys)):
         varied = list(zip(keys, combo))
@@ -159,9 +178,14 @@ def bundled_sweeps() -> list[str]:
 
 def _is_sweep_file(path: Path) -> bool:
     try:
-        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError, UnicodeDecodeError):
+        text = _yaml.read_text(path, error=ScenarioError, what="sweep file")
+    except ScenarioError:
         return False
+    try:
+        raw = _yaml.safe_load(text, source=str(path), error=ScenarioError)
+    except ScenarioError:   # a broken file that looks like a sweep: load_sweep says what is wrong
+        return (re.search(r"(?m)^base\s*:", text) is not None
+                and re.search(r"(?m)^(grid|cells)\s*:", text) is not None)
     return isinstance(raw, dict) and "base" in raw and ("grid" in raw or "cells" in raw)
 
 
@@ -196,11 +220,19 @@ def load_sweep(source: str | Path) -> SweepSpec:
         path = _sweep_dir() / f"{text}.yaml"
     if not path.is_file():
         raise ScenarioError(f"{text}: no such sweep file")
-    try:
-        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise ScenarioError(f"{path}: cannot read the sweep file ({' '.join(str(exc).split())})") from exc
+    raw = _yaml.safe_load(_yaml.read_text(path, error=ScenarioError, what="sweep file"),
+                          source=str(path), error=ScenarioError)
     return parse_sweep(raw, source=str(path), here=path.parent, default_name=path.stem)
+
+
+def _numbers(overrides: dict[Any, Any], where: str) -> dict[str, Any]:
+    """Overrides with string keys and the numbers YAML leaves as strings read as floats."""
+    from armdyn.experiments.scenario.overrides import numbers
+
+    for k in overrides:
+        if not isinstance(k, str):
+            raise ScenarioError(f"{where}: key {short(k)} is not a dotted field path")
+    return {k: numbers(v, f"{where}.{k[:60]}") for k, v in overrides.items()}
 
 
 def parse_sweep(raw: object, *, source: str = "<sweep>", here: Path | None = None,
@@ -218,12 +250,16 @@ def parse_sweep(raw: object, *, source: str = "<sweep>", here: Path | None = Non
     common = raw.get("set") or {}
     if not isinstance(common, dict):
         raise ScenarioError(f"{source}: set: expected a mapping of dotted keys to values")
+    common = _numbers(common, f"{source}: set")
     cells: list[Cell] = []
     grid = raw.get("grid")
     if grid is not None:
         if not isinstance(grid, dict) or not grid:
             raise ScenarioError(f"{source}: grid: expected a mapping of dotted keys to value lists")
-        cells += grid_cells(base, grid, common)
+        try:
+            cells += grid_cells(base, _numbers(grid, f"{source}: grid"), common)
+        except ScenarioError as exc:
+            raise ScenarioError(f"{source}: {exc}") from None
     explicit = raw.get("cells")
     if explicit is not None:
         if not isinstance(explicit, list):
@@ -238,9 +274,15 @@ def parse_sweep(raw: object, *, source: str = "<sweep>", here: Path | None = Non
             ov = c.get("set") or {}
             if not isinstance(ov, dict):
                 raise ScenarioError(f"{where}.set: expected a mapping of dotted keys to values")
+            ov = _numbers(ov, f"{where}.set")
             merged = dict(common)
             merged.update(ov)
-            rid = str(c.get("id") or cell_id(list(ov.items())))
+            rid = c.get("id")
+            if rid is None:
+                rid = cell_id(list(ov.items()))
+            elif isinstance(rid, (int, float)) and not isinstance(rid, bool):
+                rid = str(rid)
+            check_run_id(rid, f"{where}.id")
             meta = c.get("meta") or {}
             if not isinstance(meta, dict):
                 raise ScenarioError(f"{where}.meta: expected a mapping")
@@ -280,14 +322,25 @@ def load_cell_scenario(base: str, overrides: Mapping[str, Any]):  # type: ignore
     key = (str(path), st.st_size, st.st_mtime_ns)
     raw = _FILES.get(key)
     if raw is None:
-        try:
-            loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-            raw = yaml.load(path.read_text(encoding="utf-8"), Loader=loader)  # noqa: S506 - a safe loader
-        except (OSError, UnicodeDecodeError, yaml.YAMLError):
-            return load_scenario(base, overrides)    # its error names the line
+        text = _yaml.read_text(path, error=ScenarioError, what="scenario file")
+        raw = _yaml.safe_load(text, source=str(path), error=ScenarioError)
         _FILES[key] = raw
     return parse_scenario(copy.deepcopy(raw), source=str(path), overrides=overrides,
                           default_name=path.stem)
+
+
+def check_cells(spec: SweepSpec) -> None:
+    """Check every cell's settings (its base scenario with its overrides, as a run reads them)
+    before anything runs.
+
+    Raises:
+        ScenarioError: the first cell that cannot be read, naming the cell, file and field.
+    """
+    for c in spec.cells:
+        try:
+            load_cell_scenario(c.base, dict(c.overrides))
+        except ValueError as exc:
+            raise ScenarioError(f"{spec.source or spec.name}: cell {c.run_id}: {exc}") from None
 
 
 def _robot_for(spec):  # type: ignore[no-untyped-def]
@@ -349,37 +402,6 @@ def format_row(row: Mapping[str, Any]) -> str:
     return buf.getvalue()
 
 
-def _parse(key: str, text: str) -> Any:
-    if text == "":
-        return None
-    if key in _BOOL:
-        return text == "true"
-    if key in _STR:
-        return text
-    if key in _INT:
-        return int(text)
-    try:
-        return float(text)
-    except ValueError:
-        return text
-
-
-def read_results(path: str | Path) -> list[dict[str, Any]]:
-    """Rows of a ``results.csv`` (typed: floats, bools, None for empty cells)."""
-    p = Path(path)
-    with p.open(newline="", encoding="utf-8") as f:
-        reader = csv.reader(f)
-        header = next(reader, None)
-        if header is None:
-            return []
-        rows = []
-        for rec in reader:
-            if len(rec) != len(header):   # a line cut short by an interrupted write
-                continue
-            rows.append({k: _parse(k, v) for k, v in zip(header, rec)})
-    return rows
-
-
 # ---------------------------------------------------------------------------------------------
 # The sweep
 # ---------------------------------------------------------------------------------------------
@@ -411,11 +433,6 @@ def _write_spec(out: Path, spec: SweepSpec) -> None:
     tmp = out / ".sweep.json.tmp"
     tmp.write_text(json.dumps(doc, indent=1, default=str) + "\n", encoding="utf-8")
     os.replace(tmp, out / "sweep.json")
-
-
-def read_spec(out_dir: str | Path) -> dict[str, Any]:
-    """The ``sweep.json`` a sweep wrote into its directory (name, cells, meta)."""
-    return json.loads((Path(out_dir) / "sweep.json").read_text(encoding="utf-8"))
 
 
 def _rewrite(path: Path, rows: Iterable[Mapping[str, Any]]) -> None:
@@ -472,6 +489,7 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int | None = Non
     if progress is not None:
         progress(n_done, total)
     if todo:
+        drop_torn_tail(path)
         ex = executor if executor is not None else executor_for(workers=workers, scheduler=scheduler)
         try:
             _collect(ex, todo, path, done, retry_failed, progress, n_done, total)

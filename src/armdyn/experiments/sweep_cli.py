@@ -26,23 +26,51 @@ GRID_OPTIONS = (("rate", "rates.control_hz"), ("kp", "controller.kp"), ("kd", "c
                 ("backend", "backend"), ("seed", "seed"))
 
 
+def _split(text: str) -> list[str]:
+    """``text`` split at the commas outside brackets, braces and quotes
+    (``[0,5,0],[0,10,0]`` -> two values)."""
+    parts, depth, quote, start = [], 0, "", 0
+    for i, ch in enumerate(text):
+        if quote:
+            quote = "" if ch == quote else quote
+        elif ch in "'\"":
+            quote = ch
+        elif ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth = max(0, depth - 1)
+        elif ch == "," and depth == 0:
+            parts.append(text[start:i])
+            start = i + 1
+    parts.append(text[start:])
+    return parts
+
+
 def _values(text: str) -> list[Any]:
+    from armdyn._fields import short
+
     out: list[Any] = []
-    for part in text.split(","):
+    for part in _split(text):
         part = part.strip()
         if not part:
-            raise argparse.ArgumentTypeError(f"empty value in {text!r}")
+            raise argparse.ArgumentTypeError(f"empty value in {short(text)}")
         out.append(_scalar(part))
     return out
 
 
 def _scalar(text: str) -> Any:
     from armdyn import _yaml
+    from armdyn._fields import short
+    from armdyn.experiments.scenario.overrides import numbers
 
     try:
-        return _yaml.safe_load(text, source="option value", error=ValueError)
+        value = _yaml.safe_load(text, source="option value", error=ValueError)
     except ValueError:
-        return text
+        value = text
+    try:
+        return numbers(value, f"value {short(text, 60)}")
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _assignment(text: str) -> tuple[str, Any]:
@@ -58,9 +86,15 @@ def _assignment(text: str) -> tuple[str, Any]:
 
 
 def _grid_assignment(text: str) -> tuple[str, list[Any]]:
+    from armdyn.experiments.scenario import split_path
+
     key, sep, value = text.partition("=")
     if not sep or not key.strip():
         raise argparse.ArgumentTypeError(f"expected KEY=V1,V2,..., got {text!r}")
+    try:
+        split_path(key.strip())
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
     return key.strip(), _values(value)
 
 
@@ -177,20 +211,31 @@ def _clock(s: float) -> str:
 def build_spec(args: argparse.Namespace):  # type: ignore[no-untyped-def]
     """The :class:`~armdyn.experiments.sweep.SweepSpec` that ``armdyn sweep`` options describe."""
     from armdyn.experiments.scenario import load_scenario
-    from armdyn.experiments.sweep import Cell, SweepSpec, grid_cells, is_sweep_source, load_sweep
+    from armdyn.experiments.sweep import (MAX_CELLS, Cell, SweepSpec, check_cells, grid_cells,
+                                          is_sweep_source, load_sweep)
 
     grid: dict[str, list[Any]] = {}
+    options: list[tuple[str, str, list[Any]]] = []      # (option, field, values) for the messages
     for opt, field in GRID_OPTIONS:
         v = getattr(args, opt)
         if v is not None:
             grid[field] = v
+            options.append((f"--{opt}", field, v))
     for key, vals in args.grid:
         grid[key] = vals
-    common: dict[str, Any] = dict(args.set)
-    if args.duration is not None:
-        common["duration.total_s"] = args.duration
+        options.append((f"--grid {key}=", key, vals))
+    fixed: dict[str, Any] = {} if args.duration is None else {"duration.total_s": args.duration}
+    common: dict[str, Any] = {**dict(args.set), **fixed}
+    n_grid = 1
+    for vals in grid.values():
+        n_grid *= len(vals)
     if is_sweep_source(args.source):
         spec = load_sweep(args.source)
+        if grid and len(spec.cells) * n_grid > MAX_CELLS:
+            raise ValueError(f"{spec.source}: {len(spec.cells)} cells x a grid of {n_grid} = "
+                             f"{len(spec.cells) * n_grid} cells; at most {MAX_CELLS} are accepted")
+        first = spec.cells[0]
+        _check_options(first.base, {**dict(first.overrides), **fixed}, args.set, options)
         cells = []
         if grid:   # every cell of the file times the CLI's grid
             for c in spec.cells:
@@ -199,11 +244,43 @@ def build_spec(args: argparse.Namespace):  # type: ignore[no-untyped-def]
         else:
             cells = [Cell(c.run_id, c.base, tuple({**dict(c.overrides), **common}.items()), c.meta)
                      for c in spec.cells]
-        return SweepSpec(spec.name, tuple(cells), spec.description, spec.source)
-    name = load_scenario(args.source).name    # checks the scenario before any cell runs
-    if not grid:
-        return SweepSpec(name, (Cell("base", args.source, tuple(common.items())),))
-    return SweepSpec(name, tuple(grid_cells(args.source, grid, common)))
+        out = SweepSpec(spec.name, tuple(cells), spec.description, spec.source)
+    else:
+        name = load_scenario(args.source).name    # checks the scenario before any cell runs
+        _check_options(args.source, fixed, args.set, options)
+        if not grid:
+            out = SweepSpec(name, (Cell("base", args.source, tuple(common.items())),))
+        else:
+            out = SweepSpec(name, tuple(grid_cells(args.source, grid, common)))
+    check_cells(out)        # every cell's settings, before anything runs
+    return out
+
+
+def _check_options(base: str, fixed: dict[str, Any], sets: list[tuple[str, Any]],
+                   options: list[tuple[str, str, list[Any]]]) -> None:
+    """Each ``--set``, then each value of each grid option, on ``base`` with the overrides
+    ``fixed``: an error names the option and the value."""
+    from armdyn._fields import short
+    from armdyn.experiments.sweep import load_cell_scenario
+
+    for key, value in sets:
+        try:
+            load_cell_scenario(base, {**fixed, key: value})
+        except ValueError as exc:
+            raise ValueError(f"--set {key}={short(value, 60)}: {exc}") from None
+    common = {**fixed, **dict(sets)}
+    if sets:
+        try:
+            load_cell_scenario(base, common)
+        except ValueError as exc:
+            raise ValueError(f"--set: {exc}") from None
+    for opt, field, vals in options:
+        for v in vals:
+            try:
+                load_cell_scenario(base, {**common, field: v})
+            except ValueError as exc:
+                sep = "" if opt.endswith("=") else " "
+                raise ValueError(f"{opt}{sep}{short(v, 60)}: {exc}") from None
 
 
 def cmd_sweep(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
@@ -245,12 +322,12 @@ def cmd_tune(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     from armdyn.experiments.tune import format_tune, tune
 
     def rng(text: str, name: str) -> tuple[float, float]:
+        from armdyn._fields import short
+
         try:
             lo, hi = (float(x) for x in text.split(","))
         except ValueError:
-            raise ValueError(f"--{name}: expected LO,HI, got {text!r}") from None
-        if not (0 <= lo < hi):
-            raise ValueError(f"--{name}: expected 0 <= LO < HI, got {text!r}")
+            raise ValueError(f"--{name}: expected LO,HI, got {short(text)}") from None
         return lo, hi
 
     out_dir = Path(args.out) if args.out else None

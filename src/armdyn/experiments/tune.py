@@ -64,6 +64,19 @@ def _feasible(row: dict[str, Any], criterion: str, max_saturation: float) -> boo
     return float(row.get("saturation_fraction") or 0.0) <= max_saturation
 
 
+def _search_range(name: str, bounds: tuple[float, float], log_scale: bool) -> tuple[float, float]:
+    """``bounds`` as (LO, HI) floats: finite, LO < HI, LO > 0 on a log scale (>= 0 otherwise)."""
+    rule = "0 < LO < HI (a log-scale range)" if log_scale else "0 <= LO < HI"
+    try:
+        lo, hi = (float(x) for x in bounds)
+    except (TypeError, ValueError):
+        raise ScenarioError(f"--{name}: expected two numbers LO,HI, got {bounds!r}"[:200]) from None
+    ok = math.isfinite(lo) and math.isfinite(hi) and lo < hi and (lo > 0 if log_scale else lo >= 0)
+    if not ok:
+        raise ScenarioError(f"--{name}: expected finite {rule}, got {lo:g},{hi:g}")
+    return lo, hi
+
+
 def tune(scenario: str, *, criterion: str = "iae_position_mm_s",
          kp_range: tuple[float, float] = (100.0, 3000.0),
          kd_range: tuple[float, float] = (5.0, 150.0), trials: int = 40, batch: int | None = None,
@@ -77,6 +90,8 @@ def tune(scenario: str, *, criterion: str = "iae_position_mm_s",
     Raises:
         ScenarioError: Optuna missing, an unknown criterion, bad ranges, a bad scenario.
     """
+    kp_range = _search_range("kp", kp_range, log_scale)
+    kd_range = _search_range("kd", kd_range, log_scale)
     try:
         import optuna
     except ImportError as exc:

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import copy
+import math
 import re
 from collections.abc import Mapping
 from typing import Any
@@ -12,9 +13,11 @@ from armdyn import _yaml
 from armdyn._fields import short
 from armdyn.errors import ScenarioError
 
-__all__ = ["apply_overrides", "parse_set", "split_path"]
+__all__ = ["apply_overrides", "numbers", "parse_set", "split_path"]
 
 _PART = re.compile(r"([A-Za-z_][A-Za-z0-9_\-]*)((?:\[\d+\])*)$")
+#: numbers YAML 1.1 reads as strings: an exponent without a dot or a sign (1e300, 2.5e3), inf, nan
+_NUMBER = re.compile(r"[-+]?(?:(?:\d+\.?\d*|\.\d+)[eE][-+]?\d+|inf|infinity|nan)", re.IGNORECASE)
 
 
 def split_path(key: str) -> list[str | int]:
@@ -72,12 +75,36 @@ def _show(parts: list[str | int]) -> str:
     return s
 
 
+def numbers(value: object, where: str) -> object:
+    """``value`` (a value read from YAML) with the numbers YAML 1.1 leaves as strings
+    (``1e300``, ``2.5e3``, ``inf``) read as floats, in lists and mappings too.
+
+    Raises:
+        ScenarioError: a number that is not finite (``1e400``, ``inf``, ``.nan``), naming ``where``.
+    """
+    if isinstance(value, str) and len(value) <= 64 and _NUMBER.fullmatch(value.strip()):
+        number = float(value)
+        if not math.isfinite(number):
+            raise ScenarioError(f"{where}: must be a finite number, got {short(value)}")
+        return number
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ScenarioError(f"{where}: must be a finite number, got {value}")
+    if isinstance(value, list):
+        return [numbers(v, f"{where}[{i}]") for i, v in enumerate(value)]
+    if isinstance(value, dict):
+        return {k: numbers(v, f"{where}.{k[:40] if isinstance(k, str) else short(k, 40)}")
+                for k, v in value.items()}
+    return value
+
+
 def parse_set(text: str) -> tuple[str, object]:
     """``"key.path=value"`` -> (key, value), the value read as YAML (``100``, ``[0, 1]``,
-    ``{position: 900}``, ``true``, ``null``, strings as is)."""
+    ``{position: 900}``, ``true``, ``null``, strings as is) with :func:`numbers` (``1e300`` is
+    a number; ``1e400`` and ``inf`` are refused)."""
     if not isinstance(text, str) or "=" not in text:
         raise ScenarioError(f"--set {short(text)}: expected key.path=value")
     key, _, value = text.partition("=")
     key = key.strip()
     split_path(key)
-    return key, _yaml.safe_load(value, source=f"--set {short(key, 60)}", error=ScenarioError)
+    raw = _yaml.safe_load(value, source=f"--set {short(key, 60)}", error=ScenarioError)
+    return key, numbers(raw, key if len(key) <= 60 else short(key, 60))
