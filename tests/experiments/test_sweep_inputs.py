@@ -357,3 +357,16 @@ def test_set_reads_numbers_with_an_exponent_as_numbers():
             parse_set(f"rates.physics_hz={bad}")
     spec = sweep.parse_sweep({"base": "circle", "grid": {"controller.kp": ["1e3", 2e3]}})
     assert [dict(c.overrides)["controller.kp"] for c in spec.cells] == [1000.0, 2000.0]
+
+
+@pytest.mark.parametrize("name", ["../../../../outside", "x" * 400])
+def test_a_hand_edited_scenario_name_stays_a_file_of_report_files(sweep_dir, tmp_path, name):
+    d = tmp_path / "a" / "b" / "sw"
+    shutil.copytree(sweep_dir, d)
+    _edit_field(d / "results.csv", 2, "scenario", name.encode())
+    before = files_under(tmp_path)
+    code, _, err = cli("report", str(d), "--no-figures")
+    assert code == 0, err
+    new = files_under(tmp_path) - before
+    assert new and all(p.is_relative_to(d) for p in new), new
+    assert len([p for p in new if p.parent == d / "report_files"]) >= 2   # a map per scenario

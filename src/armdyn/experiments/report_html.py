@@ -23,6 +23,7 @@ import base64
 import html
 import math
 import os
+import re
 from collections import defaultdict
 from pathlib import Path
 from typing import Any
@@ -172,11 +173,22 @@ def _stability_maps(rows: list[dict[str, Any]], out: Path) -> list[tuple[str, Pa
         if sc is not None:
             fig.colorbar(sc, ax=axes[0].tolist(), label="max position error [mm]")
         fig.suptitle("Stability map: gains × controller rate (✕ unstable)", fontsize=11)
-        p = out / f"stability_{scen}_payload{pay:g}.png"
+        p = out / _figure_name(f"stability_{scen}_payload{pay:g}", {q.stem for _, q in figs})
         fig.savefig(p, dpi=110)
         plt.close(fig)
         figs.append((f"Stability map of {scen}, payload {pay:g} kg: KP x KD per controller rate", p))
     return figs
+
+
+def _figure_name(name: str, taken: set[str]) -> str:
+    """``name.png`` as a plain file name of ``report_files/`` (a scenario name from a hand-edited
+    ``results.csv`` may hold ``/``, NUL or be very long), distinct from the ``taken`` ones."""
+    stem = re.sub(r"[^A-Za-z0-9.+_\-]", "_", name)[:100].lstrip(".") or "figure"
+    unique, i = stem, 1
+    while unique in taken:
+        i += 1
+        unique = f"{stem}-{i}"
+    return unique + ".png"
 
 
 def _trend(rows: list[dict[str, Any]], out: Path, x_key: str, group_keys: tuple[str, ...],
