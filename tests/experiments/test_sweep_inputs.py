@@ -370,3 +370,12 @@ def test_a_hand_edited_scenario_name_stays_a_file_of_report_files(sweep_dir, tmp
     new = files_under(tmp_path) - before
     assert new and all(p.is_relative_to(d) for p in new), new
     assert len([p for p in new if p.parent == d / "report_files"]) >= 2   # a map per scenario
+
+
+def test_a_sweep_files_infinite_grid_value_is_named_once(tmp_path):
+    f = tmp_path / "inf.yaml"
+    f.write_text("base: circle\ngrid:\n  controller.kp: [600, 1e999]\n")
+    with pytest.raises(ScenarioError) as info:
+        load_sweep(f)
+    assert str(info.value) == (f"{f}: grid.controller.kp[1]: must be a finite number, "
+                               f"got '1e999'")

@@ -256,8 +256,9 @@ def parse_sweep(raw: object, *, source: str = "<sweep>", here: Path | None = Non
     if grid is not None:
         if not isinstance(grid, dict) or not grid:
             raise ScenarioError(f"{source}: grid: expected a mapping of dotted keys to value lists")
+        grid = _numbers(grid, f"{source}: grid")
         try:
-            cells += grid_cells(base, _numbers(grid, f"{source}: grid"), common)
+            cells += grid_cells(base, grid, common)
         except ScenarioError as exc:
             raise ScenarioError(f"{source}: {exc}") from None
     explicit = raw.get("cells")
