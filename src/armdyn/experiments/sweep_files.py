@@ -46,18 +46,22 @@ def check_run_id(run_id: object, where: str) -> str:
     return run_id
 
 
-def _parse(key: str, text: str, where: str) -> Any:
+def _kind(key: str) -> str:
     from armdyn.experiments.sweep import _BOOL, _INT, _STR
 
+    return "str" if key in _STR else "bool" if key in _BOOL else "int" if key in _INT else "float"
+
+
+def _parse(kind: str, text: str, where: str) -> Any:
     if text == "":
         return None
-    if key in _STR:
+    if kind == "str":
         return text
-    if key in _BOOL:
+    if kind == "bool":
         if text not in ("true", "false"):
             raise ScenarioError(f"{where}: expected true or false, got {short(text)}")
         return text == "true"
-    if key in _INT:
+    if kind == "int":
         if len(text) > _INT_DIGITS:
             raise ScenarioError(f"{where}: expected an integer, got {short(text)}")
         try:
@@ -145,19 +149,25 @@ def read_results(path: str | Path) -> list[dict[str, Any]]:
             raise ScenarioError(f"{p}: line 1: unknown column {short(k)}")
     body = lines[1:]
     tail = body.pop() if torn and body else None
-    rows = [_row(p, header, n, rec) for n, rec in _records(p, body, 2) if rec]
+    kinds = [_kind(k) for k in header]
+    rows = [_row(p, header, kinds, n, rec) for n, rec in _records(p, body, 2) if rec]
     if tail is not None:
         try:
-            rows += [_row(p, header, n, rec) for n, rec in _records(p, [tail], len(lines)) if rec]
+            rows += [_row(p, header, kinds, n, rec) for n, rec in _records(p, [tail], len(lines)) if rec]
         except ScenarioError:
             pass            # a row cut short by an interrupted write: its cell runs again
     return rows
 
 
-def _row(p: Path, header: list[str], line: int, rec: list[str]) -> dict[str, Any]:
+def _row(p: Path, header: list[str], kinds: list[str], line: int, rec: list[str]) -> dict[str, Any]:
     if len(rec) != len(header):
         raise ScenarioError(f"{p}: line {line}: {len(rec)} fields, the header has {len(header)}")
-    row = {k: _parse(k, v, f"{p}: line {line}: {k}") for k, v in zip(header, rec)}
+    row = {}
+    for k, kind, v in zip(header, kinds, rec):
+        try:
+            row[k] = _parse(kind, v, k)
+        except ScenarioError as exc:
+            raise ScenarioError(f"{p}: line {line}: {exc}") from None
     check_run_id(row["run_id"], f"{p}: line {line}: run_id")
     return row
 
