@@ -379,3 +379,29 @@ def test_a_sweep_files_infinite_grid_value_is_named_once(tmp_path):
         load_sweep(f)
     assert str(info.value) == (f"{f}: grid.controller.kp[1]: must be a finite number, "
                                f"got '1e999'")
+
+
+def test_an_emptied_results_csv_gets_its_header_before_rows_are_appended(sweep_dir, tmp_path):
+    d = tmp_path / "sw"
+    shutil.copytree(sweep_dir, d)
+    (d / "results.csv").write_text("")
+    seen = []
+
+    class Peek:
+        workers = 1
+
+        def close(self) -> None:
+            pass
+
+        def run(self, cells):  # type: ignore[no-untyped-def]
+            from armdyn.experiments.sweep_exec import _error_rows
+
+            for row in _error_rows(cells, "not run"):
+                seen.append((d / "results.csv").read_text().splitlines()[:1])
+                yield row
+
+    spec = SweepSpec("small", tuple(grid_cells("circle", {"controller.kp": [600, 900]},
+                                               {"duration.total_s": 0.05})))
+    run_sweep(spec, d, executor=Peek())
+    assert seen == [[",".join(COLUMNS)]] * 2
+    assert [r["run_id"] for r in read_results(d / "results.csv")] == ["kp600", "kp900"]

@@ -483,7 +483,7 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int | None = Non
     todo = [c for c in spec.cells
             if c.run_id not in done or (retry_failed and done[c.run_id].get("error"))]
     _write_spec(out, spec)
-    if not path.is_file():
+    if not path.is_file() or path.stat().st_size == 0:    # (an emptied file gets its header)
         _rewrite(path, [])
     total = len(spec.cells)
     n_done = total - len(todo)
