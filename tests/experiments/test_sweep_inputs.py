@@ -405,3 +405,30 @@ def test_an_emptied_results_csv_gets_its_header_before_rows_are_appended(sweep_d
     run_sweep(spec, d, executor=Peek())
     assert seen == [[",".join(COLUMNS)]] * 2
     assert [r["run_id"] for r in read_results(d / "results.csv")] == ["kp600", "kp900"]
+
+
+def test_a_resume_under_a_header_with_fewer_columns_appends_readable_rows(sweep_dir, tmp_path):
+    d = tmp_path / "sw"
+    shutil.copytree(sweep_dir, d)
+    p = d / "results.csv"
+    _drop_column(p, "jitter_s")                          # e.g. a file of an older version
+    lines = p.read_text().splitlines(keepends=True)
+    p.write_text("".join(lines[:2]))                     # kp900 to run again
+    spec = SweepSpec("small", tuple(grid_cells("circle", {"controller.kp": [600, 900]},
+                                               {"duration.total_s": 0.05})))
+
+    class Stop:
+        workers = 1
+
+        def close(self) -> None:
+            pass
+
+        def run(self, cells):  # type: ignore[no-untyped-def]
+            from armdyn.experiments.sweep_exec import _error_rows
+
+            yield from _error_rows(cells, "not run")
+            raise KeyboardInterrupt              # killed before the final rewrite
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(spec, d, executor=Stop())
+    assert [r["run_id"] for r in read_results(p)] == ["kp600", "kp900"]

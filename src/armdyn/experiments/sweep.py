@@ -445,6 +445,11 @@ def _rewrite(path: Path, rows: Iterable[Mapping[str, Any]]) -> None:
     os.replace(tmp, path)
 
 
+def _header(path: Path) -> str:
+    with path.open("rb") as f:
+        return f.readline(len(",".join(COLUMNS)) + 2).decode("utf-8", "replace").rstrip("\r\n")
+
+
 def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int | None = None,
               scheduler: str | None = None, retry_failed: bool = False,
               progress: Callable[[int, int], None] | None = None,
@@ -483,8 +488,8 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int | None = Non
     todo = [c for c in spec.cells
             if c.run_id not in done or (retry_failed and done[c.run_id].get("error"))]
     _write_spec(out, spec)
-    if not path.is_file() or path.stat().st_size == 0:    # (an emptied file gets its header)
-        _rewrite(path, [])
+    if not path.is_file() or _header(path) != ",".join(COLUMNS):
+        _rewrite(path, list(done.values()))   # rows are appended under this version's header
     total = len(spec.cells)
     n_done = total - len(todo)
     if progress is not None:
