@@ -50,7 +50,8 @@ ids = st.one_of(st.none(), st.sampled_from(["a", "b", "t5.1-kp1000-kd50", "../..
                                             "..", ".", "a/b", "", "x" * 300, "ok+1"]),
                 st.text(max_size=12), st.integers(-5, 5))
 cell = st.fixed_dictionaries({}, optional={
-    "id": ids, "set": st.one_of(overrides, values), "base": st.sampled_from(["circle", "pick-place", "nowhere", "x.yaml"]),
+    "id": ids, "set": st.one_of(overrides, values),
+    "base": st.sampled_from(["circle", "pick-place", "nowhere", "x.yaml"]),
     "meta": st.one_of(st.dictionaries(st.text(max_size=6), values, max_size=3), values),
     "extra": values})
 sweep_doc = st.fixed_dictionaries({}, optional={
@@ -84,7 +85,8 @@ texts = st.one_of(
     st.text(max_size=200),
     st.sampled_from([
         "base: circle\ngrid: {controller.kp: [600]}\ngrid: {controller.kp: [900]}\n",
-        "base: circle\ncells:\n  - {id: a, meta: {x: &a [1,1,1,1,1,1,1,1,1,1], y: &b [*a,*a,*a,*a,*a,*a,*a,*a,*a,*a],"
+        "base: circle\ncells:\n  - {id: a, meta: {x: &a [1,1,1,1,1,1,1,1,1,1],"
+        " y: &b [*a,*a,*a,*a,*a,*a,*a,*a,*a,*a],"
         " z: &c [*b,*b,*b,*b,*b,*b,*b,*b,*b,*b], w: &d [*c,*c,*c,*c,*c,*c,*c,*c,*c,*c],"
         " v: [*d,*d,*d,*d,*d,*d,*d,*d,*d,*d]}}\n",
         "base: circle\ngrid:\n  controller.kp: [" + ",".join(["1"] * 1000) + "]\n  controller.kd: ["

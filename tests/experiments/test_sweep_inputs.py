@@ -216,7 +216,8 @@ def _drop_column(p: Path, column: str) -> None:
 RESULTS_EDITS = {
     "no run_id column": (lambda p: _drop_column(p, "run_id"), "line 1: the header has no run_id"),
     "a duplicated column": (lambda p: p.write_bytes(_lines(p)[0].replace(b"kp,", b"kd,", 1)
-                                                    + b"".join(_lines(p)[1:])), "line 1: column 'kd' appears twice"),
+                                                    + b"".join(_lines(p)[1:])),
+                            "line 1: column 'kd' appears twice"),
     "a row short of a field": (lambda p: _edit_field(p, 2, "kd", None),
                                f"line 2: {len(COLUMNS) - 1} fields, the header has {len(COLUMNS)}"),
     "a bad number": (lambda p: _edit_field(p, 3, "kp", b"lots"), "line 3: kp: expected a number"),
@@ -225,7 +226,8 @@ RESULTS_EDITS = {
     "a huge field": (lambda p: _edit_field(p, 2, "reason", b"x" * 1_500_000), "line 2 is longer than"),
     "bad UTF-8": (lambda p: _edit_field(p, 3, "backend", b"\xff\xfe"), "line 3 is not UTF-8"),
     "an unclosed quote": (lambda p: _edit_field(p, 2, "reason", b'"abc'), "line 2: not a CSV row"),
-    "a run id that is a path": (lambda p: _edit_field(p, 2, "run_id", b"../x"), "line 2: run_id: run id '../x'"),
+    "a run id that is a path": (lambda p: _edit_field(p, 2, "run_id", b"../x"),
+                                "line 2: run_id: run id '../x'"),
     "an unknown column": (lambda p: p.write_bytes(_lines(p)[0].replace(b"kp,", b"kq,", 1)
                                                   + b"".join(_lines(p)[1:])), "line 1: unknown column 'kq'"),
 }
@@ -249,7 +251,8 @@ SPEC_EDITS = {
     "a cell without run_id": (_spec_edit(lambda d: d["cells"][1].pop("run_id")), "cells[1].run_id"),
     "overrides not a mapping": (_spec_edit(lambda d: d["cells"][0].update(overrides=[1])),
                                 "cells[0].overrides: expected an object"),
-    "a NaN override": (lambda p: p.write_text(p.read_text().replace('"controller.kp": 600', '"controller.kp": NaN')),
+    "a NaN override": (lambda p: p.write_text(p.read_text().replace('"controller.kp": 600',
+                                                                    '"controller.kp": NaN')),
                        "cells[0].overrides.controller.kp: must be finite"),
     "meta not a mapping": (_spec_edit(lambda d: d["cells"][0].update(meta="x")), "cells[0].meta"),
     "bad thesis figures": (_spec_edit(lambda d: d["cells"][0].update(meta={"table": "5.1", "thesis": 3})),

@@ -46,26 +46,15 @@ from typing import Any
 from armdyn import _yaml
 from armdyn._fields import short
 from armdyn.errors import ScenarioError
-from armdyn.experiments.run import JSON_KEYS
-from armdyn.experiments.sweep_files import check_run_id, drop_torn_tail, read_results, read_spec
+from armdyn.experiments.sweep_files import (_BOOL, COLUMNS, EXTRA_KEYS, check_run_id,
+                                            drop_torn_tail, read_results, read_spec)
 
-__all__ = ["COLUMNS", "MAX_CELLS", "Cell", "SweepSpec", "SweepSummary", "bundled_sweeps",
-           "check_cells", "grid_cells", "load_sweep", "read_results", "read_spec", "run_cell",
-           "run_cells", "run_sweep"]
+__all__ = ["COLUMNS", "EXTRA_KEYS", "MAX_CELLS", "Cell", "SweepSpec", "SweepSummary",
+           "bundled_sweeps", "check_cells", "grid_cells", "load_sweep", "read_results",
+           "read_spec", "run_cell", "run_cells", "run_sweep"]
 
 #: the most cells a sweep may have (a grid is refused from the product of its list lengths)
 MAX_CELLS = 100_000
-
-#: figures of :meth:`RunResult.summary` written after the documented keys
-EXTRA_KEYS = ("iae_geodesic_deg_s", "max_geodesic_error_deg", "rms_position_error_mm",
-              "final_position_error_mm", "peak_tangential_acceleration_m_s2",
-              "reference_peak_speed_m_s", "reference_peak_acceleration_m_s2",
-              "saturation_fraction", "kp_orientation", "kd_orientation", "physics_hz",
-              "jitter_s", "euler_sequence", "simulated_s", "reason", "seed")
-COLUMNS = ("run_id", *JSON_KEYS, *EXTRA_KEYS, "overrides", "error")
-_BOOL = {"stable"}
-_STR = {"run_id", "scenario", "backend", "euler_sequence", "reason", "overrides", "error"}
-_INT = {"seed"}
 
 #: short names of common fields in generated run ids
 _SHORT = {"rates.control_hz": "rate", "controller.kp": "kp", "controller.kd": "kd",

@@ -24,9 +24,21 @@ from typing import Any
 from armdyn import _yaml
 from armdyn._fields import short
 from armdyn.errors import ScenarioError
+from armdyn.experiments.run import JSON_KEYS
 
-__all__ = ["MAX_RESULTS_BYTES", "MAX_ROW_BYTES", "MAX_SPEC_BYTES", "check_run_id",
+__all__ = ["COLUMNS", "EXTRA_KEYS", "MAX_RESULTS_BYTES", "MAX_ROW_BYTES", "MAX_SPEC_BYTES", "check_run_id",
            "drop_torn_tail", "read_results", "read_spec"]
+
+#: figures of :meth:`RunResult.summary` written after the documented keys
+EXTRA_KEYS = ("iae_geodesic_deg_s", "max_geodesic_error_deg", "rms_position_error_mm",
+              "final_position_error_mm", "peak_tangential_acceleration_m_s2",
+              "reference_peak_speed_m_s", "reference_peak_acceleration_m_s2",
+              "saturation_fraction", "kp_orientation", "kd_orientation", "physics_hz",
+              "jitter_s", "euler_sequence", "simulated_s", "reason", "seed")
+COLUMNS = ("run_id", *JSON_KEYS, *EXTRA_KEYS, "overrides", "error")
+_BOOL = {"stable"}
+_STR = {"run_id", "scenario", "backend", "euler_sequence", "reason", "overrides", "error"}
+_INT = {"seed"}
 
 #: size limits of the files a sweep reads back
 MAX_RESULTS_BYTES = 256_000_000
@@ -47,8 +59,6 @@ def check_run_id(run_id: object, where: str) -> str:
 
 
 def _kind(key: str) -> str:
-    from armdyn.experiments.sweep import _BOOL, _INT, _STR
-
     return "str" if key in _STR else "bool" if key in _BOOL else "int" if key in _INT else "float"
 
 
@@ -131,8 +141,6 @@ def read_results(path: str | Path) -> list[dict[str, Any]]:
         ScenarioError: the file or one of its rows is not what a sweep writes (see the module
             docstring); the message names the file, the line and the field.
     """
-    from armdyn.experiments.sweep import COLUMNS
-
     p = Path(path)
     lines, torn = _lines(p)
     if not lines:
