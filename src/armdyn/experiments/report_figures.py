@@ -26,8 +26,14 @@ MAX_PANELS = 48
 Row = dict[str, Any]
 
 
+def _finite(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
 def _ok(r: Row) -> bool:
-    return not r.get("error") and r.get("rate_hz") is not None
+    """A row that can be drawn: no error, and finite settings (a hand-edited ``nan`` is not)."""
+    return not r.get("error") and all(_finite(r.get(k)) for k in ("rate_hz", "kp", "kd",
+                                                                     "payload_kg"))
 
 
 def _figure(width: float, height: float):  # type: ignore[no-untyped-def]

@@ -35,7 +35,7 @@ from urllib.parse import quote
 
 from armdyn.errors import ScenarioError
 from armdyn.experiments.report_figures import stability_maps, stability_rows, trend_figure
-from armdyn.experiments.sweep import read_results, read_spec
+from armdyn.experiments.sweep_files import check_run_id, read_results, read_spec
 from armdyn.experiments.thesis import CRITERIA, TABLES, ThesisCell, thesis_cells
 
 __all__ = ["FEATURED_RUNS", "md_text", "thesis_markdown", "write_report"]
@@ -138,6 +138,15 @@ def thesis_markdown(cells: list[ThesisCell], rows: dict[str, dict[str, Any]]) ->
 # ---------------------------------------------------------------------------------------------
 
 
+def _finite(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _ok(r: dict[str, Any]) -> bool:
+    """A row that can be drawn: no error, and finite settings (a hand-edited ``nan`` is not)."""
+    return not r.get("error") and all(_finite(r.get(k)) for k in ("rate_hz", "kp", "kd", "payload_kg"))
+
+
 def _run_figures(out_dir: Path, spec: dict[str, Any], run_ids: list[str],
                  progress: Callable[[str], None] | None = None) -> list[tuple[str, list[Path]]]:
     from armdyn.experiments.plots import plot_run
@@ -145,6 +154,7 @@ def _run_figures(out_dir: Path, spec: dict[str, Any], run_ids: list[str],
     from armdyn.experiments.scenario import load_scenario
 
     cells = {c["run_id"]: c for c in spec["cells"]}
+    runs = out_dir / "runs"
     for rid in run_ids:
         if rid not in cells:
             raise ScenarioError(f"--runs: no run {rid!r} in {out_dir}/sweep.json")
@@ -154,12 +164,15 @@ def _run_figures(out_dir: Path, spec: dict[str, Any], run_ids: list[str],
         c = cells[rid]
         t0 = time.monotonic()
         say(f"re-running {rid} for its figures ({k + 1} of {len(run_ids)}) ...")
+        check_run_id(c["run_id"], f"{out_dir / 'sweep.json'}: cell {rid}")
+        d = runs / c["run_id"]
+        if d.resolve().parent != runs.resolve():     # never a figure outside DIR/runs/
+            raise ScenarioError(f"{out_dir / 'sweep.json'}: run id {rid!r} is not a folder of {runs}")
         try:
             result = run_scenario(load_scenario(c["base"], c["overrides"]))
         except ValueError as exc:
             say(f"{rid}: no figures, the run fails: {exc}")
             continue          # a cell that failed in the sweep has no figures
-        d = out_dir / "runs" / rid
         out.append((rid, plot_run(result, d)))
         say(f"{rid}: {len(out[-1][1])} figures in {time.monotonic() - t0:.1f} s")
     return out
@@ -224,9 +237,12 @@ def write_report(out_dir: str | Path, *, runs: list[str] | None = None,
     spec = read_spec(d)
     rows = read_results(d / "results.csv")
     by_id = {str(r["run_id"]): r for r in rows}
+    try:
+        cells = thesis_cells(spec["cells"])
+    except (ValueError, TypeError) as exc:
+        raise ScenarioError(f"{d / 'sweep.json'}: {' '.join(str(exc).split())[:300]}") from None
     files = d / "report_files"
     files.mkdir(exist_ok=True)
-    cells = thesis_cells(spec["cells"])
 
     md: list[str] = [f"# Sweep {md_text(spec['name'])}\n"]
     if spec.get("description"):
