@@ -372,7 +372,7 @@ def test_a_hand_edited_scenario_name_stays_a_file_of_report_files(sweep_dir, tmp
     assert code == 0, err
     new = files_under(tmp_path) - before
     assert new and all(p.is_relative_to(d) for p in new), new
-    assert len([p for p in new if p.parent == d / "report_files"]) >= 2   # a map per scenario
+    assert (d / "report.html").is_file() and (d / "report.md").is_file()
 
 
 def test_a_sweep_files_infinite_grid_value_is_named_once(tmp_path):
