@@ -20,7 +20,14 @@ class TrajectoryError(ArmdynError):
 
 
 class ControlError(ArmdynError):
-    """A controller was configured with bad gains, options or a mismatched model."""
+    """A controller was configured with bad gains, options or a mismatched model.
+
+    ``fix``: option values that would resolve it (e.g. ``{"inverse": "pinv"}``), for a caller
+    that can say how to set them (a scenario file, the CLI's ``--set``); empty if none."""
+
+    def __init__(self, *args: object, fix: dict[str, str] | None = None) -> None:
+        super().__init__(*args)
+        self.fix: dict[str, str] = dict(fix or {})
 
 
 class ScenarioError(ArmdynError):

@@ -57,7 +57,7 @@ def test_settings_depending_on_the_arm():
     with pytest.raises(ControlError, match=r"q_posture: expected shape \(7,\)"):
         TaskSpaceInverseDynamics(chain7(), TaskSpaceIDConfig(nullspace_gain=1.0,
                                                              q_posture=np.zeros(6)))
-    with pytest.raises(ControlError, match="6 directions for 3 joints"):
+    with pytest.raises(ControlError, match="6 directions are controlled with 3 joints"):
         TaskSpaceInverseDynamics(chain3(), TaskSpaceIDConfig(inverse="inverse"))
     with pytest.raises(ControlError, match=r"kp: expected .*shape \(6,\)"):
         ComputedTorque(itech(), ComputedTorqueConfig(kp=np.ones(7)))

@@ -78,11 +78,19 @@ def test_dls_is_the_damped_formula_near_a_singularity_and_pinv_away():
 
 
 def test_configuration_errors():
-    assert INVERSE_METHODS == ("inverse", "pinv", "dls")
-    with pytest.raises(ControlError, match="'inverse', 'pinv', 'dls'"):
+    assert INVERSE_METHODS == ("inverse", "pinv", "dls", "auto")
+    with pytest.raises(ControlError, match="'inverse', 'pinv', 'dls', 'auto'"):
         JacobianInverse("lu", 6, 6)  # type: ignore[arg-type]
-    with pytest.raises(ControlError, match="square"):
+    with pytest.raises(ControlError, match="6 directions are controlled with 7 joints") as err:
         JacobianInverse("inverse", 6, 7)
+    assert err.value.fix == {"inverse": "auto"}
+    # 'auto': the exact inverse when square, the pseudo-inverse when redundant
+    assert JacobianInverse("auto", 6, 6).method == "inverse"
+    assert JacobianInverse("auto", 6, 7).method == "pinv"
+    assert JacobianInverse("auto", 3, 3).method == "inverse"
+    with pytest.raises(ControlError, match="a 3-joint arm can follow at most 3") as err:
+        JacobianInverse("auto", 6, 3)
+    assert err.value.fix == {"task_mask": "[true, true, true, false, false, false]"}
     with pytest.raises(ControlError, match="dls_epsilon"):
         JacobianInverse("dls", 6, 6, epsilon=0.0)
     with pytest.raises(ControlError, match="dls_lambda_max"):

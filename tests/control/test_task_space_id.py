@@ -348,7 +348,8 @@ def test_fused_path_applies_where_it_can_and_falls_back_cleanly():
     robot = itech()
     assert TaskSpaceInverseDynamics(robot).fused
     assert not TaskSpaceInverseDynamics(chain3(), TaskSpaceIDConfig(inverse="pinv")).fused
-    assert not TaskSpaceInverseDynamics(chain7(), TaskSpaceIDConfig(nullspace_gain=1.0)).fused
+    # the null-space posture term is part of the fused tick
+    assert TaskSpaceInverseDynamics(chain7(), TaskSpaceIDConfig(nullspace_gain=1.0)).fused
     assert TaskSpaceInverseDynamics(chain7(), TaskSpaceIDConfig(inverse="dls")).fused
     ctrl = TaskSpaceInverseDynamics(robot)
     ref = static_task(robot, Q_ITECH + 0.05)
@@ -361,6 +362,35 @@ def test_fused_path_applies_where_it_can_and_falls_back_cleanly():
     bad[2] = np.nan
     with pytest.raises(ValueError, match="q: contains NaN"):
         ctrl.torques(0.0, bad, np.zeros(6), ref)
+
+
+@pytest.mark.parametrize("inverse", ["pinv", "dls", "auto"])
+def test_fused_tick_with_a_posture_term_equals_the_composed_law(inverse):
+    """y = J⁺b + (I − J⁺J) z composed, z + J⁺(b − J z) fused: the same to rounding, with the
+    DLS damping active at some states."""
+    robot = chain7()
+    rng = np.random.default_rng(5)
+    q_post = rng.uniform(-0.5, 0.5, 7)
+    base = dict(inverse=inverse, nullspace_gain=[10.0, 20, 30, 40, 50, 60, 70],
+                nullspace_damping=4.0, q_posture=q_post, dls_epsilon=0.5, dls_lambda_max=0.1)
+    fast = TaskSpaceInverseDynamics(robot, TaskSpaceIDConfig(**base))
+    slow = TaskSpaceInverseDynamics(robot, TaskSpaceIDConfig(**base, fused=False))
+    assert fast.fused and not slow.fused
+    joints = sine_joints(q_post, 0.3, seed=6)
+    for k in range(8):
+        js = joints(0.11 * k)
+        q = js.q + rng.uniform(-0.3, 0.3, 7)
+        qd = rng.uniform(-1.0, 1.0, 7)
+        ref = task_of(robot, js)
+        tf = fast.torques(0.1, q, qd, ref)
+        ts = slow.torques(0.1, q, qd, ref)
+        assert fast.last.extra["fused"] and not slow.last.extra["fused"]
+        np.testing.assert_allclose(tf, ts, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(fast.last.commanded_acceleration,
+                                   slow.last.commanded_acceleration, rtol=1e-9, atol=1e-9)
+    # the posture term acts: without it the command differs
+    plain = TaskSpaceInverseDynamics(robot, TaskSpaceIDConfig(inverse=inverse))
+    assert np.max(np.abs(plain.torques(0.1, q, qd, ref) - tf)) > 1e-3
 
 
 FIELDS = ("tau", "tau_command", "position_error", "orientation_error",

@@ -41,6 +41,7 @@ def _run(scenario_overrides, settings_changes, plant_changes, backend, *, compil
         log = simulate(b.robot, b.controller, b.reference, settings, plant, backend=backend,
                        q0=b.q0)
     assert used == ([True] if compiled else [])
+    assert log.info["loop"] == ("compiled" if compiled else "python")
     return log
 
 
@@ -50,7 +51,9 @@ def _assert_same(a, b):
         x, y = getattr(a, k), getattr(b, k)
         assert x.shape == y.shape, k
         np.testing.assert_array_equal(x, y, err_msg=k)
-    assert a.info == b.info
+    # the same info but for the loop that ran (recorded in the log)
+    assert {k: v for k, v in a.info.items() if k != "loop"} == \
+        {k: v for k, v in b.info.items() if k != "loop"}
 
 
 CASES = {
@@ -77,6 +80,8 @@ CASES = {
                          "controller.inverse": "pinv"}, {}, {}),
     "euler-xyz-pinv": ({"controller.euler_sequence": "XYZ", "controller.inverse": "pinv"},
                        {}, {}),
+    # a 7-joint arm: the pseudo-inverse with the default null-space posture, compiled too
+    "panda-posture": ({"robot": "panda"}, {}, {}),
     # diverging runs: the torque bound at a tick, the position error, a plant velocity bound
     "diverges-torque": ({"rates.control_hz": 50.0}, {"max_torque_factor": 0.1}, {}),
     "diverges-position": ({}, {"max_position_error_m": 1e-4}, {}),

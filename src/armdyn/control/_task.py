@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from armdyn.control._common import check_option
+from armdyn.control.inverse import resolve_inverse
 from armdyn.errors import ControlError
 from armdyn.kinematics.rotations import SUPPORTED_EULER_SEQUENCES
 
@@ -34,16 +35,19 @@ def check_orientation_options(kind: object, seq: object) -> tuple[str, str]:
 
 
 def check_task_mask(mask: Sequence[bool] | NDArray[np.bool_] | None, dof: int, *,
-                    square: bool) -> NDArray[np.intp] | None:
+                    method: str | None = None) -> NDArray[np.intp] | None:
     """Indices of the controlled task directions (0..5 = x, y, z, rx, ry, rz), or None for all.
 
     Args:
-        mask: 6 booleans (True = controlled), or None (all six).
+        mask: 6 booleans (True = controlled), or None (all six). The mask has the task's size
+            (6) for any number of joints.
         dof: number of joints n.
-        square: the law needs exactly n directions (exact inverse).
+        method: the Jacobian inverse (:mod:`armdyn.control.inverse`), if the law inverts J:
+            ``"inverse"`` needs exactly n directions, ``"auto"`` at most n.
 
     Raises:
-        ControlError: not 6 booleans, no direction selected, or (``square``) a count ≠ n.
+        ControlError: not 6 booleans, no direction selected, or a count the method cannot
+            invert (the message says what to set instead).
     """
     if mask is None:
         idx = None
@@ -52,16 +56,14 @@ def check_task_mask(mask: Sequence[bool] | NDArray[np.bool_] | None, dof: int, *
         arr = np.asarray(mask)
         if arr.shape != (6,) or not all(isinstance(v, (bool, np.bool_)) for v in arr.tolist()):
             raise ControlError(f"task_mask: expected 6 booleans for the directions "
-                               f"{', '.join(TASK_DIRECTIONS)}, got {mask!r}")
+                               f"{', '.join(TASK_DIRECTIONS)} (the task's size, whatever the "
+                               f"number of joints), got {mask!r}")
         idx = np.flatnonzero(arr.astype(bool))
         count = int(idx.size)
         if count == 0:
             raise ControlError("task_mask: at least one task direction must be controlled")
         if count == 6:
             idx = None
-    if square and count != dof:
-        raise ControlError(
-            f"inverse='inverse' needs as many controlled task directions as joints: {count} "
-            f"directions for {dof} joints; give a task_mask with {dof} True entries, or use "
-            f"inverse='pinv' or 'dls'")
+    if method in ("inverse", "auto"):
+        resolve_inverse(method, count, dof)
     return idx

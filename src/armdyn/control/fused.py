@@ -8,7 +8,10 @@ and composes the same law from the Robot's methods otherwise (the tests hold the
 
 Array layouts (all float64 unless noted):
     ref (24,):  p_d (3) | R_d (9, row-major) | v_d (3) | ω_d (3) | a_d (3) | ω̇_d (3), base frame
-    gains (12,): K_P position (3) | K_D position (3) | K_P orientation (3) | K_D orientation (3)
+    gains (12,) or (12 + 3n,): K_P position (3) | K_D position (3) | K_P orientation (3) |
+                K_D orientation (3) [| K_N (n) | D_N (n) | q_posture (n): the null-space posture
+                term of a redundant arm, y = z + J⁺(b − J z) = J⁺b + (I − J⁺J) z with
+                z = K_N (q_posture − q) − D_N q̇ (pseudo- or damped inverse only)]
     opts (int64, 3,): orientation error (0 axis-angle, 1 quaternion, 2 Euler) |
                       Euler sequence (0 ZYZ, 1 XYZ, 2 ZYX) | inverse (0 exact, 1 pinv, 2 DLS)
     params (4,): DLS ε (σ_min threshold) | DLS λ_max | saturate (1/0) | pinv rcond (relative
@@ -314,7 +317,8 @@ def tsid_core(packed, q, qd, ref, gains, opts, params, effort, out, euler, vecto
     :func:`variant_of` gives the markers of a controller's options."""
     n = packed.shape[0] - 1
     if not (finite_vector(q, n) and finite_vector(qd, n) and finite_vector(ref, 24)
-            and out.shape[0] == 3 * n + 19 and effort.shape[0] == n and gains.shape[0] == 12
+            and out.shape[0] == 3 * n + 19 and effort.shape[0] == n
+            and (gains.shape[0] == 12 or gains.shape[0] == 12 + 3 * n)
             and opts.shape[0] == 3 and params.shape[0] == 4):
         raise ValueError("tsid_tick: bad input")
     mode = opts[0]
@@ -380,7 +384,23 @@ def tsid_core(packed, q, qd, ref, gains, opts, params, effort, out, euler, vecto
         out[3 * n + 13 + k] = a[k]
         a[k] -= jdqd[k]
     y = out[2 * n:3 * n]
+    posture = gains.shape[0] == 12 + 3 * n
+    if posture:
+        if opts[2] == 0:        # the exact inverse of a square J leaves no null space
+            return -1
+        # the posture term z in the null space: y = z + J⁺(b − J z), one solve
+        z = np.empty(n)
+        for i in range(n):
+            z[i] = gains[12 + i] * (gains[12 + 2 * n + i] - q[i]) - gains[12 + n + i] * qd[i]
+        for r in range(6):
+            acc = 0.0
+            for i in range(n):
+                acc += J[r, i] * z[i]
+            a[r] -= acc
     out[3 * n + 12] = _solve_task(J, a, opts[2], params[0], params[1], params[3], y, eigen)
+    if posture:
+        for i in range(n):
+            y[i] += z[i]
     tau_cmd = out[n:2 * n]
     rnea_core(packed, q, qd, y, tau_cmd)
     saturated = 0

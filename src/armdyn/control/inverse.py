@@ -17,6 +17,11 @@
   damping at the singularity. Away from singularities (σ_min ≥ ε) DLS is the pseudo-inverse.
   Note that σ of a Jacobian with rows [m/s; rad/s] mixes units: ε is in those mixed units.
 
+- ``"auto"``: the exact inverse when as many task directions are controlled as there are
+  joints (the thesis's 6-joint arm), the pseudo-inverse for a redundant arm (more joints);
+  an arm with fewer joints than controlled directions is refused (choose the directions with a
+  ``task_mask``, or ``"pinv"`` for a least-squares fit of all of them).
+
 For a redundant arm the null-space projector of the same factorisation, I − J⁺J (or
 I − J#J), is available after :meth:`JacobianInverse.solve` for a posture term.
 """
@@ -36,8 +41,8 @@ _dls_damping = _dls_compiled.py_func   # the shared rule, run by Python (no disp
 
 FloatArray = NDArray[np.float64]
 
-InverseMethod = Literal["inverse", "pinv", "dls"]
-INVERSE_METHODS: Final[tuple[str, ...]] = ("inverse", "pinv", "dls")
+InverseMethod = Literal["inverse", "pinv", "dls", "auto"]
+INVERSE_METHODS: Final[tuple[str, ...]] = ("inverse", "pinv", "dls", "auto")
 
 
 def check_inverse_method(method: object) -> str:
@@ -47,6 +52,45 @@ def check_inverse_method(method: object) -> str:
         raise ControlError(f"inverse: unknown Jacobian inverse {method!r}; valid options are "
                            f"{valid}")
     return str(method)
+
+
+def resolve_inverse(method: str, rows: int, cols: int) -> str:
+    """The method ``"auto"`` stands for with ``rows`` controlled directions and ``cols``
+    joints (``"inverse"`` if square, ``"pinv"`` if redundant); other methods unchanged.
+
+    Raises:
+        ControlError: ``"auto"`` with fewer joints than directions, ``"inverse"`` with a
+            non-square task; the message says what to set instead (``fix``).
+    """
+    if method == "auto":
+        if cols < rows:
+            raise ControlError(
+                f"task_mask: a {cols}-joint arm can follow at most {cols} of the {rows} "
+                f"controlled task directions; give a task_mask of 6 booleans (x, y, z, rx, "
+                f"ry, rz) with {cols} True, e.g. "
+                f"{_mask_example(cols)}, or inverse='pinv' for a least-squares fit",
+                fix={"task_mask": _mask_example(cols)})
+        return "inverse" if rows == cols else "pinv"
+    if method == "inverse" and rows != cols:
+        if cols > rows:
+            raise ControlError(
+                f"inverse: 'inverse' (the exact J⁻¹) needs as many controlled task directions "
+                f"as joints, but {rows} directions are controlled with {cols} joints (a "
+                f"redundant task); use inverse='auto' (J⁻¹ for a square task, the pseudo-inverse "
+                f"with a null-space posture otherwise), 'pinv' or 'dls'",
+                fix={"inverse": "auto"})
+        raise ControlError(
+            f"inverse: 'inverse' (the exact J⁻¹) needs as many controlled task directions as "
+            f"joints, but {rows} directions are controlled with {cols} joints; give a "
+            f"task_mask of 6 booleans (x, y, z, rx, ry, rz) with {cols} True, e.g. "
+            f"{_mask_example(cols)}, or use inverse='pinv' or 'dls'",
+            fix={"task_mask": _mask_example(cols)})
+    return method
+
+
+def _mask_example(count: int) -> str:
+    """A task mask with ``count`` True entries, position first (YAML flow form)."""
+    return "[" + ", ".join("true" if i < count else "false" for i in range(6)) + "]"
 
 
 def dls_damping(sigma_min: float, epsilon: float, lambda_max: float) -> float:
@@ -67,7 +111,8 @@ class JacobianInverse:
     """Solves J y = b for an (m, n) Jacobian in the configured sense, one call per tick.
 
     Args:
-        method: ``"inverse"``, ``"pinv"`` or ``"dls"`` (see the module docstring).
+        method: ``"inverse"``, ``"pinv"``, ``"dls"`` or ``"auto"`` (see the module docstring;
+            ``method`` then holds the one ``"auto"`` chose).
         rows: m, the number of controlled task directions.
         cols: n, the number of joints.
         epsilon: DLS singular region ε (> 0).
@@ -79,17 +124,13 @@ class JacobianInverse:
     inverse met a singular J and fell back to the pseudo-inverse).
 
     Raises:
-        ControlError: unknown method, ``"inverse"`` with m ≠ n, or bad ε, λ_max, rcond.
+        ControlError: unknown method, ``"inverse"`` with m ≠ n, ``"auto"`` with n < m, or bad
+            ε, λ_max, rcond.
     """
 
     def __init__(self, method: InverseMethod, rows: int, cols: int, *, epsilon: float = 0.01,
                  lambda_max: float = 0.02, rcond: float = 1e-10) -> None:
-        self.method = check_inverse_method(method)
-        if self.method == "inverse" and rows != cols:
-            raise ControlError(
-                f"inverse='inverse' needs a square Jacobian, but {rows} task directions are "
-                f"controlled with {cols} joints; use inverse='pinv' or 'dls', or a task_mask "
-                f"with {cols} directions")
+        self.method = resolve_inverse(check_inverse_method(method), rows, cols)
         for name, v, pos in (("dls_epsilon", epsilon, True), ("dls_lambda_max", lambda_max, False),
                              ("pinv_rcond", rcond, False)):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \

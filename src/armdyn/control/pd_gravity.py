@@ -173,7 +173,7 @@ class TaskPDGravity(ControllerBase):
         self._kd = gain_diagonal(cfg.kd, self._n, "kd")
         self._kind = cfg.orientation_error
         self._seq = cfg.euler_sequence
-        idx = check_task_mask(cfg.task_mask, self._n, square=False)
+        idx = check_task_mask(cfg.task_mask, self._n)
         self._mask = None
         if idx is not None:
             m = np.zeros(6)

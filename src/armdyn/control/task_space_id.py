@@ -69,6 +69,12 @@ from armdyn.trajectory.base import TaskSample
 
 FloatArray = NDArray[np.float64]
 
+#: K_N [1/s²] of the null-space posture a scenario gives an arm of more than 6 joints by
+#: default (:func:`armdyn.experiments.build.posture_options`; the posture: the start
+#: configuration, D_N = 2√K_N): the null-space motion settles with a time constant of about
+#: 1/√K_N = 0.2 s, well inside the bundled scenarios' final holds.
+DEFAULT_POSTURE_GAIN = 1000.0
+
 
 @dataclass(frozen=True)
 class TaskSpaceIDConfig:
@@ -174,7 +180,7 @@ class TaskSpaceInverseDynamics(ControllerBase):
                      else gain_diagonal(cfg.kd_orientation, 3, "kd_orientation"))
         self._kind = cfg.orientation_error
         self._seq = cfg.euler_sequence
-        self._idx = check_task_mask(cfg.task_mask, n, square=cfg.inverse == "inverse")
+        self._idx = check_task_mask(cfg.task_mask, n, method=cfg.inverse)
         rows = 6 if self._idx is None else int(self._idx.size)
         self._inv = JacobianInverse(cfg.inverse, rows, n, epsilon=cfg.dls_epsilon,
                                     lambda_max=cfg.dls_lambda_max, rcond=cfg.pinv_rcond)
@@ -194,17 +200,19 @@ class TaskSpaceInverseDynamics(ControllerBase):
     def _setup_fused(self, cfg: TaskSpaceIDConfig, rows: int) -> None:
         n = self._n
         packed = getattr(self._robot, "packed", None)
+        method = self._inv.method
         self._fused = bool(cfg.fused and packed is not None and rows == 6 and self._idx is None
-                           and not self._null and n >= 6
-                           and (cfg.inverse != "inverse" or n == 6))
+                           and n >= 6 and (method != "inverse" or n == 6))
         if not self._fused:
             return
         self._pk = np.array(packed, dtype=np.float64, order="C")   # writable: the kernel's type
-        self._gains24 = np.ascontiguousarray(np.concatenate(
-            (self._kpp, self._kdp, self._kpo, self._kdo)))
+        parts = [self._kpp, self._kdp, self._kpo, self._kdo]
+        if self._null:          # the posture term: K_N | D_N | q_posture after the 12 gains
+            parts += [self._kn, self._dn, self._q_posture]
+        self._gains24 = np.ascontiguousarray(np.concatenate(parts))
         self._opts = np.array([_fused.ORIENTATION_MODES[cfg.orientation_error],
                                _fused.EULER_CODES[cfg.euler_sequence],
-                               _fused.INVERSE_CODES[cfg.inverse]], dtype=np.int64)
+                               _fused.INVERSE_CODES[method]], dtype=np.int64)
         self._params = np.array([cfg.dls_epsilon, cfg.dls_lambda_max,
                                  1.0 if self._saturate else 0.0, cfg.pinv_rcond])
         self._effort = np.ascontiguousarray(self._limit, dtype=np.float64).copy()
@@ -295,7 +303,7 @@ class TaskSpaceInverseDynamics(ControllerBase):
         tau_cmd = out[n:2 * n]
         sigma = float(out[3 * n + 12])
         damping = 0.0
-        if self.config.inverse == "dls":
+        if self._inv.method == "dls":
             damping = dls_damping(sigma, self.config.dls_epsilon, self.config.dls_lambda_max)
         # the kernel saturates exactly where |τ_cmd| > limit; no joint saturated: all False
         if self._saturate and nsat > 0:

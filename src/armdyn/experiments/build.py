@@ -25,7 +25,7 @@ from armdyn.sim import PlantSpec, SimSettings
 FloatArray = NDArray[np.float64]
 
 __all__ = ["MAX_LOG_BYTES", "Built", "build", "build_controller", "build_reference",
-           "payload_schedule"]
+           "payload_schedule", "posture_options"]
 
 #: the largest log a run may allocate [bytes]; a longer run is refused with its duration named
 MAX_LOG_BYTES = 2 * 1024**3
@@ -99,8 +99,33 @@ def build_reference(scenario: Scenario, robot: Robot, q0: FloatArray) -> Any:
         raise _fail(scenario, "", exc) from None
 
 
-def build_controller(robot: Robot, scenario: Scenario) -> Any:
-    """The scenario's controller over the robot's own model (no payload)."""
+def posture_options(robot: Robot, scenario: Scenario, q0: FloatArray) -> dict[str, Any]:
+    """The null-space posture a redundant arm gets by default: for a task-space controller
+    with a posture term (a config with ``q_posture`` and ``nullspace_gain``), an arm of more
+    than 6 joints, no posture option in the scenario and an inverse with a null space, the
+    start configuration q0 as the posture and K_N =
+    :data:`~armdyn.control.task_space_id.DEFAULT_POSTURE_GAIN` (D_N = 2√K_N, critical). Empty
+    otherwise: a 6-joint arm, and any scenario that sets one of the posture options, runs as
+    written."""
+    from armdyn.control import controller_entry
+    from armdyn.control.task_space_id import DEFAULT_POSTURE_GAIN
+
+    c = scenario.controller
+    given = c.option_dict()
+    names = controller_entry(c.type).options()
+    posture = ("nullspace_gain", "nullspace_damping", "q_posture")
+    if (robot.dof <= 6 or not all(k in names for k in posture)
+            or any(k in given for k in posture)
+            or given.get("inverse", "pinv") not in ("auto", "pinv", "dls")
+            or given.get("task_mask") is not None):
+        return {}
+    return {"q_posture": [float(x) for x in q0], "nullspace_gain": DEFAULT_POSTURE_GAIN}
+
+
+def build_controller(robot: Robot, scenario: Scenario, q0: FloatArray | None = None) -> Any:
+    """The scenario's controller over the robot's own model (no payload); with ``q0`` (the
+    start configuration), a redundant arm's default null-space posture
+    (:func:`posture_options`)."""
     from armdyn.control import make_controller
 
     from armdyn.control import controller_entry
@@ -111,13 +136,21 @@ def build_controller(robot: Robot, scenario: Scenario) -> Any:
         # a controller that compensates the loop's latency is told the scenario's, rounded to
         # whole physics steps as the simulator applies it
         options["latency_s"] = round(scenario.delay_s * scenario.physics_hz) / scenario.physics_hz
+    if q0 is not None:
+        options.update(posture_options(robot, scenario, q0))
     try:
         return make_controller(c.type, robot, options)
     except (ValueError, TypeError) as exc:
         msg = " ".join(str(exc).split())
+        fix = getattr(exc, "fix", None)
+        if fix:
+            sets = " ".join(f"--set controller.{k}={v.replace(' ', '')}"
+                            for k, v in fix.items())
+            keys = ", ".join(f"controller.{k}: {v}" for k, v in fix.items())
+            msg += f" (on {robot.name}: set {keys} in the scenario file, or run with {sets})"
         head = msg.split(":", 1)[0]
         if head in dict(c.options) or head in ("kp", "kd", "kp_position", "kd_position",
-                                                "kp_orientation", "kd_orientation"):
+                                                "kp_orientation", "kd_orientation") or fix:
             raise _fail(scenario, "", f"controller.{msg}") from None
         raise _fail(scenario, "controller", msg if not msg.startswith("controller:")
                     else msg[len("controller:"):].strip()) from None
@@ -205,7 +238,7 @@ def build(scenario: Scenario, robot: Robot | None = None) -> Built:
                     f"{entry.name} follows a {entry.reference}-space reference, but the "
                     f"trajectory's segments are in {space} space")
     reference = build_reference(scenario, robot, q0)
-    controller = build_controller(robot, scenario)
+    controller = build_controller(robot, scenario, q0)
     total = scenario.total_s if scenario.total_s is not None else reference.duration + scenario.settle_s
     check_log_size(scenario, total, robot.dof)
     for key, where in (("delay_s", "latency.delay_s"), ("jitter_s", "latency.jitter_s")):

@@ -103,6 +103,7 @@ class RunResult:
             "robot": s.robot.label,
             "q0_rad": [float(x) for x in self.built.q0],
             "q0_searched": bool(self.built.q0_searched),
+            "loop": self.log.info.get("loop"),
         })
         # keys of the scenarios beyond the thesis (push, payload estimate); none for the others
         from armdyn.experiments.future_metrics import future_summary

@@ -193,6 +193,7 @@ def simulate(robot: Robot, controller: Controller,
                 be.reset(q_start, qd_start)
                 sensors.reset()
                 controller.reset()
+        loop = "compiled" if result is not None else "python"
         if result is None:
             result = _python_loop(run)
     finally:
@@ -205,6 +206,7 @@ def simulate(robot: Robot, controller: Controller,
                   run.TAU, run.TAUC, result.end + 1, result.tick_t, result.tick_qm,
                   result.tick_qdm, run.tick_cmd, result.tick_lat, result.ticks, result.reason,
                   bounds, result.tick_refs, full)
+    log.info["loop"] = loop     # which loop ran it: "compiled" or "python"
     if applied is not None or ft is not None:
         _attach_wrenches(log, applied, ft)
     if progress is not None:

@@ -83,7 +83,8 @@ controller:
   type: adaptive_task_space_id        # thesis §4.2.2-4.2.4 with the payload estimated online
   kp: 1000.0                          # or {position: 900, orientation: 1200}
   kd: 50.0
-  inverse: inverse                    # J^-1 (thesis eq. 4.15); pinv | dls
+  inverse: auto                       # J^-1 (thesis eq. 4.15) on 6 joints; on more, J+ with
+                                      # the start pose as null-space posture (docs/scenarios.md)
   orientation_error: euler            # Euler-angle errors (thesis eq. 4.23)
   euler_sequence: ZYZ
   saturate: true                      # clip at the effort limits (Table 1.1)

@@ -40,7 +40,8 @@ controller:
   type: task_space_id                 # task-space inverse dynamics, thesis §4.2.2-4.2.4
   kp: 1000.0
   kd: 50.0
-  inverse: inverse
+  inverse: auto                       # J^-1 (thesis eq. 4.15) on 6 joints; on more, J+ with
+                                      # the start pose as null-space posture (docs/scenarios.md)
   orientation_error: euler
   euler_sequence: ZYZ
   saturate: true
