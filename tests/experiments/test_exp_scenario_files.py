@@ -52,11 +52,25 @@ def test_every_block_but_the_trajectory_may_be_left_out(tmp_path):
     assert b.settings.duration_s == pytest.approx(b.reference.duration + 0.5)
 
 
-def test_bundled_thesis_scenarios_set_the_exact_inverse_explicitly():
+def test_bundled_thesis_scenarios_use_the_exact_inverse_on_the_thesis_arm():
+    """`inverse: auto`: J⁻¹ (thesis eq. 4.15) on the 6-joint ITECH arm, no posture term; on a
+    7-joint arm the pseudo-inverse with the start configuration as null-space posture."""
+    from armdyn.control.task_space_id import DEFAULT_POSTURE_GAIN
+
     for name in ("circle", "pick-place"):
         raw = yaml.safe_load(bundled_scenario_path(name).read_text())
-        assert raw["controller"]["inverse"] == "inverse"
-        assert build(load_scenario(name)).controller.config.inverse == "inverse"
+        assert raw["controller"]["inverse"] == "auto"
+        c = build(load_scenario(name)).controller
+        assert c.inverse == "inverse" and not c.posture and c.fused
+        b = build(load_scenario(name, {"robot": "panda"}))
+        c = b.controller
+        assert c.inverse == "pinv" and c.posture and c.fused
+        assert c.config.nullspace_gain == DEFAULT_POSTURE_GAIN
+        np.testing.assert_array_equal(c.config.q_posture, b.q0)
+        # a scenario that sets a posture option gets none of the defaults
+        c = build(load_scenario(name, {"robot": "panda",
+                                       "controller.nullspace_gain": 5.0})).controller
+        assert c.config.nullspace_gain == 5.0 and c.config.q_posture is None
 
 
 def test_old_controller_name_is_an_alias(tmp_path):

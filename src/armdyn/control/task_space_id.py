@@ -234,6 +234,17 @@ class TaskSpaceInverseDynamics(ControllerBase):
         self._fused_last = None
 
     @property
+    def inverse(self) -> str:
+        """The Jacobian inverse the ticks use (``"inverse"``, ``"pinv"`` or ``"dls"``: what
+        ``"auto"`` chose for this arm and task)."""
+        return self._inv.method
+
+    @property
+    def posture(self) -> bool:
+        """True when a null-space posture term acts (``nullspace_gain`` or its damping > 0)."""
+        return self._null
+
+    @property
     def fused(self) -> bool:
         """True when ticks run as the compiled kernel (see ``TaskSpaceIDConfig.fused``)."""
         return self._fused

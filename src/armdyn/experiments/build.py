@@ -25,7 +25,7 @@ from armdyn.sim import PlantSpec, SimSettings
 FloatArray = NDArray[np.float64]
 
 __all__ = ["MAX_LOG_BYTES", "Built", "build", "build_controller", "build_reference",
-           "payload_schedule", "posture_options"]
+           "payload_schedule", "posture_options", "retarget_hint"]
 
 #: the largest log a run may allocate [bytes]; a longer run is refused with its duration named
 MAX_LOG_BYTES = 2 * 1024**3
@@ -86,10 +86,13 @@ def build_reference(scenario: Scenario, robot: Robot, q0: FloatArray) -> Any:
     if scenario.home is not None:
         home_robot = _load_robot(scenario, scenario.home[0], "robot (the file's own)")
         q_home = np.array(scenario.home[1], dtype=np.float64)
-        if q_home.shape == (home_robot.dof,):
-            Th = home_robot.forward_kinematics(q_home)
-            ctx.origin = ctx.p_start - Th[:3, 3]
-            ctx.turn = ctx.R_start @ Th[:3, :3].T
+        if q_home.shape != (home_robot.dof,):      # build() names the field
+            raise ValueError(f"the start configuration the trajectory was written for has "
+                             f"{q_home.size} numbers, but {home_robot.name} has "
+                             f"{home_robot.dof} joints")
+        Th = home_robot.forward_kinematics(q_home)
+        ctx.origin = ctx.p_start - Th[:3, 3]
+        ctx.turn = ctx.R_start @ Th[:3, :3].T
     try:
         named = build_segments(scenario.segments, ctx)
         if trajectory_space(scenario.segments) == "joint":
@@ -184,6 +187,35 @@ def _load_robot(scenario: Scenario, spec: Any, where: str) -> Robot:
         raise _fail(scenario, where, f"cannot load {spec.source}: {type(exc).__name__}: {exc}") from None
 
 
+def base_frame_segments(scenario: Scenario) -> list[str]:
+    """Names of the segments whose positions, rotations or joint targets are written in the
+    base frame (``frame: base`` with coordinates of their own): those that do not follow the
+    robot unless the file says which arm they were written for."""
+    names = []
+    for seg in scenario.segments:
+        if getattr(seg, "frame", "start") != "base":
+            continue
+        own = [getattr(seg, k, None) for k in ("to", "center", "rotation")]
+        if any(v is not None and not isinstance(v, str) for v in own):
+            names.append(str(getattr(seg, "name", seg.kind)))
+    return names
+
+
+def retarget_hint(scenario: Scenario, robot: Robot) -> str:
+    """Why a scenario's motion may not fit ``robot`` and how to make it, or "" (the motion
+    follows its robot already: written relative to the start, or moved from the arm the
+    file names)."""
+    names = base_frame_segments(scenario)
+    if scenario.home is not None or not names:
+        return ""
+    which = ("segment " if len(names) == 1 else "segments ") + ", ".join(names)
+    return (f"; the base-frame coordinates of {which} are used as written (for the arm the "
+            f"file was made for), not moved to {robot.name}'s start pose: to move them, name "
+            f"that arm in trajectory.written_for: {{robot: ARM, q: [its initial.q]}}, or run "
+            f"the file unchanged with --robot {scenario.robot.source}, or write the segments "
+            f"with frame: start (docs/scenarios.md)")
+
+
 def check_log_size(scenario: Scenario, duration_s: float, dof: int) -> None:
     """Refuse a run whose log would not fit in :data:`MAX_LOG_BYTES` (naming the duration)."""
     steps = duration_s * scenario.physics_hz
@@ -210,6 +242,13 @@ def build(scenario: Scenario, robot: Robot | None = None) -> Built:
 
     if robot is None:
         robot = _load_robot(scenario, scenario.robot, "robot")
+    if scenario.home is not None:
+        home_robot = _load_robot(scenario, scenario.home[0], "trajectory.written_for.robot")
+        if len(scenario.home[1]) != home_robot.dof:
+            raise _fail(scenario, "trajectory.written_for.q",
+                        f"the start configuration the trajectory was written for has "
+                        f"{len(scenario.home[1])} numbers, but {home_robot.name} has "
+                        f"{home_robot.dof} joints")
     searched = False
     if scenario.q0 is None:
         from armdyn.experiments.start import find_start
@@ -217,12 +256,15 @@ def build(scenario: Scenario, robot: Robot | None = None) -> Built:
         try:
             q0 = find_start(robot, scenario)
         except ValueError as exc:
-            raise _fail(scenario, "initial.q", exc) from None
+            raise _fail(scenario, "initial.q", f"{exc}{retarget_hint(scenario, robot)}") from None
         searched = True
     else:
         if len(scenario.q0) != robot.dof:
+            hint = retarget_hint(scenario, robot)
             raise _fail(scenario, "initial.q", f"expected {robot.dof} numbers for {robot.name}, "
-                                               f"got {len(scenario.q0)}")
+                                               f"got {len(scenario.q0)} (give {robot.name}'s "
+                                               f"joint positions, or initial.q: search to find "
+                                               f"a start){hint}")
         q0 = np.array(scenario.q0, dtype=np.float64)
     if scenario.joint_limits:
         lo, hi = robot.model.lower, robot.model.upper

@@ -19,6 +19,8 @@ and then its documented default applies)::
     initial: {q: [...]}               # q0 [rad], at rest; q: search (the default) finds one
     trajectory:
       frame: base                     # base | start: positions relative to FK(q0)
+      written_for: {robot: itech, q: [...]}   # the arm and q0 the base-frame positions are
+                                      # for: on another arm they are moved to its start pose
       segments:                       # registered kinds (armdyn.trajectory.segments)
         - {type: line, name: approach, to: next, duration: 1.0, law: quintic}
         - {type: hold, name: settle, duration: 0.2}
@@ -41,6 +43,9 @@ and then its documented default applies)::
 Sections go to their owners (:mod:`armdyn.experiments.scenario.sections`). When the robot is
 overridden (``--robot``) and ``initial.q`` is not, the start configuration is searched for, and
 the file's base-frame motions are moved to the new arm's start pose (also when q0 is given).
+A file that records the arm its motions were written for (``trajectory.written_for: {robot:
+itech, q: [...]}``, as the bundled ones do) is moved the same way when its ``robot:`` is edited:
+a motion follows its robot.
 """
 
 from __future__ import annotations
@@ -107,17 +112,57 @@ def parse_scenario(raw: object, *, source: str = "<scenario>",
     data: dict[str, Any] = raw
     if overrides:
         data = apply_overrides(raw, overrides)
-        if data.get("robot", "itech") != raw.get("robot", "itech"):
-            mine = parse_robot(raw.get("robot", "itech"), f, where)
-            theirs = parse_robot(data.get("robot", "itech"), f, where)
-            if mine != theirs:
-                # the file's base-frame motions were written for its own arm at its own q0:
-                # the builder moves them to the new arm's start pose
-                q_home = (raw.get("initial") or {}).get("q") if isinstance(raw.get("initial"), dict) else None
-                if isinstance(q_home, list) and q_home:
-                    home = (mine, f.vector(q_home, "initial.q", size=None))
-                if data.get("initial") == raw.get("initial"):   # q0 for the new arm: searched
-                    init = dict(data.get("initial") or {})
-                    init["q"] = "search"
-                    data["initial"] = init
+    robot_now = parse_robot(data.get("robot", "itech"), f, where)
+    anchor = _written_for(data, f, where)
+    if anchor is not None:
+        # the file names the arm and q0 its base-frame motions were written for: on any other
+        # arm (robot: edited, or --robot) they are moved to that arm's start pose
+        if anchor[0] != robot_now:
+            home = anchor
+            if _initial_q(data, f) in (anchor[1], None):    # q0 for the new arm: searched
+                data = _searched(data)
+    elif overrides and data.get("robot", "itech") != raw.get("robot", "itech"):
+        mine = parse_robot(raw.get("robot", "itech"), f, where)
+        if mine != robot_now:
+            # the file's base-frame motions were written for its own arm at its own q0:
+            # the builder moves them to the new arm's start pose
+            q_home = (raw.get("initial") or {}).get("q") if isinstance(raw.get("initial"), dict) else None
+            if isinstance(q_home, list) and q_home:
+                home = (mine, f.vector(q_home, "initial.q", size=None))
+            if data.get("initial") == raw.get("initial"):   # q0 for the new arm: searched
+                data = _searched(data)
     return parse_fields(data, f, default_name=default_name, folder=where, home=home)
+
+
+def _searched(data: dict[str, Any]) -> dict[str, Any]:
+    """``data`` with ``initial.q: search``."""
+    init = dict(data.get("initial") or {}) if isinstance(data.get("initial"), dict) else {}
+    init["q"] = "search"
+    return {**data, "initial": init}
+
+
+def _initial_q(data: dict[str, Any], f: Fields) -> tuple[float, ...] | None:
+    """``initial.q`` as numbers (None: not given or ``search``; the field checks come later)."""
+    init = data.get("initial")
+    q = init.get("q") if isinstance(init, dict) else None
+    if not isinstance(q, list) or not q:
+        return None
+    try:
+        return f.vector(q, "initial.q", size=None)
+    except ScenarioError:
+        return None
+
+
+def _written_for(data: dict[str, Any], f: Fields,
+                 where: Path | None) -> tuple[RobotSpec, tuple[float, ...]] | None:
+    """``trajectory.written_for``: the arm and start configuration the trajectory's
+    base-frame positions and rotations were written for, or None."""
+    traj = data.get("trajectory")
+    if not isinstance(traj, dict) or traj.get("written_for") is None:
+        return None
+    w = f.mapping(traj["written_for"], "trajectory.written_for", ("robot", "q"), ("robot", "q"))
+    spec = parse_robot(w["robot"], f, where)
+    q = f.vector(w["q"], "trajectory.written_for.q", size=None)
+    if not q:
+        raise f.fail("trajectory.written_for.q", "expected one number per joint of its robot")
+    return spec, q

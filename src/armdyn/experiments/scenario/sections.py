@@ -343,7 +343,8 @@ def parse_fields(raw: dict[str, Any], f: Fields, *, default_name: str, folder: P
                                                minimum=1, maximum=100_000),
                              seed=f.integer(s.get("seed", 1), "initial.search.seed", minimum=0))
 
-    traj = f.mapping(m["trajectory"], "trajectory", ("segments", "frame"), ("segments",))
+    traj = f.mapping(m["trajectory"], "trajectory", ("segments", "frame", "written_for"),
+                     ("segments",))
     frame = f.choice(traj.get("frame", "base"), "trajectory.frame", ("base", "start"))
     segments = parse_segments(traj["segments"], f, "trajectory.segments", frame)
 

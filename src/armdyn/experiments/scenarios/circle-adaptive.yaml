@@ -52,6 +52,10 @@ initial:
   q: [-2.382643, 0.178019, -0.252621, -1.871798, 0.218550, -1.957085]   # rad, at rest
 
 trajectory:
+  # The positions below are in the base frame of this arm at this start configuration
+  # (its start pose FK(q)): on another arm (robot: edited, or --robot) the motion is
+  # moved to that arm's start pose, and its start configuration is searched for.
+  written_for: {robot: itech, q: [-2.382643, 0.178019, -0.252621, -1.871798, 0.218550, -1.957085]}
   segments:
     # centre -> circle start (10 cm), orientation unchanged; quintic, peak 0.19 m/s.
     - {type: line, name: approach, to: next, duration: 1.0, law: quintic}

@@ -53,6 +53,10 @@ initial:
   q: [1.126668, -0.119273, -0.474129, -1.793946, -0.251497, -1.092390]   # rad, at rest
 
 trajectory:
+  # The positions below are in the base frame of this arm at this start configuration
+  # (its start pose FK(q)): on another arm (robot: edited, or --robot) the motion is
+  # moved to that arm's start pose, and its start configuration is searched for.
+  written_for: {robot: itech, q: [1.126668, -0.119273, -0.474129, -1.793946, -0.251497, -1.092390]}
   segments:
     # centre -> circle start (10 cm), orientation unchanged; quintic, peak 0.19 m/s.
     - {type: line, name: approach, to: next, duration: 1.0, law: quintic}

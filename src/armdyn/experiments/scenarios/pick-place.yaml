@@ -23,6 +23,10 @@ initial:
 # approaches and leaves both from 6 cm above (-x0). Lines use the minimum-time quintic law under
 # v_max / a_max (thesis eq. 4.5 for the quintic), orientation unchanged.
 trajectory:
+  # The positions below are in the base frame of this arm at this start configuration
+  # (its start pose FK(q)): on another arm (robot: edited, or --robot) the motion is
+  # moved to that arm's start pose, and its start configuration is searched for.
+  written_for: {robot: itech, q: [1.290996, 0.297048, 1.068624, -1.939599, -0.148728, 0.155323]}
   segments:
     - {type: hold, name: start, duration: 0.3}
     - {type: line, name: approach, to: [0.379320, 0.142387, 0.321799], v_max: 0.2, a_max: 0.5, law: quintic}
