@@ -43,7 +43,7 @@ def test_lower_case_euler_sequence_is_refused():
     (dict(task_mask=[True] * 5), "task_mask: expected 6 booleans"),
     (dict(task_mask=[False] * 6), "at least one"),
     (dict(task_mask=[True, True, True, False, False, False], inverse="inverse"),
-     "3 directions for 6 joints"),
+     "3 directions are controlled with 6 joints"),
     (dict(nullspace_gain=10.0), "needs a redundant task"),
     (dict(effort_limit=[1.0, 2.0]), r"effort_limit: expected shape \(6,\)"),
     (dict(dls_epsilon=-1.0, inverse="dls"), "dls_epsilon"),

@@ -76,3 +76,30 @@ def test_a_task_mask_has_the_task_s_size_for_any_arm():
                        "--set", "controller.task_mask=[true,true,true,true,true,true,true]")
     assert code == 2 and err.count("\n") == 1
     assert "task_mask: expected 6 booleans" in err and "whatever the number of joints" in err
+
+
+def test_every_bundled_task_space_scenario_gives_a_redundant_arm_its_posture():
+    from armdyn.experiments.build import DEFAULT_POSTURE_STIFFNESS, build
+    from armdyn.experiments.scenario import load_scenario
+    from armdyn.control.task_space_id import DEFAULT_POSTURE_GAIN
+
+    for name, gain, value in (("circle", "nullspace_gain", DEFAULT_POSTURE_GAIN),
+                              ("pick-place", "nullspace_gain", DEFAULT_POSTURE_GAIN),
+                              ("circle-adaptive", "nullspace_gain", DEFAULT_POSTURE_GAIN),
+                              ("push", "nullspace_stiffness", DEFAULT_POSTURE_STIFFNESS)):
+        b = build(load_scenario(name, {"robot": "panda"}))
+        assert getattr(b.controller.config, gain) == value, name
+        np.testing.assert_array_equal(b.controller.config.q_posture, b.q0)
+        # the thesis's 6-joint arm: no posture term
+        assert getattr(build(load_scenario(name)).controller.config, gain) == 0.0, name
+
+
+def test_the_adaptive_circle_on_a_seven_joint_arm_holds_still(tmp_path):
+    code, out, err = cli("run", "circle-adaptive", "--robot", "panda", "--json", "--no-plots",
+                         "--out", str(tmp_path / "run"))
+    assert code == 0, err
+    assert json.loads(out)["stable"] is True
+    log = SimLog.load(tmp_path / "run" / "log.npz")
+    i0 = _hold_start(log)
+    assert float(np.max(np.abs(log.q[i0:] - log.q[i0]))) < 0.01
+    assert float(np.max(np.abs(log.qd[-1]))) < 1e-3

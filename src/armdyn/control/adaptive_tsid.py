@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
-from typing import Any, Literal, Mapping
+from typing import Any, Literal, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -71,6 +71,10 @@ class AdaptiveTSIDConfig:
     euler_sequence: str = "ZYZ"
     dls_epsilon: float = 0.01
     dls_lambda_max: float = 0.02
+    task_mask: Sequence[bool] | None = None
+    nullspace_gain: GainLike = 0.0
+    nullspace_damping: GainLike | None = None
+    q_posture: ArrayLike | None = None
     saturate: bool = True
     effort_limit: ArrayLike | None = None
     source: Literal["torque", "wrench"] = "torque"

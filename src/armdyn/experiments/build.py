@@ -24,7 +24,7 @@ from armdyn.sim import PlantSpec, SimSettings
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["MAX_LOG_BYTES", "Built", "build", "build_controller", "build_reference",
+__all__ = ["DEFAULT_POSTURE_STIFFNESS", "MAX_LOG_BYTES", "Built", "build", "build_controller", "build_reference",
            "payload_schedule", "posture_options", "retarget_hint"]
 
 #: the largest log a run may allocate [bytes]; a longer run is refused with its duration named
@@ -102,27 +102,39 @@ def build_reference(scenario: Scenario, robot: Robot, q0: FloatArray) -> Any:
         raise _fail(scenario, "", exc) from None
 
 
+#: K_n [N·m/rad] of the impedance controller's null-space posture on an arm of more than 6
+#: joints (D_n = 2√K_n): holds the elbow against gravity-free drift without fighting the task
+DEFAULT_POSTURE_STIFFNESS = 20.0
+
+
 def posture_options(robot: Robot, scenario: Scenario, q0: FloatArray) -> dict[str, Any]:
-    """The null-space posture a redundant arm gets by default: for a task-space controller
-    with a posture term (a config with ``q_posture`` and ``nullspace_gain``), an arm of more
-    than 6 joints, no posture option in the scenario and an inverse with a null space, the
-    start configuration q0 as the posture and K_N =
-    :data:`~armdyn.control.task_space_id.DEFAULT_POSTURE_GAIN` (D_N = 2√K_N, critical). Empty
-    otherwise: a 6-joint arm, and any scenario that sets one of the posture options, runs as
-    written."""
+    """The null-space posture a redundant arm gets by default, or {}.
+
+    For an arm of more than 6 joints whose controller has a posture term and whose scenario
+    sets none of its options: the start configuration q0 as the posture, with
+    K_N = :data:`~armdyn.control.task_space_id.DEFAULT_POSTURE_GAIN` [1/s²] for the
+    task-space inverse dynamics laws (``task_space_id``, ``adaptive_task_space_id``: not with
+    ``inverse: inverse`` or a ``task_mask``) and K_n = :data:`DEFAULT_POSTURE_STIFFNESS`
+    [N·m/rad] for ``impedance``; the damping is the critical 2√K. A 6-joint arm, and any
+    scenario that sets a posture option, runs as written.
+    """
     from armdyn.control import controller_entry
     from armdyn.control.task_space_id import DEFAULT_POSTURE_GAIN
 
     c = scenario.controller
     given = c.option_dict()
     names = controller_entry(c.type).options()
-    posture = ("nullspace_gain", "nullspace_damping", "q_posture")
-    if (robot.dof <= 6 or not all(k in names for k in posture)
-            or any(k in given for k in posture)
-            or given.get("inverse", "pinv") not in ("auto", "pinv", "dls")
-            or given.get("task_mask") is not None):
-        return {}
-    return {"q_posture": [float(x) for x in q0], "nullspace_gain": DEFAULT_POSTURE_GAIN}
+    for gain, value in (("nullspace_gain", DEFAULT_POSTURE_GAIN),
+                        ("nullspace_stiffness", DEFAULT_POSTURE_STIFFNESS)):
+        posture = (gain, "nullspace_damping", "q_posture")
+        if not all(k in names for k in posture):
+            continue
+        if (robot.dof <= 6 or any(k in given for k in posture)
+                or ("inverse" in names and given.get("inverse", "pinv") == "inverse")
+                or given.get("task_mask") is not None):
+            return {}
+        return {"q_posture": [float(x) for x in q0], gain: value}
+    return {}
 
 
 def build_controller(robot: Robot, scenario: Scenario, q0: FloatArray | None = None) -> Any:
