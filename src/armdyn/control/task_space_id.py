@@ -34,8 +34,8 @@ redundant arm, a posture term acts in the null space of the task:
 
     y += (I − J⁺J) (K_N (q_posture − q) − D_N q̇).
 
-Two implementations of one law: where it applies (all six directions, no posture term, n ≥ 6)
-a tick runs as the compiled kernel :func:`armdyn.control.fused.tsid_tick`; otherwise (and with
+Two implementations of one law: where it applies (all six directions, n ≥ 6, with or without
+the posture term) a tick runs as the compiled kernel :func:`armdyn.control.fused.tsid_tick`; otherwise (and with
 ``fused=False``) it is composed from the Robot's methods (``task_terms``, ``inverse_dynamics``)
 and :mod:`armdyn.kinematics.rotations`. The tests hold the two equal. A fused tick hands over
 to the composed one when its result is not finite (an exactly singular J or T(φ)), when the
@@ -89,7 +89,9 @@ class TaskSpaceIDConfig:
         kd_position: K_Dp [1/s].
         kp_orientation: K_Po [1/s²]; None = the same as ``kp_position``.
         kd_orientation: K_Do [1/s]; None = the same as ``kd_position``.
-        inverse: ``"inverse"`` | ``"pinv"`` | ``"dls"`` (:mod:`armdyn.control.inverse`).
+        inverse: ``"inverse"`` | ``"pinv"`` | ``"dls"`` | ``"auto"`` (J⁻¹ when as many
+            directions are controlled as there are joints, else J⁺;
+            :mod:`armdyn.control.inverse`).
         orientation_error: ``"euler"`` (the thesis) | ``"quaternion"`` | ``"axis_angle"``.
         euler_sequence: ``"ZYZ"`` | ``"XYZ"`` | ``"ZYX"`` (for ``"euler"``).
         dls_epsilon: DLS singular region ε (smallest singular value below which damping
@@ -103,8 +105,8 @@ class TaskSpaceIDConfig:
         nullspace_damping: D_N [1/s]; None = 2√K_N.
         q_posture: (n,) posture the null-space term pulls to; None = zeros.
         fused: run the tick as one compiled kernel (:mod:`armdyn.control.fused`) where it
-            applies (all six directions, no posture term, n ≥ 6, n = 6 for the exact
-            inverse); False always composes the law from the Robot's methods. Both give the
+            applies (all six directions, n ≥ 6, n = 6 for the exact inverse; the posture
+            term included); False always composes the law from the Robot's methods. Both give the
             same torques (to rounding); the fused tick is several times faster.
     """
 
