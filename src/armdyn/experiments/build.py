@@ -12,13 +12,14 @@ from theirs (:mod:`armdyn.trajectory.segments`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from armdyn.errors import ScenarioError
-from armdyn.experiments.scenario import Scenario
+from armdyn.experiments.scenario import Scenario, bundled_scenario_path, bundled_scenarios
 from armdyn.robot import Robot
 from armdyn.sim import PlantSpec, SimSettings
 
@@ -162,7 +163,12 @@ def build_controller(robot: Robot, scenario: Scenario, q0: FloatArray | None = N
             sets = " ".join(f"--set controller.{k}={v.replace(' ', '')}"
                             for k, v in fix.items())
             keys = ", ".join(f"controller.{k}: {v}" for k, v in fix.items())
-            msg += f" (on {robot.name}: set {keys} in the scenario file, or run with {sets})"
+            where = "the scenario file"
+            src = Path(scenario.source)
+            if src.stem in bundled_scenarios() and src == bundled_scenario_path(src.stem):
+                where = (f"a copy of the bundled scenario (armdyn scenarios --show {src.stem} "
+                         f"> my.yaml)")
+            msg += f" (on {robot.name}: run with {sets}, or set {keys} in {where})"
         head = msg.split(":", 1)[0]
         if head in dict(c.options) or head in ("kp", "kd", "kp_position", "kd_position",
                                                 "kp_orientation", "kd_orientation") or fix:
