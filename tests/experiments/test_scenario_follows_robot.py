@@ -80,3 +80,13 @@ def test_written_for_is_checked(tmp_path):
     p.write_text(yaml.safe_dump(raw), encoding="utf-8")
     with pytest.raises(ScenarioError, match="trajectory.written_for"):
         load_scenario(p)
+
+
+def test_a_motion_no_start_can_fix_is_named_itself():
+    """joint-pd's joint targets are 6 offsets: on a 7-joint arm no start configuration helps,
+    and the error is the segment's, not a failed search."""
+    with pytest.raises(ScenarioError) as err:
+        build(load_scenario("joint-pd", {"robot": "panda"}))
+    msg = str(err.value)
+    assert "trajectory.segments[1] (swing): to: expected 7 joint positions" in msg
+    assert "no start configuration" not in msg and msg.count("joint-pd.yaml") == 1

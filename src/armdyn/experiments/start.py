@@ -37,7 +37,9 @@ def find_start(robot: Robot, scenario, *, keep: int = 60, accept: int = 5,  # ty
     limits all along) it returns the one with the largest σ_min along the path.
 
     Raises:
-        ValueError: no sampled configuration lets the arm follow the motion.
+        ValueError: no sampled configuration lets the arm follow the motion; or the motion
+            cannot be built from any of them (its own error, e.g. joint targets of another
+            length).
     """
     from armdyn.experiments.build import build_reference
     from armdyn.trajectory.segments.base import trajectory_space
@@ -61,6 +63,7 @@ def find_start(robot: Robot, scenario, *, keep: int = 60, accept: int = 5,  # ty
         order = [int(i) for i in np.argsort(-sig0) if ok[i]][:keep]
     found: list[tuple[float, FloatArray]] = []
     last_reason = "no candidate"
+    built_any = False
     for i in order:
         q_c = Q[i]
         try:
@@ -68,6 +71,7 @@ def find_start(robot: Robot, scenario, *, keep: int = 60, accept: int = 5,  # ty
         except ValueError as exc:
             last_reason = str(exc)
             continue
+        built_any = True
         times = np.linspace(0.0, ref.duration, points)
         if joint:
             qs = ref.sample_many(times).q
@@ -94,6 +98,10 @@ def find_start(robot: Robot, scenario, *, keep: int = 60, accept: int = 5,  # ty
                 found.append((sig, q_c.copy()))
         if len(found) >= accept:
             break
+    if not found and not built_any and order:
+        # the motion cannot be built from any start (e.g. joint targets for another number
+        # of joints): that, not the search, is what is wrong
+        raise ValueError(last_reason)
     if not found:
         raise ValueError(f"no start configuration found for {robot.name} in "
                          f"{search.samples} samples (last: {last_reason}); give initial.q")
