@@ -35,8 +35,8 @@ redundant arm, a posture term acts in the null space of the task:
     y += (I − J⁺J) (K_N (q_posture − q) − D_N q̇).
 
 Two implementations of one law: where it applies (all six directions, n ≥ 6, with or without
-the posture term) a tick runs as the compiled kernel :func:`armdyn.control.fused.tsid_tick`; otherwise (and with
-``fused=False``) it is composed from the Robot's methods (``task_terms``, ``inverse_dynamics``)
+the posture term) a tick runs as the compiled kernel :func:`armdyn.control.fused.tsid_tick`;
+otherwise (and with ``fused=False``) it is composed from the Robot's methods (``task_terms``, ``inverse_dynamics``)
 and :mod:`armdyn.kinematics.rotations`. The tests hold the two equal. A fused tick hands over
 to the composed one when its result is not finite (an exactly singular J or T(φ)), when the
 input is not a finite float64 vector (so the error names the argument).

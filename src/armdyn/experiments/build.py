@@ -25,8 +25,8 @@ from armdyn.sim import PlantSpec, SimSettings
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["DEFAULT_POSTURE_STIFFNESS", "MAX_LOG_BYTES", "Built", "build", "build_controller", "build_reference",
-           "payload_schedule", "posture_options", "retarget_hint"]
+__all__ = ["DEFAULT_POSTURE_STIFFNESS", "MAX_LOG_BYTES", "Built", "build", "build_controller",
+           "build_reference", "payload_schedule", "posture_options", "retarget_hint"]
 
 #: the largest log a run may allocate [bytes]; a longer run is refused with its duration named
 MAX_LOG_BYTES = 2 * 1024**3
