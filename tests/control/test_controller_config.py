@@ -43,7 +43,7 @@ def test_lower_case_euler_sequence_is_refused():
     (dict(task_mask=[True] * 5), "task_mask: expected 6 booleans"),
     (dict(task_mask=[False] * 6), "at least one"),
     (dict(task_mask=[True, True, True, False, False, False], inverse="inverse"),
-     "3 directions for 6 joints"),
+     "3 directions are controlled with 6 joints"),
     (dict(nullspace_gain=10.0), "needs a redundant task"),
     (dict(effort_limit=[1.0, 2.0]), r"effort_limit: expected shape \(6,\)"),
     (dict(dls_epsilon=-1.0, inverse="dls"), "dls_epsilon"),
@@ -57,7 +57,7 @@ def test_settings_depending_on_the_arm():
     with pytest.raises(ControlError, match=r"q_posture: expected shape \(7,\)"):
         TaskSpaceInverseDynamics(chain7(), TaskSpaceIDConfig(nullspace_gain=1.0,
                                                              q_posture=np.zeros(6)))
-    with pytest.raises(ControlError, match="6 directions for 3 joints"):
+    with pytest.raises(ControlError, match="6 directions are controlled with 3 joints"):
         TaskSpaceInverseDynamics(chain3(), TaskSpaceIDConfig(inverse="inverse"))
     with pytest.raises(ControlError, match=r"kp: expected .*shape \(6,\)"):
         ComputedTorque(itech(), ComputedTorqueConfig(kp=np.ones(7)))

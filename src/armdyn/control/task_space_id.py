@@ -34,9 +34,9 @@ redundant arm, a posture term acts in the null space of the task:
 
     y += (I − J⁺J) (K_N (q_posture − q) − D_N q̇).
 
-Two implementations of one law: where it applies (all six directions, no posture term, n ≥ 6)
-a tick runs as the compiled kernel :func:`armdyn.control.fused.tsid_tick`; otherwise (and with
-``fused=False``) it is composed from the Robot's methods (``task_terms``, ``inverse_dynamics``)
+Two implementations of one law: where it applies (all six directions, n ≥ 6, with or without
+the posture term) a tick runs as the compiled kernel :func:`armdyn.control.fused.tsid_tick`;
+otherwise (and with ``fused=False``) it is composed from the Robot's methods (``task_terms``, ``inverse_dynamics``)
 and :mod:`armdyn.kinematics.rotations`. The tests hold the two equal. A fused tick hands over
 to the composed one when its result is not finite (an exactly singular J or T(φ)), when the
 input is not a finite float64 vector (so the error names the argument).
@@ -69,6 +69,12 @@ from armdyn.trajectory.base import TaskSample
 
 FloatArray = NDArray[np.float64]
 
+#: K_N [1/s²] of the null-space posture a scenario gives an arm of more than 6 joints by
+#: default (:func:`armdyn.experiments.build.posture_options`; the posture: the start
+#: configuration, D_N = 2√K_N): the null-space motion settles with a time constant of about
+#: 1/√K_N = 0.2 s, well inside the bundled scenarios' final holds.
+DEFAULT_POSTURE_GAIN = 1000.0
+
 
 @dataclass(frozen=True)
 class TaskSpaceIDConfig:
@@ -83,7 +89,9 @@ class TaskSpaceIDConfig:
         kd_position: K_Dp [1/s].
         kp_orientation: K_Po [1/s²]; None = the same as ``kp_position``.
         kd_orientation: K_Do [1/s]; None = the same as ``kd_position``.
-        inverse: ``"inverse"`` | ``"pinv"`` | ``"dls"`` (:mod:`armdyn.control.inverse`).
+        inverse: ``"inverse"`` | ``"pinv"`` | ``"dls"`` | ``"auto"`` (J⁻¹ when as many
+            directions are controlled as there are joints, else J⁺;
+            :mod:`armdyn.control.inverse`).
         orientation_error: ``"euler"`` (the thesis) | ``"quaternion"`` | ``"axis_angle"``.
         euler_sequence: ``"ZYZ"`` | ``"XYZ"`` | ``"ZYX"`` (for ``"euler"``).
         dls_epsilon: DLS singular region ε (smallest singular value below which damping
@@ -97,8 +105,8 @@ class TaskSpaceIDConfig:
         nullspace_damping: D_N [1/s]; None = 2√K_N.
         q_posture: (n,) posture the null-space term pulls to; None = zeros.
         fused: run the tick as one compiled kernel (:mod:`armdyn.control.fused`) where it
-            applies (all six directions, no posture term, n ≥ 6, n = 6 for the exact
-            inverse); False always composes the law from the Robot's methods. Both give the
+            applies (all six directions, n ≥ 6, n = 6 for the exact inverse; the posture
+            term included); False always composes the law from the Robot's methods. Both give the
             same torques (to rounding); the fused tick is several times faster.
     """
 
@@ -174,7 +182,7 @@ class TaskSpaceInverseDynamics(ControllerBase):
                      else gain_diagonal(cfg.kd_orientation, 3, "kd_orientation"))
         self._kind = cfg.orientation_error
         self._seq = cfg.euler_sequence
-        self._idx = check_task_mask(cfg.task_mask, n, square=cfg.inverse == "inverse")
+        self._idx = check_task_mask(cfg.task_mask, n, method=cfg.inverse)
         rows = 6 if self._idx is None else int(self._idx.size)
         self._inv = JacobianInverse(cfg.inverse, rows, n, epsilon=cfg.dls_epsilon,
                                     lambda_max=cfg.dls_lambda_max, rcond=cfg.pinv_rcond)
@@ -194,17 +202,19 @@ class TaskSpaceInverseDynamics(ControllerBase):
     def _setup_fused(self, cfg: TaskSpaceIDConfig, rows: int) -> None:
         n = self._n
         packed = getattr(self._robot, "packed", None)
+        method = self._inv.method
         self._fused = bool(cfg.fused and packed is not None and rows == 6 and self._idx is None
-                           and not self._null and n >= 6
-                           and (cfg.inverse != "inverse" or n == 6))
+                           and n >= 6 and (method != "inverse" or n == 6))
         if not self._fused:
             return
         self._pk = np.array(packed, dtype=np.float64, order="C")   # writable: the kernel's type
-        self._gains24 = np.ascontiguousarray(np.concatenate(
-            (self._kpp, self._kdp, self._kpo, self._kdo)))
+        parts = [self._kpp, self._kdp, self._kpo, self._kdo]
+        if self._null:          # the posture term: K_N | D_N | q_posture after the 12 gains
+            parts += [self._kn, self._dn, self._q_posture]
+        self._gains24 = np.ascontiguousarray(np.concatenate(parts))
         self._opts = np.array([_fused.ORIENTATION_MODES[cfg.orientation_error],
                                _fused.EULER_CODES[cfg.euler_sequence],
-                               _fused.INVERSE_CODES[cfg.inverse]], dtype=np.int64)
+                               _fused.INVERSE_CODES[method]], dtype=np.int64)
         self._params = np.array([cfg.dls_epsilon, cfg.dls_lambda_max,
                                  1.0 if self._saturate else 0.0, cfg.pinv_rcond])
         self._effort = np.ascontiguousarray(self._limit, dtype=np.float64).copy()
@@ -224,6 +234,17 @@ class TaskSpaceInverseDynamics(ControllerBase):
         """Forget the last tick (the controller has no other internal state)."""
         super().reset()
         self._fused_last = None
+
+    @property
+    def inverse(self) -> str:
+        """The Jacobian inverse the ticks use (``"inverse"``, ``"pinv"`` or ``"dls"``: what
+        ``"auto"`` chose for this arm and task)."""
+        return self._inv.method
+
+    @property
+    def posture(self) -> bool:
+        """True when a null-space posture term acts (``nullspace_gain`` or its damping > 0)."""
+        return self._null
 
     @property
     def fused(self) -> bool:
@@ -295,7 +316,7 @@ class TaskSpaceInverseDynamics(ControllerBase):
         tau_cmd = out[n:2 * n]
         sigma = float(out[3 * n + 12])
         damping = 0.0
-        if self.config.inverse == "dls":
+        if self._inv.method == "dls":
             damping = dls_damping(sigma, self.config.dls_epsilon, self.config.dls_lambda_max)
         # the kernel saturates exactly where |τ_cmd| > limit; no joint saturated: all False
         if self._saturate and nsat > 0:

@@ -12,20 +12,21 @@ from theirs (:mod:`armdyn.trajectory.segments`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from armdyn.errors import ScenarioError
-from armdyn.experiments.scenario import Scenario
+from armdyn.experiments.scenario import Scenario, bundled_scenario_path, bundled_scenarios
 from armdyn.robot import Robot
 from armdyn.sim import PlantSpec, SimSettings
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["MAX_LOG_BYTES", "Built", "build", "build_controller", "build_reference",
-           "payload_schedule"]
+__all__ = ["DEFAULT_POSTURE_STIFFNESS", "MAX_LOG_BYTES", "Built", "build", "build_controller",
+           "build_reference", "payload_schedule", "posture_options", "retarget_hint"]
 
 #: the largest log a run may allocate [bytes]; a longer run is refused with its duration named
 MAX_LOG_BYTES = 2 * 1024**3
@@ -86,10 +87,13 @@ def build_reference(scenario: Scenario, robot: Robot, q0: FloatArray) -> Any:
     if scenario.home is not None:
         home_robot = _load_robot(scenario, scenario.home[0], "robot (the file's own)")
         q_home = np.array(scenario.home[1], dtype=np.float64)
-        if q_home.shape == (home_robot.dof,):
-            Th = home_robot.forward_kinematics(q_home)
-            ctx.origin = ctx.p_start - Th[:3, 3]
-            ctx.turn = ctx.R_start @ Th[:3, :3].T
+        if q_home.shape != (home_robot.dof,):      # build() names the field
+            raise ValueError(f"the start configuration the trajectory was written for has "
+                             f"{q_home.size} numbers, but {home_robot.name} has "
+                             f"{home_robot.dof} joints")
+        Th = home_robot.forward_kinematics(q_home)
+        ctx.origin = ctx.p_start - Th[:3, 3]
+        ctx.turn = ctx.R_start @ Th[:3, :3].T
     try:
         named = build_segments(scenario.segments, ctx)
         if trajectory_space(scenario.segments) == "joint":
@@ -99,8 +103,45 @@ def build_reference(scenario: Scenario, robot: Robot, q0: FloatArray) -> Any:
         raise _fail(scenario, "", exc) from None
 
 
-def build_controller(robot: Robot, scenario: Scenario) -> Any:
-    """The scenario's controller over the robot's own model (no payload)."""
+#: K_n [N·m/rad] of the impedance controller's null-space posture on an arm of more than 6
+#: joints (D_n = 2√K_n): holds the elbow against gravity-free drift without fighting the task
+DEFAULT_POSTURE_STIFFNESS = 20.0
+
+
+def posture_options(robot: Robot, scenario: Scenario, q0: FloatArray) -> dict[str, Any]:
+    """The null-space posture a redundant arm gets by default, or {}.
+
+    For an arm of more than 6 joints whose controller has a posture term and whose scenario
+    sets none of its options: the start configuration q0 as the posture, with
+    K_N = :data:`~armdyn.control.task_space_id.DEFAULT_POSTURE_GAIN` [1/s²] for the
+    task-space inverse dynamics laws (``task_space_id``, ``adaptive_task_space_id``: not with
+    ``inverse: inverse`` or a ``task_mask``) and K_n = :data:`DEFAULT_POSTURE_STIFFNESS`
+    [N·m/rad] for ``impedance``; the damping is the critical 2√K. A 6-joint arm, and any
+    scenario that sets a posture option, runs as written.
+    """
+    from armdyn.control import controller_entry
+    from armdyn.control.task_space_id import DEFAULT_POSTURE_GAIN
+
+    c = scenario.controller
+    given = c.option_dict()
+    names = controller_entry(c.type).options()
+    for gain, value in (("nullspace_gain", DEFAULT_POSTURE_GAIN),
+                        ("nullspace_stiffness", DEFAULT_POSTURE_STIFFNESS)):
+        posture = (gain, "nullspace_damping", "q_posture")
+        if not all(k in names for k in posture):
+            continue
+        if (robot.dof <= 6 or any(k in given for k in posture)
+                or ("inverse" in names and given.get("inverse", "pinv") == "inverse")
+                or given.get("task_mask") is not None):
+            return {}
+        return {"q_posture": [float(x) for x in q0], gain: value}
+    return {}
+
+
+def build_controller(robot: Robot, scenario: Scenario, q0: FloatArray | None = None) -> Any:
+    """The scenario's controller over the robot's own model (no payload); with ``q0`` (the
+    start configuration), a redundant arm's default null-space posture
+    (:func:`posture_options`)."""
     from armdyn.control import make_controller
 
     from armdyn.control import controller_entry
@@ -111,13 +152,26 @@ def build_controller(robot: Robot, scenario: Scenario) -> Any:
         # a controller that compensates the loop's latency is told the scenario's, rounded to
         # whole physics steps as the simulator applies it
         options["latency_s"] = round(scenario.delay_s * scenario.physics_hz) / scenario.physics_hz
+    if q0 is not None:
+        options.update(posture_options(robot, scenario, q0))
     try:
         return make_controller(c.type, robot, options)
     except (ValueError, TypeError) as exc:
         msg = " ".join(str(exc).split())
+        fix = getattr(exc, "fix", None)
+        if fix:
+            sets = " ".join(f"--set controller.{k}={v.replace(' ', '')}"
+                            for k, v in fix.items())
+            keys = ", ".join(f"controller.{k}: {v}" for k, v in fix.items())
+            where = "the scenario file"
+            src = Path(scenario.source)
+            if src.stem in bundled_scenarios() and src == bundled_scenario_path(src.stem):
+                where = (f"a copy of the bundled scenario (armdyn scenarios --show {src.stem} "
+                         f"> my.yaml)")
+            msg += f" (on {robot.name}: run with {sets}, or set {keys} in {where})"
         head = msg.split(":", 1)[0]
         if head in dict(c.options) or head in ("kp", "kd", "kp_position", "kd_position",
-                                                "kp_orientation", "kd_orientation"):
+                                                "kp_orientation", "kd_orientation") or fix:
             raise _fail(scenario, "", f"controller.{msg}") from None
         raise _fail(scenario, "controller", msg if not msg.startswith("controller:")
                     else msg[len("controller:"):].strip()) from None
@@ -151,6 +205,35 @@ def _load_robot(scenario: Scenario, spec: Any, where: str) -> Robot:
         raise _fail(scenario, where, f"cannot load {spec.source}: {type(exc).__name__}: {exc}") from None
 
 
+def base_frame_segments(scenario: Scenario) -> list[str]:
+    """Names of the segments whose positions, rotations or joint targets are written in the
+    base frame (``frame: base`` with coordinates of their own): those that do not follow the
+    robot unless the file says which arm they were written for."""
+    names = []
+    for seg in scenario.segments:
+        if getattr(seg, "frame", "start") != "base":
+            continue
+        own = [getattr(seg, k, None) for k in ("to", "center", "rotation")]
+        if any(v is not None and not isinstance(v, str) for v in own):
+            names.append(str(getattr(seg, "name", seg.kind)))
+    return names
+
+
+def retarget_hint(scenario: Scenario, robot: Robot) -> str:
+    """Why a scenario's motion may not fit ``robot`` and how to make it, or "" (the motion
+    follows its robot already: written relative to the start, or moved from the arm the
+    file names)."""
+    names = base_frame_segments(scenario)
+    if scenario.home is not None or not names:
+        return ""
+    which = ("segment " if len(names) == 1 else "segments ") + ", ".join(names)
+    return (f"; the base-frame coordinates of {which} are used as written (for the arm the "
+            f"file was made for), not moved to {robot.name}'s start pose: to move them, name "
+            f"that arm in trajectory.written_for: {{robot: ARM, q: [its initial.q]}}, or run "
+            f"the file unchanged with --robot {scenario.robot.source}, or write the segments "
+            f"with frame: start (docs/scenarios.md)")
+
+
 def check_log_size(scenario: Scenario, duration_s: float, dof: int) -> None:
     """Refuse a run whose log would not fit in :data:`MAX_LOG_BYTES` (naming the duration)."""
     steps = duration_s * scenario.physics_hz
@@ -177,6 +260,13 @@ def build(scenario: Scenario, robot: Robot | None = None) -> Built:
 
     if robot is None:
         robot = _load_robot(scenario, scenario.robot, "robot")
+    if scenario.home is not None:
+        home_robot = _load_robot(scenario, scenario.home[0], "trajectory.written_for.robot")
+        if len(scenario.home[1]) != home_robot.dof:
+            raise _fail(scenario, "trajectory.written_for.q",
+                        f"the start configuration the trajectory was written for has "
+                        f"{len(scenario.home[1])} numbers, but {home_robot.name} has "
+                        f"{home_robot.dof} joints")
     searched = False
     if scenario.q0 is None:
         from armdyn.experiments.start import find_start
@@ -184,12 +274,15 @@ def build(scenario: Scenario, robot: Robot | None = None) -> Built:
         try:
             q0 = find_start(robot, scenario)
         except ValueError as exc:
-            raise _fail(scenario, "initial.q", exc) from None
+            raise _fail(scenario, "initial.q", f"{exc}{retarget_hint(scenario, robot)}") from None
         searched = True
     else:
         if len(scenario.q0) != robot.dof:
+            hint = retarget_hint(scenario, robot)
             raise _fail(scenario, "initial.q", f"expected {robot.dof} numbers for {robot.name}, "
-                                               f"got {len(scenario.q0)}")
+                                               f"got {len(scenario.q0)} (give {robot.name}'s "
+                                               f"joint positions, or initial.q: search to find "
+                                               f"a start){hint}")
         q0 = np.array(scenario.q0, dtype=np.float64)
     if scenario.joint_limits:
         lo, hi = robot.model.lower, robot.model.upper
@@ -205,7 +298,7 @@ def build(scenario: Scenario, robot: Robot | None = None) -> Built:
                     f"{entry.name} follows a {entry.reference}-space reference, but the "
                     f"trajectory's segments are in {space} space")
     reference = build_reference(scenario, robot, q0)
-    controller = build_controller(robot, scenario)
+    controller = build_controller(robot, scenario, q0)
     total = scenario.total_s if scenario.total_s is not None else reference.duration + scenario.settle_s
     check_log_size(scenario, total, robot.dof)
     for key, where in (("delay_s", "latency.delay_s"), ("jitter_s", "latency.jitter_s")):

@@ -116,6 +116,7 @@ class RunResult:
             "robot": s.robot.label,
             "q0_rad": [float(x) for x in self.built.q0],
             "q0_searched": bool(self.built.q0_searched),
+            "loop": self.log.info.get("loop"),
         })
         out["velocity_limits"] = self.built.settings.velocity_limits
         out.update(self.joint_peaks().as_dict())

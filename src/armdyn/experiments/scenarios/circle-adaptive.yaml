@@ -52,6 +52,10 @@ initial:
   q: [-2.382643, 0.178019, -0.252621, -1.871798, 0.218550, -1.957085]   # rad, at rest
 
 trajectory:
+  # The positions below are in the base frame of this arm at this start configuration
+  # (its start pose FK(q)): on another arm (robot: edited, or --robot) the motion is
+  # moved to that arm's start pose, and its start configuration is searched for.
+  written_for: {robot: itech, q: [-2.382643, 0.178019, -0.252621, -1.871798, 0.218550, -1.957085]}
   segments:
     # centre -> circle start (10 cm), orientation unchanged; quintic, peak 0.19 m/s.
     - {type: line, name: approach, to: next, duration: 1.0, law: quintic}
@@ -83,7 +87,8 @@ controller:
   type: adaptive_task_space_id        # thesis §4.2.2-4.2.4 with the payload estimated online
   kp: 1000.0                          # or {position: 900, orientation: 1200}
   kd: 50.0
-  inverse: inverse                    # J^-1 (thesis eq. 4.15); pinv | dls
+  inverse: auto                       # J^-1 (thesis eq. 4.15) on 6 joints; on more, J+ with
+                                      # the start pose as null-space posture (docs/scenarios.md)
   orientation_error: euler            # Euler-angle errors (thesis eq. 4.23)
   euler_sequence: ZYZ
   saturate: true                      # clip at the effort limits (Table 1.1)
