@@ -103,3 +103,19 @@ def test_the_adaptive_circle_on_a_seven_joint_arm_holds_still(tmp_path):
     i0 = _hold_start(log)
     assert float(np.max(np.abs(log.q[i0:] - log.q[i0]))) < 0.01
     assert float(np.max(np.abs(log.qd[-1]))) < 1e-3
+
+
+def test_the_gen3_circle_reports_its_passed_velocity_limits(tmp_path):
+    """The public Gen3's joints are rated far slower than the circle asks: the run is stable
+    and says so, per joint, in the JSON, in summary.json and on stderr."""
+    code, out, err = cli("run", "circle", "--robot", str(ROBOTS / "gen3.urdf"), "--json",
+                         "--no-plots", "--out", str(tmp_path / "run"))
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["stable"] is True
+    passed = data["velocity_limit_passed"]
+    assert passed, data
+    warned = [line for line in err.splitlines() if "above its velocity limit" in line]
+    assert len(warned) == len(passed)
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["velocity_limit_passed"] == passed
