@@ -360,6 +360,10 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         code = 0
     finally:
+        # a second stop signal (a session's SIGTERM after its SIGINT, on a loaded machine) must
+        # not cut the report short: from here on the node only closes and writes it
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         timing.drop_priority()
         node.close()
         if args.report:
