@@ -42,7 +42,7 @@ if TYPE_CHECKING:
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["View", "open_view", "find_runs", "free_port", "HOST"]
+__all__ = ["View", "open_view", "find_runs", "free_port", "md_text", "HOST"]
 
 HOST = "127.0.0.1"
 _ARM_RGB = (180, 180, 190)
@@ -56,6 +56,24 @@ def _viser() -> Any:
     except ImportError as exc:
         raise ImportError("armdyn view needs viser: pip install 'armdyn[view]'") from exc
     return viser
+
+
+#: Markdown's punctuation that can start a construct (emphasis, links, code, headings, ...)
+_MD_SPECIAL = frozenset("\\`*_{}[]()#+-.!|~:")
+
+
+def md_text(text: object, limit: int = 200) -> str:
+    """``text`` (a file name, a robot's name, a log's field: anything not armdyn's own) as
+    literal text inside viser's Markdown, which renders raw HTML: HTML's ``& < > " '`` become
+    entities, Markdown's punctuation is backslash-escaped, line breaks become spaces, and the
+    text is cut at ``limit`` characters (with "...")."""
+    import html
+
+    flat = " ".join(str(text).split())
+    if len(flat) > limit:
+        flat = flat[:limit] + "..."
+    escaped = "".join("\\" + c if c in _MD_SPECIAL else c for c in flat)
+    return html.escape(escaped, quote=True)
 
 
 def free_port(host: str = HOST) -> int:
@@ -257,6 +275,27 @@ def _floor(server: Any, points: FloatArray, up: FloatArray) -> None:
                           section_size=0.25, position=pos)
 
 
+def _summary(run_dir: Path) -> dict[str, Any]:
+    """The run's ``summary.json`` (an object), {} where there is none.
+
+    Raises:
+        ValueError: a summary that is too large, not UTF-8, not JSON or not an object (naming
+            the file)."""
+    from armdyn._yaml import read_text
+
+    path = run_dir / "summary.json"
+    if not path.exists():
+        return {}
+    text = read_text(path, error=ValueError, what="run summary")
+    try:
+        data = json.loads(text)
+    except (ValueError, RecursionError) as exc:
+        raise ValueError(f"{path}: not JSON ({' '.join(str(exc).split())[:100]})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: expected a JSON object, got {type(data).__name__}")
+    return data
+
+
 def _robot_of_run(run_dir: Path, log: "SimLog", base_link: str | None, tip_link: str | None,
                   robot: str | None = None) -> "Robot":
     """The robot a run was made with: ``robot`` if given, else the summary's or the log's name."""
@@ -269,13 +308,10 @@ def _robot_of_run(run_dir: Path, log: "SimLog", base_link: str | None, tip_link:
                 if (base_link or tip_link) else armdyn.load_robot(robot)
         except (ValueError, OSError) as exc:
             raise ValueError(f"--robot: {exc}") from exc
-    summary = run_dir / "summary.json"
-    source = None
-    if summary.is_file():
-        data = json.loads(summary.read_text())
-        source = data.get("robot_file") or data.get("robot")
+    data = _summary(run_dir)
+    source = data.get("robot_file") or data.get("robot")
     for candidate in (source, name):
-        if not candidate:
+        if not candidate or not isinstance(candidate, str):
             continue
         try:
             return armdyn.load_robot(str(candidate), base_link=base_link, tip_link=tip_link) \
@@ -286,15 +322,8 @@ def _robot_of_run(run_dir: Path, log: "SimLog", base_link: str | None, tip_link:
                      "or a robot file the log was made with (--robot)")
 
 
-def _show_run(view: View, run_dir: Path, base_link: str | None, tip_link: str | None,
-              robot_source: str | None = None) -> None:
-    from armdyn.sim.log import SimLog
-
+def _show_run(view: View, run_dir: Path, log: "SimLog", robot: "Robot") -> None:
     server = view.server
-    log = SimLog.load(run_dir / "log.npz")
-    robot = _robot_of_run(run_dir, log, base_link, tip_link, robot_source)
-    if robot.dof != log.dof:
-        raise ValueError(f"{run_dir}: the log has {log.dof} joints, robot {robot.name} {robot.dof}")
     t = np.asarray(log.t)
     err = np.linalg.norm(log.position_ref - log.position, axis=1)
     reach = _reach(robot, log.q[0])
@@ -323,8 +352,8 @@ def _show_run(view: View, run_dir: Path, base_link: str | None, tip_link: str | 
     _floor(server, every, up)
 
     gui = server.gui
-    state = "stable" if log.stable else f"UNSTABLE ({log.reason})"
-    gui.add_markdown(f"**{run_dir.name}** — {log.backend}, {state}; max ‖e_p‖ "
+    state = "stable" if log.stable else f"UNSTABLE ({md_text(log.reason)})"
+    gui.add_markdown(f"**{md_text(run_dir.name)}** — {md_text(log.backend)}, {state}; max ‖e_p‖ "
                      f"{1e3 * err.max():.3g} mm. Path colour: error 0 (blue) → max (red).")
     play = gui.add_button("play / pause")
     step = 1.0 / 30.0
@@ -389,7 +418,7 @@ def _show_robot(view: View, robot: "Robot") -> None:
     _frame_camera(server, 0.5 * (pts.min(axis=0) + pts.max(axis=0)), max(reach, 0.2), up)
     _floor(server, pts, up)
     gui = server.gui
-    gui.add_markdown(f"**{robot.name}**: {robot.dof} joints; gravity "
+    gui.add_markdown(f"**{md_text(robot.name)}**: {robot.dof} joints; gravity "
                      f"{np.round(robot.model.gravity, 3).tolist()} m/s² (base frame, down on screen)")
     readout = gui.add_markdown("")
     sliders = []
@@ -458,27 +487,24 @@ def _port_free(port: int) -> bool:
     return True
 
 
-def _gravity_of_run(run_dir: Path, base_link: str | None, tip_link: str | None,
-                    robot: str | None) -> FloatArray:
-    from armdyn.sim.log import SimLog
+def _load_run(run_dir: Path, base_link: str | None, tip_link: str | None,
+              robot: str | None) -> tuple["SimLog", "Robot"]:
+    """The run's log (read with bounded work, :func:`armdyn.viz.runlog.read_log`) and robot."""
+    from armdyn.viz.runlog import read_log
 
-    log = SimLog.load(run_dir / "log.npz")
-    try:
-        rb = _robot_of_run(run_dir, log, base_link, tip_link, robot)
-        return np.asarray(rb.model.gravity, dtype=float)
-    except ValueError:
-        return np.array([0.0, 0.0, -9.81])
+    log = read_log(run_dir / "log.npz")
+    rb = _robot_of_run(run_dir, log, base_link, tip_link, robot)
+    if rb.dof != log.dof:
+        raise ValueError(f"{run_dir}: the log has {log.dof} joints, robot {rb.name} {rb.dof}")
+    return log, rb
 
 
 def _open_run(run_dir: Path, port: int, base_link: str | None, tip_link: str | None,
               robot: str | None) -> View:
-    from armdyn.sim.log import SimLog
-
-    log = SimLog.load(run_dir / "log.npz")
-    rb = _robot_of_run(run_dir, log, base_link, tip_link, robot)
+    log, rb = _load_run(run_dir, base_link, tip_link, robot)
     view = View(_new_server(port, run_dir.name, rb.model.gravity), "run", str(run_dir))
     try:
-        _show_run(view, run_dir, base_link, tip_link, robot)
+        _show_run(view, run_dir, log, rb)
     except Exception:
         view.stop()
         raise
@@ -486,11 +512,8 @@ def _open_run(run_dir: Path, port: int, base_link: str | None, tip_link: str | N
 
 
 def _label(run: Path) -> str:
-    s = run / "summary.json"
-    if not s.is_file():
-        return run.name
     try:
-        d = json.loads(s.read_text())
+        d = _summary(run)
     except ValueError:
         return run.name
     if not d.get("stable", True):
@@ -501,8 +524,8 @@ def _label(run: Path) -> str:
 
 def _open_sweep(folder: Path, runs: list[Path], port: int, base_link: str | None,
                 tip_link: str | None, robot: str | None) -> View:
-    g = _gravity_of_run(runs[0], base_link, tip_link, robot)
-    view = View(_new_server(port, folder.name, g), "sweep", str(folder))
+    first = _load_run(runs[0], base_link, tip_link, robot)
+    view = View(_new_server(port, folder.name, first[1].model.gravity), "sweep", str(folder))
     labels = [_label(r) for r in runs]
     by_label = dict(zip(labels, runs))
     pick = view.server.gui.add_dropdown("run", labels, initial_value=labels[0])
@@ -516,9 +539,11 @@ def _open_sweep(folder: Path, runs: list[Path], port: int, base_link: str | None
         for handle in folder_gui:
             handle.remove()
         folder_gui.clear()
+        run = by_label[label]
+        log, rb = first if run == runs[0] else _load_run(run, base_link, tip_link, robot)
         with view.server.gui.add_folder(label) as f:
             folder_gui.append(f)
-            _show_run(view, by_label[label], base_link, tip_link, robot)
+            _show_run(view, run, log, rb)
 
     @pick.on_update
     def _(_: Any) -> None:
