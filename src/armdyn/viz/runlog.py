@@ -26,6 +26,7 @@ import math
 import os
 import stat
 import zipfile
+import zlib
 from pathlib import Path
 from typing import Any, BinaryIO
 
@@ -78,7 +79,8 @@ def read_log(path: str | Path) -> SimLog:
         return _read(p)
     except _Bad as exc:
         raise ValueError(f"{p}: {exc}") from None
-    except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError) as exc:
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, zlib.error, NotImplementedError,
+            RuntimeError) as exc:  # RuntimeError: an encrypted member
         raise ValueError(f"{p}: not a readable log.npz (a damaged or truncated zip: "
                          f"{' '.join(str(exc).split())[:120]})") from None
     except OSError as exc:
