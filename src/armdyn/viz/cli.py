@@ -30,12 +30,14 @@ def add_video_argument(run_parser: argparse.ArgumentParser) -> None:
 
 
 def check_video(args: argparse.Namespace) -> None:
-    """Before the run: check ``--video``'s suffix and extra, and choose offscreen GL.
+    """Before the run: check ``--video``'s suffix, place and extra, and choose offscreen GL.
 
     Raises:
         ValueError: a suffix other than .mp4 / .gif, or imageio missing (naming the extra).
+        OSError: a directory at the path, or a place where no file can be made.
     """
     from armdyn.viz.video import SUFFIXES, prepare_gl
+    from armdyn.viz.video_file import check_target
 
     path = getattr(args, "video", None)
     if not path:
@@ -52,6 +54,7 @@ def check_video(args: argparse.Namespace) -> None:
     except ImportError:
         raise ValueError("--video needs imageio and imageio-ffmpeg: "
                          "pip install 'armdyn[video]'") from None
+    check_target(path, "--video")
     prepare_gl()
 
 

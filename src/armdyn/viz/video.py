@@ -410,9 +410,14 @@ def render_video(log: "SimLog", robot: "Robot | Model", path: str | Path, *, fps
 
     Raises:
         ValueError: a bad suffix, size, fps, speed or renderer; a log with < 2 samples.
+        VideoWriteError (an OSError): a target that is a directory or cannot be made, or a
+            file that could not be written whole (an earlier file is kept, nothing is left
+            behind; :mod:`armdyn.viz.video_file`).
         ImportError: imageio (``armdyn[video]``) is not installed; or ``renderer="mujoco"``
             without mujoco.
     """
+    from armdyn.viz.video_file import check_target, write_frames
+
     out = Path(path)
     suffix = out.suffix.lower()
     if suffix not in SUFFIXES:
@@ -423,7 +428,8 @@ def render_video(log: "SimLog", robot: "Robot | Model", path: str | Path, *, fps
         raise ValueError(f"video size: at least 16 x 16 px, got {width} x {height}")
     if log.t.size < 2:
         raise ValueError("log: fewer than 2 samples; nothing to show")
-    imageio = _imageio()
+    check_target(out, "video")
+    _imageio()
     if suffix == ".mp4":
         try:
             import imageio_ffmpeg  # noqa: F401
@@ -455,21 +461,7 @@ def render_video(log: "SimLog", robot: "Robot | Model", path: str | Path, *, fps
                          "drawing the video as a matplotlib stick figure\n")
     if frames is None:
         frames = stick_frames(log, robot, idx, width=width, height=height, label=label)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    count = 0
-    tmp = out.with_name(f".{out.stem}.partial{suffix}")
-    if suffix == ".mp4":
-        writer = imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=fps, codec="libx264",
-                                    quality=7, macro_block_size=16, pixelformat="yuv420p")
-    else:
-        writer = imageio.get_writer(tmp, format="GIF", mode="I", duration=1000.0 / fps, loop=0)
-    try:
-        for frame in frames:
-            writer.append_data(frame)
-            count += 1
-    finally:
-        writer.close()
-    os.replace(tmp, out)
+    count = write_frames(frames, out, fps=fps, width=width, height=height)
     return VideoInfo(path=out, frames=count, fps=float(fps), width=width, height=height,
                      renderer=used, duration_s=float(log.t[idx[-1]] - log.t[0]))
 
