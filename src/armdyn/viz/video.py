@@ -156,7 +156,9 @@ def _compiled(mujoco: Any, model: "Model", payload_kg: float, payload_com: Float
               err: TextIO) -> Any:
     """The MjModel of :func:`_upright_mjcf`, with meshes where the model has usable ones."""
     from armdyn.model.mjcf import mesh_plan
+    from armdyn.viz.meshes import bounded_meshes
 
+    model = bounded_meshes(model, err)
     plan, unused = mesh_plan(model)
     if unused:
         shown = ", ".join(Path(u).name for u in unused[:3]) + (" ..." if len(unused) > 3 else "")
