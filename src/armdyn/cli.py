@@ -441,6 +441,23 @@ COMMANDS: list[Command] = [
 ]
 
 
+#: the optional packages and the extra that installs each (a missing one: exit 2, naming it)
+_EXTRAS = {"viser": "view", "websockets": "view", "imageio": "video", "imageio_ffmpeg": "video",
+           "PIL": "video", "mujoco": "mujoco", "dask": "cluster", "distributed": "cluster",
+           "optuna": "tune"}
+
+
+def _missing_extra(exc: ImportError) -> str | None:
+    """The line for an optional package that is not installed, None for any other ImportError
+    (a bug: armdyn's own modules are always there)."""
+    name = (exc.name or "").split(".")[0]
+    if name in _EXTRAS:
+        return (f"{name} is not installed; this command needs it: "
+                f"pip install \"armdyn[{_EXTRAS[name]}]\"")
+    text = str(exc)
+    return text if "pip install" in text or "install_ros" in text else None
+
+
 def _one_line(text: str, limit: int = 600) -> str:
     """``text`` on one line, at most ``limit`` characters (an error never echoes a huge input)."""
     line = " ".join(str(text).split()) or "error"
@@ -473,6 +490,16 @@ def main(argv: Sequence[str] | None = None, *, stdout: TextIO | None = None,
         return 2
     except OSError as exc:  # e.g. an --out directory that cannot be written
         err.write(f"{_PROG}: error: {_one_line(str(exc))}\n")
+        return 2
+    except ImportError as exc:  # an optional extra that is not installed (else a bug, below)
+        line = _missing_extra(exc)
+        if line is None:
+            if os.environ.get("ARMDYN_DEBUG"):
+                raise
+            err.write(f"{_PROG}: internal error: {type(exc).__name__}: {_one_line(str(exc))[:300]}"
+                      " (ARMDYN_DEBUG=1 shows the traceback)\n")
+            return 1
+        err.write(f"{_PROG}: error: {_one_line(line)}\n")
         return 2
     except (RecursionError, MemoryError) as exc:   # input too deep or too large for a check
         err.write(f"{_PROG}: error: input too large or too deeply nested ({type(exc).__name__})\n")

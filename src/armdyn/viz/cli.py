@@ -49,11 +49,12 @@ def check_video(args: argparse.Namespace) -> None:
         raise ValueError(f"--video-fps: must be > 0 and < 1000, got {fps:g}")
     try:
         import imageio  # noqa: F401
+        import PIL  # noqa: F401
         if Path(path).suffix.lower() == ".mp4":
             import imageio_ffmpeg  # noqa: F401
-    except ImportError:
-        raise ValueError("--video needs imageio and imageio-ffmpeg: "
-                         "pip install 'armdyn[video]'") from None
+    except ImportError as exc:
+        raise ValueError(f"--video needs {exc.name or 'imageio'} (imageio, imageio-ffmpeg, "
+                         "pillow): pip install \"armdyn[video]\"") from None
     check_target(path, "--video")
     prepare_gl()
 
@@ -98,6 +99,15 @@ def cmd_view(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         raise ValueError(f"--port: must be 0..65535, got {args.port}")
     if args.seconds is not None and not args.seconds > 0:
         raise ValueError(f"--seconds: must be > 0, got {args.seconds:g}")
+    if args.screenshot:
+        from armdyn.viz.browser import find_chromium
+
+        try:
+            import websockets.sync.client  # noqa: F401
+        except ImportError:
+            raise ValueError("--screenshot needs websockets: pip install \"armdyn[view]\"") from None
+        if find_chromium() is None:
+            raise ValueError("--screenshot needs Chromium: run scripts/install_gl_chromium.sh")
     view = open_view(args.target, port=int(args.port), base_link=args.base_link,
                      tip_link=args.tip_link, robot=args.robot)
     try:
