@@ -197,3 +197,32 @@ def test_a_run_with_another_robot_name_takes_robot(run_dir, tmp_path):
         assert view.kind == "run"
     finally:
         view.stop()
+
+
+def test_a_broken_run_in_a_sweep_is_said_on_the_page(run_dir, tmp_path):
+    from viser import _gui_api
+
+    sweep = tmp_path / "sweep"
+    shutil.copytree(run_dir, sweep / "run_a")
+    (sweep / "run_b").mkdir()
+    (sweep / "run_b" / "log.npz").write_bytes(b"PK\x03\x04 not a zip")
+    view = open_view(sweep)
+    try:
+        seen: list[str] = []
+        real = _gui_api.GuiApi.add_markdown
+        _gui_api.GuiApi.add_markdown = lambda self, content, *a, **k: (  # type: ignore[method-assign]
+            seen.append(content), real(self, content, *a, **k))[1]
+        try:
+            view.run_picker.value = "run_b"      # as a user picking it: on_update runs
+            deadline = time.monotonic() + 5.0
+            while time.monotonic() < deadline and not seen:
+                time.sleep(0.05)
+        finally:
+            _gui_api.GuiApi.add_markdown = real  # type: ignore[method-assign]
+        assert len(seen) == 1 and "cannot show this run" in seen[0], seen
+        from armdyn.viz.view import md_text
+
+        shown = md_text(f"{sweep / 'run_b' / 'log.npz'}: not a log.npz")
+        assert shown in seen[0], seen
+    finally:
+        view.stop()

@@ -184,6 +184,7 @@ class View:
         kind: ``"run"``, ``"sweep"`` or ``"robot"``.
         time_slider: the run's time slider (None for a robot).
         joint_sliders: the robot's joint sliders (empty for a run).
+        run_picker: a sweep's drop-down of its runs (None otherwise).
     """
 
     def __init__(self, server: Any, kind: str, title: str) -> None:
@@ -194,6 +195,7 @@ class View:
         self.title = title
         self.time_slider: Any = None
         self.joint_sliders: list[Any] = []
+        self.run_picker: Any = None
         self.arm: _Arm | None = None
         self._playing = False
         self._stop = threading.Event()
@@ -529,6 +531,7 @@ def _open_sweep(folder: Path, runs: list[Path], port: int, base_link: str | None
     labels = [_label(r) for r in runs]
     by_label = dict(zip(labels, runs))
     pick = view.server.gui.add_dropdown("run", labels, initial_value=labels[0])
+    view.run_picker = pick
     folder_gui: list[Any] = []
 
     def load(label: str) -> None:
@@ -540,7 +543,12 @@ def _open_sweep(folder: Path, runs: list[Path], port: int, base_link: str | None
             handle.remove()
         folder_gui.clear()
         run = by_label[label]
-        log, rb = first if run == runs[0] else _load_run(run, base_link, tip_link, robot)
+        try:
+            log, rb = first if run == runs[0] else _load_run(run, base_link, tip_link, robot)
+        except ValueError as exc:       # a broken run among good ones: said on the page
+            folder_gui.append(view.server.gui.add_markdown(f"**cannot show this run**: "
+                                                           f"{md_text(exc, 400)}"))
+            return
         with view.server.gui.add_folder(label) as f:
             folder_gui.append(f)
             _show_run(view, run, log, rb)
