@@ -226,3 +226,72 @@ def test_a_broken_run_in_a_sweep_is_said_on_the_page(run_dir, tmp_path):
         assert shown in seen[0], seen
     finally:
         view.stop()
+
+
+def _ur5_urdf() -> Path:
+    try:  # example-robot-data's URDFs, installed by pip with pinocchio (cmeel)
+        import cmeel  # type: ignore[import-untyped]
+    except ImportError:
+        pytest.skip("example-robot-data (test extra) is not installed")
+    path = (Path(cmeel.__file__).resolve().parent.parent / "cmeel.prefix" / "share"
+            / "example-robot-data" / "robots" / "ur_description" / "urdf" / "ur5_robot.urdf")
+    if not path.is_file():
+        pytest.skip(f"example-robot-data's UR5 is not at {path}")
+    return path
+
+
+def test_a_urdf_robot_is_drawn_with_its_meshes_posed_with_the_links():
+    import armdyn
+    from armdyn.model.mjcf import mesh_plan
+
+    urdf = _ur5_urdf()
+    robot = armdyn.load_robot(str(urdf), tip_link="tool0")
+    plan, _ = mesh_plan(robot.model)
+    view = open_view(str(urdf), tip_link="tool0")
+    try:
+        meshes = view.arm.meshes
+        assert meshes is not None and len(meshes.items) == sum(len(v) for v in plan.values()) == 7
+        view.joint_sliders[1].value = -0.9
+        q = np.zeros(6)
+        q[1] = -0.9
+        poses = robot.link_poses(q)
+        deadline = time.monotonic() + 5.0
+        i, pose, handle = meshes.items[3]                     # the forearm: moved by joint 2
+        want = (poses[i] @ pose)[:3, 3]
+        while time.monotonic() < deadline and not np.allclose(handle.position, want):
+            time.sleep(0.05)
+        assert np.allclose(handle.position, want, atol=1e-9)
+        assert np.linalg.norm(want - (robot.link_poses(np.zeros(6))[i] @ pose)[:3, 3]) > 0.05
+    finally:
+        view.stop()
+
+
+def test_a_run_on_a_robot_file_is_shown_with_that_robot(run_dir, tmp_path):
+    import json
+
+    from armdyn.experiments import load_scenario, run_scenario
+
+    urdf = _ur5_urdf()
+    d = tmp_path / "ur5run"
+    shutil.copytree(run_dir, d)                       # a 6-joint log; the summary names UR5
+    summary = json.loads((d / "summary.json").read_text())
+    summary["robot_file"] = {"path": str(urdf), "base_link": None, "tip_link": "tool0",
+                             "locked": None}
+    (d / "summary.json").write_text(json.dumps(summary))
+    view = open_view(d)
+    try:
+        assert view.arm.robot.model.metadata.get("format") == "urdf"
+        assert view.arm.meshes is not None and len(view.arm.meshes.items) == 7
+    finally:
+        view.stop()
+    # a run on a robot file says which file (and chain) in its summary
+    import armdyn
+
+    yaml = tmp_path / "itech.yaml"
+    yaml.write_text(Path(armdyn.__file__).with_name("model").joinpath("robots", "itech.yaml")
+                    .read_text())
+    r = run_scenario(load_scenario("circle", {"duration.total_s": 0.05,
+                                              "robot": {"file": str(yaml)}}))
+    assert r.summary()["robot_file"]["path"] == str(yaml)
+    assert "robot_file" not in run_scenario(load_scenario("circle", {"duration.total_s": 0.05})) \
+        .summary()

@@ -104,6 +104,10 @@ class RunResult:
             "q0_rad": [float(x) for x in self.built.q0],
             "q0_searched": bool(self.built.q0_searched),
         })
+        if Path(s.robot.source).is_absolute():   # a robot file: how to load it again (armdyn view)
+            out["robot_file"] = {"path": s.robot.source, "base_link": s.robot.base_link,
+                                 "tip_link": s.robot.tip_link,
+                                 "locked": dict(s.robot.locked) if s.robot.locked else None}
         # keys of the scenarios beyond the thesis (push, payload estimate); none for the others
         from armdyn.experiments.future_metrics import future_summary
         out.update(future_summary(self))

@@ -156,8 +156,15 @@ def screenshot(view: Any, path: str | Path, *, width: int = 1280, height: int = 
             # close notices (viser tells that WebGL runs in software here)
             browser.evaluate("document.querySelectorAll('.mantine-Notification-closeButton')"
                              ".forEach(b => b.click())")
-            time.sleep(settle_s)
-            browser.screenshot(out)
+            # then until the page stops changing (meshes take a while in software WebGL)
+            shot = browser.screenshot()
+            for _ in range(12):
+                time.sleep(settle_s / 3.0)
+                again = browser.screenshot()
+                if again == shot:
+                    break
+                shot = again
+            out.write_bytes(shot)
     finally:
         view.stop()
     return out

@@ -135,6 +135,15 @@ class _Arm:
 
     def __init__(self, server: Any, robot: "Robot", q: FloatArray, radius: float,
                  prefix: str = "/arm") -> None:
+        import sys
+
+        from armdyn.viz.view_meshes import LinkMeshes
+
+        # the robot file's meshes where it has them (as --video draws them); the chain is then
+        # drawn thin inside them, showing only links without a mesh
+        self.meshes = LinkMeshes.make(server, robot, q, err=sys.stderr, prefix=f"{prefix}/mesh")
+        if self.meshes is not None:
+            radius *= 0.4
         self.server, self.robot, self.radius, self.prefix = server, robot, radius, prefix
         self.links: list[Any] = []
         self.heights: list[float] = []
@@ -171,6 +180,8 @@ class _Arm:
                 h.position = pts[k]
             T = self.robot.forward_kinematics(q)
             self.end.position, self.end.wxyz = T[:3, 3], _wxyz(T[:3, :3])
+            if self.meshes is not None:
+                self.meshes.set(q)
         return pts
 
 
@@ -311,7 +322,10 @@ def _robot_of_run(run_dir: Path, log: "SimLog", base_link: str | None, tip_link:
         except (ValueError, OSError) as exc:
             raise ValueError(f"--robot: {exc}") from exc
     data = _summary(run_dir)
-    source = data.get("robot_file") or data.get("robot")
+    made = _robot_file_of(data, base_link, tip_link)
+    if made is not None:
+        return made
+    source = data.get("robot")
     for candidate in (source, name):
         if not candidate or not isinstance(candidate, str):
             continue
@@ -322,6 +336,30 @@ def _robot_of_run(run_dir: Path, log: "SimLog", base_link: str | None, tip_link:
             continue
     raise ValueError(f"{run_dir}: cannot find the run's robot ({name!r}); give a bundled name "
                      "or a robot file the log was made with (--robot)")
+
+
+def _robot_file_of(summary: dict[str, Any], base_link: str | None,
+                   tip_link: str | None) -> "Robot | None":
+    """The robot file a run was made with (its summary's ``robot_file``: path, chain ends,
+    locked joints; ``base_link`` / ``tip_link`` given here take precedence), None where the
+    summary has none or the file cannot be loaded now."""
+    import armdyn
+
+    spec = summary.get("robot_file")
+    if not isinstance(spec, dict) or not isinstance(spec.get("path"), str):
+        return None
+    kw: dict[str, Any] = {}
+    for key, given in (("base_link", base_link), ("tip_link", tip_link)):
+        value = given if given is not None else spec.get(key)
+        if isinstance(value, str):
+            kw[key] = value
+    locked = spec.get("locked")
+    if isinstance(locked, dict) and locked:
+        kw["locked"] = locked
+    try:
+        return armdyn.load_robot(spec["path"], **kw)
+    except (ValueError, OSError, TypeError):
+        return None
 
 
 def _show_run(view: View, run_dir: Path, log: "SimLog", robot: "Robot") -> None:
