@@ -23,6 +23,19 @@ from armdyn.viz.video_file import VideoWriteError, check_target, write_frames  #
 _FRAMES = [np.full((48, 64, 3), 40 * k, dtype=np.uint8) for k in range(4)]
 
 
+@pytest.fixture(autouse=True)
+def _plain_frames(monkeypatch):
+    """Frames without any renderer: these tests are about the file, and MuJoCo's GL is chosen
+    once per process (the rendering tests run it in their own processes)."""
+    from armdyn.viz import video
+
+    def frames(log, robot, indices, *, width=640, height=480, **_):  # type: ignore[no-untyped-def]
+        for k in range(len(indices)):
+            yield np.full((height, width, 3), (40 * k) % 256, dtype=np.uint8)
+
+    monkeypatch.setattr(video, "mujoco_frames", frames)
+
+
 def _run(args: list[str]) -> tuple[int, str]:
     err = io.StringIO()
     status = main(["run", "circle", "--duration", "0.3", "--no-plots", *args],
