@@ -13,7 +13,7 @@ import pytest
 
 import armdyn
 from armdyn.viz import meshes
-from armdyn.viz.meshes import MAX_MESH_BYTES, bounded_meshes
+from armdyn.viz.meshes import MAX_MESH_BYTES, bounded_meshes, mesh_notice
 
 _OBJ = "v 0 0 0\nv 0.05 0 0\nv 0 0.05 0\nv 0 0 0.05\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n"
 
@@ -72,17 +72,15 @@ def test_bounded_meshes_refuses_devices_sizes_and_the_total(tmp_path, monkeypatc
     robot = _robot(tmp_path, "small.obj", "small.obj")
     meta = copy.deepcopy(robot.model.metadata)                # (the URDF reader skips it)
     meta["visual_meshes"]["tip"][0]["file"] = str(tmp_path / "pipe.obj")
-    err = io.StringIO()
-    model = bounded_meshes(dataclasses.replace(robot.model, metadata=meta), err)
-    assert "pipe.obj (not a regular file)" in err.getvalue()
+    model, refused = bounded_meshes(dataclasses.replace(robot.model, metadata=meta))
+    assert list(refused.values()) == ["not a regular file"]
+    assert "pipe.obj (not a regular file)" in mesh_notice(refused, [])
     files = [e["file"] for es in model.metadata["visual_meshes"].values() for e in es]
     assert [Path(f).name for f in files] == ["small.obj"]
 
     _huge_obj(tmp_path / "edge.obj", MAX_MESH_BYTES)          # at the limit: drawn
     ok = _robot(tmp_path, "small.obj", "edge.obj")
-    quiet = io.StringIO()
-    assert bounded_meshes(ok.model, quiet) is ok.model and quiet.getvalue() == ""
+    assert bounded_meshes(ok.model) == (ok.model, {}) and mesh_notice({}, []) is None
     monkeypatch.setattr(meshes, "MAX_TOTAL_BYTES", MAX_MESH_BYTES)   # both together: too much
-    err = io.StringIO()
-    model = bounded_meshes(ok.model, err)
-    assert "edge.obj (the meshes together pass" in err.getvalue()
+    _, refused = bounded_meshes(ok.model)
+    assert "edge.obj (the meshes together pass" in mesh_notice(refused, [])

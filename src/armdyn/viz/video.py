@@ -156,14 +156,13 @@ def _compiled(mujoco: Any, model: "Model", payload_kg: float, payload_com: Float
               err: TextIO) -> Any:
     """The MjModel of :func:`_upright_mjcf`, with meshes where the model has usable ones."""
     from armdyn.model.mjcf import mesh_plan
-    from armdyn.viz.meshes import bounded_meshes
+    from armdyn.viz.meshes import bounded_meshes, mesh_notice
 
-    model = bounded_meshes(model, err)
+    model, refused = bounded_meshes(model)
     plan, unused = mesh_plan(model)
-    if unused:
-        shown = ", ".join(Path(u).name for u in unused[:3]) + (" ..." if len(unused) > 3 else "")
-        err.write(f"armdyn: {len(unused)} mesh file(s) of the robot cannot be drawn (missing, "
-                  f"or not STL/OBJ: {shown}); those links are drawn as primitives\n")
+    notice = mesh_notice(refused, unused)
+    if notice:
+        err.write(notice + "\n")
     if any(plan.values()):
         try:
             return mujoco.MjModel.from_xml_string(_upright_mjcf(model, payload_kg, payload_com,

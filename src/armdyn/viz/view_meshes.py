@@ -68,10 +68,13 @@ class LinkMeshes:
              prefix: str = "/arm/mesh") -> "LinkMeshes | None":
         """The robot's meshes in the scene at q, or None where it has none to draw."""
         from armdyn.model.mjcf import mesh_plan
-        from armdyn.viz.meshes import bounded_meshes
+        from armdyn.viz.meshes import bounded_meshes, mesh_notice
 
-        model = bounded_meshes(robot.model, err)
-        plan, _ = mesh_plan(model)
+        model, refused = bounded_meshes(robot.model)
+        plan, unused = mesh_plan(model)
+        notice = mesh_notice(refused, unused)
+        if notice:
+            err.write(notice + "\n")
         if not any(plan.values()):
             return None
         poses = robot.link_poses(q)
