@@ -213,7 +213,8 @@ def test_a_member_that_lies_about_its_size_is_read_no_further(good, tmp_path):
 _MUTATIONS = st.lists(st.tuples(st.integers(0, 10**9), st.integers(0, 255)), max_size=6)
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=60, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(data=st.data())
 def test_fuzz_any_log_file_is_a_log_or_one_error_naming_it(good, tmp_path, data):
     arrays, meta = good
