@@ -30,12 +30,14 @@ def add_video_argument(run_parser: argparse.ArgumentParser) -> None:
 
 
 def check_video(args: argparse.Namespace) -> None:
-    """Before the run: check ``--video``'s suffix and extra, and choose offscreen GL.
+    """Before the run: check ``--video``'s suffix, place and extra, and choose offscreen GL.
 
     Raises:
         ValueError: a suffix other than .mp4 / .gif, or imageio missing (naming the extra).
+        OSError: a directory at the path, or a place where no file can be made.
     """
     from armdyn.viz.video import SUFFIXES, prepare_gl
+    from armdyn.viz.video_file import check_target
 
     path = getattr(args, "video", None)
     if not path:
@@ -47,11 +49,13 @@ def check_video(args: argparse.Namespace) -> None:
         raise ValueError(f"--video-fps: must be > 0 and < 1000, got {fps:g}")
     try:
         import imageio  # noqa: F401
+        import PIL  # noqa: F401
         if Path(path).suffix.lower() == ".mp4":
             import imageio_ffmpeg  # noqa: F401
-    except ImportError:
-        raise ValueError("--video needs imageio and imageio-ffmpeg: "
-                         "pip install 'armdyn[video]'") from None
+    except ImportError as exc:
+        raise ValueError(f"--video needs {exc.name or 'imageio'} (imageio, imageio-ffmpeg, "
+                         "pillow): pip install \"armdyn[video]\"") from None
+    check_target(path, "--video")
     prepare_gl()
 
 
@@ -95,6 +99,15 @@ def cmd_view(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         raise ValueError(f"--port: must be 0..65535, got {args.port}")
     if args.seconds is not None and not args.seconds > 0:
         raise ValueError(f"--seconds: must be > 0, got {args.seconds:g}")
+    if args.screenshot:
+        from armdyn.viz.browser import find_chromium
+
+        try:
+            import websockets.sync.client  # noqa: F401
+        except ImportError:
+            raise ValueError("--screenshot needs websockets: pip install \"armdyn[view]\"") from None
+        if find_chromium() is None:
+            raise ValueError("--screenshot needs Chromium: run scripts/install_gl_chromium.sh")
     view = open_view(args.target, port=int(args.port), base_link=args.base_link,
                      tip_link=args.tip_link, robot=args.robot)
     try:
@@ -143,8 +156,15 @@ def screenshot(view: Any, path: str | Path, *, width: int = 1280, height: int = 
             # close notices (viser tells that WebGL runs in software here)
             browser.evaluate("document.querySelectorAll('.mantine-Notification-closeButton')"
                              ".forEach(b => b.click())")
-            time.sleep(settle_s)
-            browser.screenshot(out)
+            # then until the page stops changing (meshes take a while in software WebGL)
+            shot = browser.screenshot()
+            for _ in range(12):
+                time.sleep(settle_s / 3.0)
+                again = browser.screenshot()
+                if again == shot:
+                    break
+                shot = again
+            out.write_bytes(shot)
     finally:
         view.stop()
     return out
