@@ -360,7 +360,7 @@ def _robot_file_of(summary: dict[str, Any], base_link: str | None,
     if isinstance(locked, dict) and locked:
         kw["locked"] = locked
     try:
-        return armdyn.load_robot(spec["path"], **kw)
+        return armdyn.load_robot(spec["path"], kinematics_only=True, **kw)
     except (ValueError, OSError, TypeError):
         return None
 
