@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import quote
 
+from armdyn._markdown import md_literal
 from armdyn.errors import ScenarioError
 from armdyn.experiments.report_figures import stability_maps, stability_rows, trend_figure
 from armdyn.experiments.sweep_files import check_run_id, read_results, read_spec
@@ -58,14 +59,13 @@ def _num(v: Any, digits: int = 4) -> str:
     return f"{x:.{digits - 1}f}" if abs(x) < 1 else f"{x:.3f}"
 
 
-_MD_SPECIAL = {c: "\\" + c for c in "\\`*_[]|#"}
+_MD_SPECIAL = "\\`*_[]|#"
 
 
 def md_text(text: Any) -> str:
     """``text`` as literal Markdown text: HTML's ``& < >`` as entities (no raw HTML), the
     Markdown punctuation ``\\ ` * _ [ ] | #`` backslash-escaped, on one line."""
-    s = html.escape(" ".join(str(text).split()), quote=False)
-    return "".join(_MD_SPECIAL.get(c, c) for c in s)
+    return md_literal(text, punctuation=_MD_SPECIAL, quote=False)
 
 
 def _md_table(head: list[str], rows: list[list[str]]) -> str:

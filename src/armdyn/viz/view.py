@@ -36,6 +36,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from armdyn._markdown import md_literal
+
 if TYPE_CHECKING:
     from armdyn.robot import Robot
     from armdyn.sim.log import SimLog
@@ -59,7 +61,7 @@ def _viser() -> Any:
 
 
 #: Markdown's punctuation that can start a construct (emphasis, links, code, headings, ...)
-_MD_SPECIAL = frozenset("\\`*_{}[]()#+-.!|~:")
+_MD_SPECIAL = "\\`*_{}[]()#+-.!|~:"
 
 
 def md_text(text: object, limit: int = 200) -> str:
@@ -67,13 +69,7 @@ def md_text(text: object, limit: int = 200) -> str:
     literal text inside viser's Markdown, which renders raw HTML: HTML's ``& < > " '`` become
     entities, Markdown's punctuation is backslash-escaped, line breaks become spaces, and the
     text is cut at ``limit`` characters (with "...")."""
-    import html
-
-    flat = " ".join(str(text).split())
-    if len(flat) > limit:
-        flat = flat[:limit] + "..."
-    escaped = "".join("\\" + c if c in _MD_SPECIAL else c for c in flat)
-    return html.escape(escaped, quote=True)
+    return md_literal(text, punctuation=_MD_SPECIAL, limit=limit)
 
 
 def free_port(host: str = HOST) -> int:
