@@ -33,7 +33,7 @@ from armdyn._fields import short
 from armdyn.errors import ScenarioError
 from armdyn.experiments.scenario import Scenario
 
-__all__ = ["RunFolder", "default_out", "run_id"]
+__all__ = ["FolderLock", "RunFolder", "default_out", "run_id", "write_atomic"]
 
 
 def run_id(scenario: Scenario) -> str:
@@ -72,6 +72,111 @@ def _pid_alive(pid: int) -> bool:
     return True
 
 
+#: lock folders this process holds (absolute path -> how many claims), for re-entrant claims
+_HELD: dict[str, int] = {}
+
+
+class FolderLock:
+    """One process's claim of ``target``: the lock folder ``.<name>.lock`` beside it, holding
+    the claimer's pid. The lock appears whole (a folder with its ``pid`` file renamed into
+    place: only one process's rename can succeed), so a second claimer always reads the first
+    one's pid; a lock whose process is gone is taken over. ``armdyn run`` (through
+    :class:`RunFolder`), ``armdyn sweep`` and ``armdyn tune`` claim their folders this way, so a
+    second command into a folder in use is refused at once.
+
+    Args:
+        target: the folder claimed (it need not exist; its parent is created).
+        where: how an error names it (``--out DIR``).
+        reentrant: a second claim by this same process (e.g. a sweep inside a tune on the same
+            folder) is granted; the folder is released when the last claim is.
+
+    Raises (:meth:`acquire`):
+        ScenarioError: another live process holds the lock, or the place cannot be written.
+    """
+
+    def __init__(self, target: str | Path, where: str, *, reentrant: bool = False) -> None:
+        t = Path(os.path.abspath(target))
+        self.path = t.parent / f".{t.name}.lock"
+        self.where = where
+        self.reentrant = reentrant
+        self.held = False
+
+    def _pid(self) -> int | None:
+        try:
+            return int((self.path / "pid").read_text().strip())
+        except (OSError, ValueError):
+            return None
+
+    def acquire(self) -> None:
+        key = str(self.path)
+        if self.reentrant and _HELD.get(key, 0) > 0 and self._pid() == os.getpid():
+            _HELD[key] += 1
+            self.held = True
+            return
+        parent = self.path.parent
+        mine = parent / f"{self.path.name}-{os.getpid()}-{secrets.token_hex(4)}"
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+            mine.mkdir()
+            (mine / "pid").write_text(str(os.getpid()))
+        except OSError as exc:
+            shutil.rmtree(mine, ignore_errors=True)
+            raise ScenarioError(f"{self.where}: cannot write in {short(str(parent), 200)} "
+                                f"({exc.strerror or exc})") from None
+        try:
+            for _attempt in range(2):
+                try:
+                    os.rename(mine, self.path)
+                    break
+                except OSError as exc:
+                    if exc.errno not in (errno.EEXIST, errno.ENOTEMPTY, errno.EISDIR):
+                        raise ScenarioError(f"{self.where}: cannot write in "
+                                            f"{short(str(parent), 200)} ({exc.strerror or exc})") from None
+                pid = self._pid()
+                if pid is not None and pid != os.getpid() and _pid_alive(pid):
+                    raise ScenarioError(f"{self.where}: in use: another run (process {pid}) is "
+                                        f"writing there")
+                shutil.rmtree(self.path, ignore_errors=True)      # its process is gone: take over
+            else:
+                raise ScenarioError(f"{self.where}: cannot claim the folder (lock {self.path.name})")
+        finally:
+            shutil.rmtree(mine, ignore_errors=True)
+        _HELD[key] = 1
+        self.held = True
+
+    def release(self) -> None:
+        if not self.held:
+            return
+        self.held = False
+        key = str(self.path)
+        _HELD[key] = _HELD.get(key, 1) - 1
+        if _HELD[key] <= 0:
+            del _HELD[key]
+            if self._pid() == os.getpid():
+                shutil.rmtree(self.path, ignore_errors=True)
+
+    def __enter__(self) -> FolderLock:
+        self.acquire()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file of this process's own beside it
+    (``.<name>.<pid>-<random>.tmp``) renamed over it: a reader sees the old file or the new
+    one, and two processes never share a temporary file."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}-{secrets.token_hex(4)}.tmp")
+    try:
+        with tmp.open("w", encoding="utf-8", newline="") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
 class RunFolder:
     """Claim ``target``, stage files beside it, then move them into place at once.
 
@@ -96,7 +201,7 @@ class RunFolder:
         self.target = Path(text)
         self.overwrite = overwrite
         self.what = what
-        self.lock: Path | None = None
+        self.lock: FolderLock | None = None
         self.staging: Path = self.target
         self.committed = False
 
@@ -124,24 +229,10 @@ class RunFolder:
         except OSError as exc:
             raise ScenarioError(f"{where}: cannot create {short(str(parent), 200)} "
                                 f"({exc.strerror or exc})") from None
-        lock = parent / f".{t.name}.lock"
-        for _attempt in range(2):
-            try:
-                os.mkdir(lock)
-                break
-            except FileExistsError:
-                pid = self._lock_pid(lock)
-                if pid is not None and _pid_alive(pid) and pid != os.getpid():
-                    raise ScenarioError(f"{where}: another run (process {pid}) is writing there") from None
-                shutil.rmtree(lock, ignore_errors=True)      # its process is gone: take over
-            except OSError as exc:
-                raise ScenarioError(f"{where}: cannot write in {short(str(parent), 200)} "
-                                    f"({exc.strerror or exc})") from None
-        else:
-            raise ScenarioError(f"{where}: cannot claim the folder (lock {lock.name})")
+        lock = FolderLock(t, where)
+        lock.acquire()
         self.lock = lock
         try:
-            (lock / "pid").write_text(str(os.getpid()))
             self._check_target()
             self.staging = parent / f".{t.name}.staging-{os.getpid()}-{secrets.token_hex(4)}"
             self.staging.mkdir()
@@ -152,13 +243,6 @@ class RunFolder:
             raise ScenarioError(f"{where}: cannot write in {short(str(parent), 200)} "
                                 f"({exc.strerror or exc})") from None
         return self
-
-    @staticmethod
-    def _lock_pid(lock: Path) -> int | None:
-        try:
-            return int((lock / "pid").read_text().strip())
-        except (OSError, ValueError):
-            return None
 
     # -- write ---------------------------------------------------------------------------------
 
@@ -201,7 +285,7 @@ class RunFolder:
 
     def _release(self) -> None:
         if self.lock is not None:
-            shutil.rmtree(self.lock, ignore_errors=True)
+            self.lock.release()
             self.lock = None
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,

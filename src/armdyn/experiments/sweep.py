@@ -45,9 +45,10 @@ from typing import Any
 import yaml
 
 from armdyn.errors import ScenarioError
+from armdyn.experiments.output import FolderLock, write_atomic
 from armdyn.experiments.run import JSON_KEYS
 
-__all__ = ["COLUMNS", "Cell", "SweepSpec", "SweepSummary", "bundled_sweeps", "grid_cells",
+__all__ = ["COLUMNS", "Cell", "ExecutorLost", "SweepSpec", "SweepSummary", "bundled_sweeps", "grid_cells",
            "load_sweep", "read_results", "run_cell", "run_cells", "run_sweep"]
 
 #: figures of :meth:`RunResult.summary` written after the documented keys
@@ -327,6 +328,30 @@ def run_cells(cells: Sequence[Cell]) -> list[dict[str, Any]]:
     return [run_cell(c) for c in cells]
 
 
+def cell_log_bytes(cell: Cell) -> int:
+    """The memory [bytes] running ``cell`` holds at once, estimated before it runs: the
+    per-run estimate :func:`armdyn.sim.loop.log_bytes` of its built settings (what
+    :func:`armdyn.sim.loop.check_log_size` checks each run against alone). 0 for a cell that
+    cannot be built (its row will say why)."""
+    import armdyn
+    from armdyn.experiments.build import build
+    from armdyn.sim.loop import log_bytes
+
+    try:
+        scenario = load_cell_scenario(cell.base, dict(cell.overrides))
+        robot = (_robot_for(scenario.robot) if scenario.robot.source in armdyn.bundled_robots()
+                 else None)
+        built = build(scenario, robot=robot)
+        return log_bytes(built.settings, built.robot.dof)
+    except Exception:  # noqa: BLE001 - a bad cell is its row's error, not the estimate's
+        return 0
+
+
+def cells_log_bytes(cells: Sequence[Cell]) -> list[int]:
+    """:func:`cell_log_bytes` over a batch (one executor task)."""
+    return [cell_log_bytes(c) for c in cells]
+
+
 # ---------------------------------------------------------------------------------------------
 # results.csv
 # ---------------------------------------------------------------------------------------------
@@ -408,9 +433,7 @@ def _write_spec(out: Path, spec: SweepSpec) -> None:
     doc = {"name": spec.name, "description": spec.description, "source": spec.source,
            "cells": [{"run_id": c.run_id, "base": c.base, "overrides": dict(c.overrides),
                       "meta": dict(c.meta)} for c in spec.cells]}
-    tmp = out / ".sweep.json.tmp"
-    tmp.write_text(json.dumps(doc, indent=1, default=str) + "\n", encoding="utf-8")
-    os.replace(tmp, out / "sweep.json")
+    write_atomic(out / "sweep.json", json.dumps(doc, indent=1, default=str) + "\n")
 
 
 def read_spec(out_dir: str | Path) -> dict[str, Any]:
@@ -419,37 +442,50 @@ def read_spec(out_dir: str | Path) -> dict[str, Any]:
 
 
 def _rewrite(path: Path, rows: Iterable[Mapping[str, Any]]) -> None:
-    tmp = path.with_name(".results.csv.tmp")
-    with tmp.open("w", encoding="utf-8", newline="") as f:
-        f.write(",".join(COLUMNS) + "\n")
-        for r in rows:
-            f.write(format_row(r))
-    os.replace(tmp, path)
+    write_atomic(path, ",".join(COLUMNS) + "\n" + "".join(format_row(r) for r in rows))
+
+
+class ExecutorLost(ScenarioError):
+    """The executor stopped before it ran every cell (e.g. the Dask scheduler went away): the
+    cells it did not run have no row, so a rerun of the same sweep runs them."""
 
 
 def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int | None = None,
               scheduler: str | None = None, retry_failed: bool = False,
               progress: Callable[[int, int], None] | None = None,
-              executor: Any = None) -> SweepSummary:
+              executor: Any = None, note: Callable[[str], None] | None = None) -> SweepSummary:
     """Run the cells of ``spec`` that ``out_dir/results.csv`` does not hold yet.
 
     Args:
         spec: the sweep.
-        out_dir: its directory (created): ``results.csv`` and ``sweep.json``.
+        out_dir: its directory (created): ``results.csv`` and ``sweep.json``. It is claimed
+            for the sweep (:class:`~armdyn.experiments.output.FolderLock`): a second sweep,
+            tune or run into it while this one runs is refused.
         workers: local worker processes (default: the machine's cores; 1 runs in this process).
         scheduler: ``tcp://HOST:PORT`` of a Dask distributed scheduler: run the cells there.
         retry_failed: run again the cells whose earlier row has an ``error``.
         progress: called with (done, total) as rows arrive.
         executor: an executor of :mod:`armdyn.experiments.sweep_exec` to use (and leave open)
             instead of one made from ``workers`` / ``scheduler``.
+        note: called with a line for the user (e.g. fewer workers for the memory budget, or
+            waiting for Dask workers).
 
     Raises:
-        ScenarioError: ``out_dir`` holds rows of another sweep (same run id, other overrides).
+        ScenarioError: ``out_dir`` is in use by another process, or holds rows of another
+            sweep (same run id, other overrides).
+        ExecutorLost: the executor went away before every cell ran (the rows that came back
+            are kept; the message says how many cells remain).
     """
+    out = Path(out_dir)
+    with FolderLock(out, f"sweep folder {out}", reentrant=True):
+        return _run_sweep(spec, out, workers, scheduler, retry_failed, progress, executor, note)
+
+
+def _run_sweep(spec: SweepSpec, out: Path, workers: int | None, scheduler: str | None,
+               retry_failed: bool, progress: Callable[[int, int], None] | None, executor: Any,
+               note: Callable[[str], None] | None) -> SweepSummary:
     from armdyn.experiments.sweep_exec import executor_for
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     path = out / "results.csv"
     t0 = time.perf_counter()
     done: dict[str, dict[str, Any]] = {}
@@ -464,23 +500,35 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int | None = Non
                                 f"({r.get('overrides')}); use another --out directory")
     todo = [c for c in spec.cells
             if c.run_id not in done or (retry_failed and done[c.run_id].get("error"))]
-    _write_spec(out, spec)
-    if not path.is_file():
-        _rewrite(path, [])
-    total = len(spec.cells)
-    n_done = total - len(todo)
-    if progress is not None:
-        progress(n_done, total)
-    if todo:
-        ex = executor if executor is not None else executor_for(workers=workers, scheduler=scheduler)
-        try:
-            _collect(ex, todo, path, done, retry_failed, progress, n_done, total)
-        finally:
-            if executor is None:
-                ex.close()
+    ex = None
+    if todo:      # the executor first: a scheduler that cannot be reached writes nothing
+        ex = executor if executor is not None else executor_for(workers=workers,
+                                                                scheduler=scheduler, note=note)
+    lost: ExecutorLost | None = None
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        _write_spec(out, spec)
+        if not path.is_file():
+            _rewrite(path, [])
+        total = len(spec.cells)
+        n_done = total - len(todo)
+        if progress is not None:
+            progress(n_done, total)
+        if ex is not None:
+            try:
+                _collect(ex, todo, path, done, retry_failed, progress, n_done, total)
+            except ExecutorLost as exc:
+                lost = exc
+    finally:
+        if ex is not None and executor is None:
+            ex.close()
     others = [r for rid, r in done.items() if rid not in wanted]
     ordered = [done[c.run_id] for c in spec.cells if c.run_id in done] + others
     _rewrite(path, ordered)
+    if lost is not None:
+        left = sum(1 for c in spec.cells if c.run_id not in done)
+        raise ExecutorLost(f"{lost}; {left} of {total} cells were not run (their rows are "
+                           f"missing: run the same sweep again to run them)")
     mine = [done[c.run_id] for c in spec.cells if c.run_id in done]
     failed = sum(1 for r in mine if r.get("error"))
     stable = sum(1 for r in mine if not r.get("error") and r.get("stable"))

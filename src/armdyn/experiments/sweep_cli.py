@@ -12,9 +12,13 @@ their commands; :mod:`armdyn.cli` only attaches them).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import signal
 import sys
+import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -160,6 +164,33 @@ class ProgressBar:
         if self.shown:
             self.stream.write(f"  {_clock(time.monotonic() - self.t0)}\n")
             self.stream.flush()
+            self.shown = False
+
+    def note(self, text: str) -> None:
+        """A line of its own on the stream (after the bar, which then starts anew)."""
+        if self.shown:
+            self.stream.write("\n")
+            self.shown = False
+        self.stream.write(f"armdyn: {text}\n")
+        self.stream.flush()
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def sigterm_as_interrupt() -> Iterator[None]:
+    """SIGTERM ends the command as Ctrl-C does (workers stopped, the folder released, the
+    finished rows kept), in the main thread; the previous handler is restored after."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _clock(s: float) -> str:
@@ -214,8 +245,14 @@ def cmd_sweep(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     show = bool(args.progress) or bool(getattr(err, "isatty", lambda: False)())
     bar = ProgressBar(f"armdyn sweep {spec.name}", err, show)
     try:
-        summary = run_sweep(spec, out_dir, workers=args.workers, scheduler=args.scheduler,
-                            retry_failed=args.retry_failed, progress=bar)
+        with sigterm_as_interrupt():
+            summary = run_sweep(spec, out_dir, workers=args.workers, scheduler=args.scheduler,
+                                retry_failed=args.retry_failed, progress=bar, note=bar.note)
+    except KeyboardInterrupt:
+        bar.close()
+        err.write(f"armdyn: interrupted; the finished rows are in {out_dir / 'results.csv'} "
+                  f"(run the same command again to resume)\n")
+        return 130
     finally:
         bar.close()
     d = summary.as_dict()
@@ -254,11 +291,22 @@ def cmd_tune(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         return lo, hi
 
     out_dir = Path(args.out) if args.out else None
-    res = tune(args.scenario, criterion=args.criterion, kp_range=rng(args.kp, "kp"),
-               kd_range=rng(args.kd, "kd"), trials=args.trials, batch=args.batch,
-               max_saturation=args.max_saturation, seed=args.seed,
-               overrides=dict(args.set), out_dir=out_dir, workers=args.workers,
-               scheduler=args.scheduler)
+    kp_range, kd_range = rng(args.kp, "kp"), rng(args.kd, "kd")
+
+    def note(text: str) -> None:
+        err.write(f"armdyn: {text}\n")
+
+    try:
+        with sigterm_as_interrupt():
+            res = tune(args.scenario, criterion=args.criterion, kp_range=kp_range,
+                       kd_range=kd_range, trials=args.trials, batch=args.batch,
+                       max_saturation=args.max_saturation, seed=args.seed,
+                       overrides=dict(args.set), out_dir=out_dir, workers=args.workers,
+                       scheduler=args.scheduler, note=note)
+    except KeyboardInterrupt:
+        err.write("armdyn: interrupted; the finished trials are kept (run the same command "
+                  "again to resume)\n")
+        return 130
     if args.json:
         out.write(json.dumps(res.as_dict()) + "\n")
     else:

@@ -13,6 +13,7 @@ same directory reuses the rows already there.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -69,7 +70,8 @@ def tune(scenario: str, *, criterion: str = "iae_position_mm_s",
          kd_range: tuple[float, float] = (5.0, 150.0), trials: int = 40, batch: int | None = None,
          max_saturation: float = 0.0, seed: int = 0, overrides: dict[str, Any] | None = None,
          out_dir: str | Path | None = None, workers: int | None = None,
-         scheduler: str | None = None, log_scale: bool = True) -> TuneResult:
+         scheduler: str | None = None, log_scale: bool = True,
+         note: Callable[[str], None] | None = None) -> TuneResult:
     """Search KP ∈ ``kp_range`` [1/s²] and KD ∈ ``kd_range`` [1/s] (position and orientation
     alike, as the thesis's tables) minimising ``criterion`` (a numeric results column, e.g.
     ``iae_position_mm_s``, ``max_position_error_mm``).
@@ -78,12 +80,12 @@ def tune(scenario: str, *, criterion: str = "iae_position_mm_s",
         ScenarioError: Optuna missing, an unknown criterion, bad ranges, a bad scenario.
     """
     try:
-        import optuna
+        import optuna  # noqa: F401
     except ImportError as exc:
         raise ScenarioError("armdyn tune needs Optuna: pip install 'armdyn[tune]'") from exc
+    from armdyn.experiments.output import FolderLock
     from armdyn.experiments.scenario import load_scenario
-    from armdyn.experiments.sweep import COLUMNS, Cell, SweepSpec, read_results, run_sweep
-    from armdyn.experiments.sweep_exec import executor_for
+    from armdyn.experiments.sweep import COLUMNS
 
     numeric = [c for c in COLUMNS if c.endswith(("_mm", "_mm_s", "_deg", "_deg_s", "_m_s",
                                                 "_m_s2", "fraction"))]
@@ -94,7 +96,22 @@ def tune(scenario: str, *, criterion: str = "iae_position_mm_s",
     base = load_scenario(scenario, overrides or {})   # checks the scenario and overrides
     common = dict(overrides or {})
     out = Path(out_dir) if out_dir is not None else Path("results") / f"tune-{base.name}"
-    ex = executor_for(workers=workers, scheduler=scheduler)
+    with FolderLock(out, f"tune folder {out}", reentrant=True):   # one tune (or sweep) at a time
+        return _tune(scenario, base.name, criterion, kp_range, kd_range, trials, batch,
+                     max_saturation, seed, common, out, workers, scheduler, log_scale, note)
+
+
+def _tune(scenario: str, name: str, criterion: str, kp_range: tuple[float, float],
+          kd_range: tuple[float, float], trials: int, batch: int | None, max_saturation: float,
+          seed: int, common: dict[str, Any], out: Path, workers: int | None,
+          scheduler: str | None, log_scale: bool,
+          note: Callable[[str], None] | None) -> TuneResult:
+    import optuna
+
+    from armdyn.experiments.sweep import Cell, SweepSpec, read_results, run_sweep
+    from armdyn.experiments.sweep_exec import executor_for
+
+    ex = executor_for(workers=workers, scheduler=scheduler, note=note)
     size = max(1, batch if batch is not None else ex.workers)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     new_api = hasattr(optuna.trial.Trial, "set_constraint")   # Optuna >= 5
@@ -115,7 +132,7 @@ def tune(scenario: str, *, criterion: str = "iae_position_mm_s",
                 rid = f"trial{t.number:04d}-kp{kp:.6g}-kd{kd:.6g}"
                 cells.append(Cell(rid, scenario, tuple({**common, "controller.kp": kp,
                                                         "controller.kd": kd}.items())))
-            run_sweep(SweepSpec(f"tune-{base.name}", tuple(cells)), out, executor=ex)
+            run_sweep(SweepSpec(f"tune-{name}", tuple(cells)), out, executor=ex)
             rows = {r["run_id"]: r for r in read_results(out / "results.csv")}
             for t, c in zip(asked, cells):
                 r = rows[c.run_id]
@@ -133,9 +150,9 @@ def tune(scenario: str, *, criterion: str = "iae_position_mm_s",
     finally:
         ex.close()
     if best is None:
-        return TuneResult(base.name, criterion, None, None, None, trials, 0, out / "results.csv")
+        return TuneResult(name, criterion, None, None, None, trials, 0, out / "results.csv")
     v, r = best
-    return TuneResult(base.name, criterion, float(r["kp"]), float(r["kd"]), v, trials,
+    return TuneResult(name, criterion, float(r["kp"]), float(r["kd"]), v, trials,
                       n_feasible, out / "results.csv", r)
 
 
