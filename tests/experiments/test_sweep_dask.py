@@ -107,3 +107,180 @@ def test_losing_a_worker_mid_sweep_keeps_every_row_exactly_once(cluster, tmp_pat
     reference = run_sweep(spec, tmp_path / "ref", workers=1)
     assert reference.runs == s.runs
     assert (tmp_path / "ref" / "results.csv").read_bytes() == (tmp_path / "results.csv").read_bytes()
+
+
+# ---------------------------------------------------------------------------------------------
+# a scheduler that goes away, and addresses that are not a Dask scheduler
+# ---------------------------------------------------------------------------------------------
+
+
+def _start_scheduler(d: Path) -> tuple[subprocess.Popen, str]:
+    sfile = d / "scheduler.json"
+    sched = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+         "--port", "0", "--no-dashboard", "--scheduler-file", str(sfile)],
+        env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    for _ in range(600):
+        if sfile.is_file() and sfile.read_text().strip():
+            break
+        time.sleep(0.1)
+    return sched, json.loads(sfile.read_text())["address"]
+
+
+def _stop(procs: list[subprocess.Popen]) -> None:
+    for p in procs:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+        p.wait(timeout=30)
+
+
+def test_a_scheduler_lost_mid_sweep_leaves_the_unrun_cells_without_rows(tmp_path):
+    from armdyn.experiments.sweep import ExecutorLost
+
+    sched, address = _start_scheduler(tmp_path)
+    procs = [sched, _start_worker(address, "solo")]
+    try:
+        from distributed import Client
+
+        with Client(address, timeout=30) as c:
+            c.wait_for_workers(1, timeout=60)
+        spec = _spec(0.5, 8)                # 16 cells in batches of 2 on one worker
+
+        def progress(done: int, total: int) -> None:
+            if done >= 2 and sched.poll() is None:
+                os.killpg(sched.pid, signal.SIGKILL)
+                sched.wait(timeout=20)
+
+        with pytest.raises(ExecutorLost, match=r"scheduler was lost.* of 16 cells were not run") as e:
+            run_sweep(spec, tmp_path / "S", scheduler=address, progress=progress)
+        assert "\n" not in str(e.value)
+    finally:
+        _stop(procs)
+    rows = read_results(tmp_path / "S" / "results.csv")
+    assert 2 <= len(rows) < 16
+    assert all(r["error"] is None for r in rows)          # no "failed" rows for unrun cells
+    assert f"{16 - len(rows)} of 16 cells" in str(e.value)
+    s = run_sweep(spec, tmp_path / "S", workers=1)         # a plain resume runs the rest
+    assert (s.runs, s.failed, s.ran) == (16, 0, 16 - len(rows))
+    run_sweep(spec, tmp_path / "ref", workers=1)
+    assert (tmp_path / "S" / "results.csv").read_bytes() == \
+        (tmp_path / "ref" / "results.csv").read_bytes()
+
+
+def test_error_texts_carry_no_task_keys_or_addresses():
+    from armdyn.experiments.sweep_exec import deterministic_text
+
+    a = deterministic_text("Dask task failed: CancelledError: run_cells-0123456789abcdef0123456789abcdef "
+                           "on tcp://127.0.0.1:40575")
+    b = deterministic_text("Dask task failed: CancelledError: run_cells-fedcba9876543210fedcba9876543210 "
+                           "on tcp://127.0.0.1:39001")
+    assert a == b == "Dask task failed: CancelledError: run_cells on <address>"
+
+
+class _Server:
+    """A TCP server on 127.0.0.1 that answers each connection with ``reply`` (None: never
+    answers, holding the connection until stopped or for at most ``hold_s``)."""
+
+    def __init__(self, reply: bytes | None, hold_s: float = 60.0) -> None:
+        import socket
+        import threading
+
+        self.reply, self.hold_s = reply, hold_s
+        self.sock = socket.socket()
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.listen(8)
+        self.sock.settimeout(0.2)
+        self.port = self.sock.getsockname()[1]
+        self.stopped = threading.Event()
+        self.connections = 0
+        self.thread = threading.Thread(target=self._serve, daemon=True)
+        self.thread.start()
+
+    def _serve(self) -> None:
+        import socket
+
+        held = []
+        while not self.stopped.is_set():
+            try:
+                conn, _ = self.sock.accept()
+            except socket.timeout:
+                continue
+            self.connections += 1
+            if self.reply is None:
+                held.append(conn)
+                continue
+            try:
+                conn.sendall(self.reply)
+            except OSError:
+                pass
+            conn.close()
+        for c in held:
+            c.close()
+
+    def __enter__(self) -> _Server:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stopped.set()
+        self.thread.join(timeout=30)
+        self.sock.close()
+
+
+def _cli(*argv: str) -> tuple[int, str, str]:
+    import io
+
+    from armdyn.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    code = main(list(argv), stdout=out, stderr=err)
+    return code, out.getvalue(), err.getvalue()
+
+
+@pytest.mark.parametrize("reply", [b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n",
+                                   b"\xff" * 64, b"\x10\x00\x00\x00\x00\x00\x00\x00short"],
+                         ids=["http", "huge-length", "cut-short"])
+def test_a_port_answering_junk_is_one_line_naming_scheduler(tmp_path, reply):
+    with _Server(reply) as srv:
+        code, _, err = _cli("sweep", "circle", "--kp", "600", "--duration", "0.25",
+                            "--scheduler", f"tcp://127.0.0.1:{srv.port}", "--out", str(tmp_path / "S"))
+    assert code == 2, err
+    assert err.count("\n") == 1 and "--scheduler" in err and "not a Dask scheduler" in err, err
+    assert "MemoryError" not in err and "internal error" not in err
+    assert not (tmp_path / "S").exists()
+
+
+def test_a_server_that_never_answers_is_refused_within_the_timeout():
+    from armdyn.errors import ScenarioError
+    from armdyn.experiments.sweep_exec import DaskExecutor
+
+    with _Server(None) as srv:
+        with pytest.raises(ScenarioError, match=r"--scheduler .*no handshake within 0.5 s"):
+            DaskExecutor(f"tcp://127.0.0.1:{srv.port}", timeout_s=0.5)
+        assert srv.connections == 1
+
+
+@pytest.mark.parametrize("address", ["ucx://127.0.0.1:8786", "inproc://127.0.0.1/1/2",
+                                     "ws://127.0.0.1:8786", "tls://127.0.0.1:8786",
+                                     "127.0.0.1:8786", "tcp://127.0.0.1", "tcp://:8786",
+                                     "tcp://127.0.0.1:99999", "tcp://127.0.0.1:8786/x",
+                                     "tcp://127.0.0.1:port", "", "nope"])
+def test_other_schemes_and_bad_addresses_are_refused_up_front(tmp_path, address):
+    code, _, err = _cli("sweep", "circle", "--kp", "600", "--duration", "0.25",
+                        "--scheduler", address, "--out", str(tmp_path / "S"))
+    assert code == 2, err
+    assert err.count("\n") == 1 and "--scheduler" in err and "tcp://HOST:PORT" in err, err
+    assert not (tmp_path / "S").exists()
+
+
+def test_a_scheduler_without_workers_says_so_and_gives_up(tmp_path):
+    from distributed import LocalCluster
+
+    from armdyn.errors import ScenarioError
+    from armdyn.experiments.sweep_exec import DaskExecutor
+
+    notes: list[str] = []
+    with LocalCluster(n_workers=0, processes=False, protocol="tcp://", host="127.0.0.1",
+                      dashboard_address=None) as lc:
+        with pytest.raises(ScenarioError, match=r"no Dask worker joined within 0.5 s"):
+            DaskExecutor(lc.scheduler_address, worker_wait_s=0.5, note=notes.append)
+    assert len(notes) == 1 and "waiting up to 0.5 s" in notes[0]

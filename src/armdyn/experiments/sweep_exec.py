@@ -365,7 +365,7 @@ class DaskExecutor:
             raise ScenarioError("--scheduler needs Dask distributed: pip install 'armdyn[cluster]'") from exc
         probe_dask_server(host, port, timeout_s, where)
         try:
-            self.client = Client(address, timeout=timeout_s, set_as_default=False)
+            self.client = Client(address, timeout=timeout_s)
         except (OSError, TimeoutError) as exc:
             raise ScenarioError(f"{where}: cannot reach a Dask scheduler "
                                 f"({deterministic_text(str(exc)) or type(exc).__name__})") from None
@@ -433,6 +433,8 @@ class DaskExecutor:
                                         return_when="FIRST_COMPLETED")
                 except TimeoutError:
                     done = set()
+                except Exception:  # noqa: BLE001 - futures cancelled: the scheduler went away
+                    raise lost from None
                 if not done:
                     if self.client.status in ("closing", "closed"):
                         raise lost
