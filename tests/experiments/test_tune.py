@@ -29,3 +29,28 @@ def test_tune_is_repeatable_and_returns_the_best_feasible_trial(tmp_path):
 def test_tune_rejects_an_unknown_criterion(tmp_path):
     with pytest.raises(ScenarioError, match="criterion"):
         tune("circle", criterion="speed_of_light", trials=2, out_dir=tmp_path, workers=1)
+
+
+def test_a_tune_into_a_folder_in_use_is_refused_with_one_line(tmp_path):
+    import io
+    import subprocess
+    import sys
+
+    from armdyn.cli import main
+
+    out = tmp_path / "T"
+    holder = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)"])
+    try:
+        lock = tmp_path / ".T.lock"
+        lock.mkdir()
+        (lock / "pid").write_text(str(holder.pid))
+        o, e = io.StringIO(), io.StringIO()
+        code = main(["tune", "circle", "--trials", "2", "--workers", "1", "--set",
+                     "duration.total_s=0.25", "--out", str(out)], stdout=o, stderr=e)
+        err = e.getvalue()
+        assert code == 2, err
+        assert err.count("\n") == 1 and "in use" in err and str(out) in err
+        assert not out.exists()
+    finally:
+        holder.kill()
+        holder.wait()
