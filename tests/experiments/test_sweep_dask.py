@@ -135,7 +135,7 @@ def _stop(procs: list[subprocess.Popen]) -> None:
 
 
 def test_a_scheduler_lost_mid_sweep_leaves_the_unrun_cells_without_rows(tmp_path):
-    from armdyn.experiments.sweep import ExecutorLost
+    from armdyn.errors import ScenarioError
 
     sched, address = _start_scheduler(tmp_path)
     procs = [sched, _start_worker(address, "solo")]
@@ -151,7 +151,7 @@ def test_a_scheduler_lost_mid_sweep_leaves_the_unrun_cells_without_rows(tmp_path
                 os.killpg(sched.pid, signal.SIGKILL)
                 sched.wait(timeout=20)
 
-        with pytest.raises(ExecutorLost, match=r"scheduler was lost.* of 16 cells were not run") as e:
+        with pytest.raises(ScenarioError, match=r"scheduler was lost.* of 16 cells were not run") as e:
             run_sweep(spec, tmp_path / "S", scheduler=address, progress=progress)
         assert "\n" not in str(e.value)
     finally:
@@ -179,7 +179,8 @@ def test_error_texts_carry_no_task_keys_or_addresses():
 
 class _Server:
     """A TCP server on 127.0.0.1 that answers each connection with ``reply`` (None: never
-    answers, holding the connection until stopped or for at most ``hold_s``)."""
+    answers, holding the connections until stopped, at most ``hold_s``: then it closes them,
+    so a client that does not bound its wait gets a closed connection, not a hang)."""
 
     def __init__(self, reply: bytes | None, hold_s: float = 60.0) -> None:
         import socket
@@ -200,7 +201,9 @@ class _Server:
         import socket
 
         held = []
-        while not self.stopped.is_set():
+        polls = int(self.hold_s / 0.2)          # accept() waits 0.2 s: at most hold_s in all
+        while not self.stopped.is_set() and polls > 0:
+            polls -= 1
             try:
                 conn, _ = self.sock.accept()
             except socket.timeout:
