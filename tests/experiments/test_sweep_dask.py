@@ -168,7 +168,7 @@ def test_a_scheduler_lost_mid_sweep_leaves_the_unrun_cells_without_rows(tmp_path
 
 
 def test_error_texts_carry_no_task_keys_or_addresses():
-    from armdyn.experiments.sweep_exec import deterministic_text
+    from armdyn.experiments.sweep_dask import deterministic_text
 
     a = deterministic_text("Dask task failed: CancelledError: run_cells-0123456789abcdef0123456789abcdef "
                            "on tcp://127.0.0.1:40575")
@@ -254,7 +254,7 @@ def test_a_port_answering_junk_is_one_line_naming_scheduler(tmp_path, reply):
 
 def test_a_server_that_never_answers_is_refused_within_the_timeout():
     from armdyn.errors import ScenarioError
-    from armdyn.experiments.sweep_exec import DaskExecutor
+    from armdyn.experiments.sweep_dask import DaskExecutor
 
     with _Server(None) as srv:
         with pytest.raises(ScenarioError, match=r"--scheduler .*no handshake within 0.5 s"):
@@ -279,7 +279,7 @@ def test_a_scheduler_without_workers_says_so_and_gives_up(tmp_path):
     from distributed import LocalCluster
 
     from armdyn.errors import ScenarioError
-    from armdyn.experiments.sweep_exec import DaskExecutor
+    from armdyn.experiments.sweep_dask import DaskExecutor
 
     notes: list[str] = []
     with LocalCluster(n_workers=0, processes=False, protocol="tcp://", host="127.0.0.1",
