@@ -174,7 +174,7 @@ def test_kill_9_of_a_sweep_leaves_no_worker_fork_server_or_tracker(tmp_path):
     os.kill(p.pid, signal.SIGKILL)
     p.wait()
     left = _left_after_polls(kids)
-    assert not left, [" ".join(k.cmdline())[:80] for k in left]
+    assert not left, f"{len(left)} processes outlived the sweep: {[k.pid for k in left]}"
     # the folder resumes: each finished row once, complete lines only
     rows = read_results(tmp_path / "S" / "results.csv")
     assert rows and len({r["run_id"] for r in rows}) == len(rows)
@@ -189,7 +189,7 @@ def test_sigterm_stops_the_workers_and_leaves_a_resumable_folder(tmp_path):
     code = p.wait(timeout=120)
     left = _left_after_polls(kids)
     err = (tmp_path / "err.txt").read_text()
-    assert not left, [" ".join(k.cmdline())[:80] for k in left]
+    assert not left, f"{len(left)} processes outlived the sweep: {[k.pid for k in left]}"
     assert code == 130 and err.count("\n") == 1 and "interrupted" in err, err
     assert not (tmp_path / ".S.lock").exists()
     rows = read_results(out / "results.csv")
