@@ -94,3 +94,26 @@ def test_armdyn_tune_warns_on_stderr_of_a_best_gain_on_an_edge(monkeypatch, tmp_
                               "range searched (100 to 3000): the optimum may lie beyond it; try a "
                               "wider --kp\n")
     assert json.loads(out.getvalue())["on_edge"] == {"kp": "high"}
+def test_a_tune_into_a_folder_in_use_is_refused_with_one_line(tmp_path):
+    import io
+    import subprocess
+    import sys
+
+    from armdyn.cli import main
+
+    out = tmp_path / "T"
+    holder = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)"])
+    try:
+        lock = tmp_path / ".T.lock"
+        lock.mkdir()
+        (lock / "pid").write_text(str(holder.pid))
+        o, e = io.StringIO(), io.StringIO()
+        code = main(["tune", "circle", "--trials", "2", "--workers", "1", "--set",
+                     "duration.total_s=0.25", "--out", str(out)], stdout=o, stderr=e)
+        err = e.getvalue()
+        assert code == 2, err
+        assert err.count("\n") == 1 and "in use" in err and str(out) in err
+        assert not out.exists()
+    finally:
+        holder.kill()
+        holder.wait()
