@@ -283,7 +283,7 @@ def test_a_scheduler_without_workers_says_so_and_gives_up(tmp_path):
 
     notes: list[str] = []
     with LocalCluster(n_workers=0, processes=False, protocol="tcp://", host="127.0.0.1",
-                      dashboard_address=None) as lc:
+                      dashboard_address="127.0.0.1:0") as lc:   # loopback, any port
         with pytest.raises(ScenarioError, match=r"no Dask worker joined within 0.5 s"):
             DaskExecutor(lc.scheduler_address, worker_wait_s=0.5, note=notes.append)
     assert len(notes) == 1 and "waiting up to 0.5 s" in notes[0]
