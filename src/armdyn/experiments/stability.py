@@ -1,0 +1,177 @@
+"""Stability maps of a scenario's loop in closed form, and their check against simulation.
+
+The closed form (:mod:`armdyn.control.stability`) judges the idealised loop: exact model,
+each task direction a double integrator under the PD law on sampled, delayed, held
+measurements. This module lays it over grids of (rate, delay, KP, KD) with the scenario's
+physics rate and integrator, gives the latency budget of each gain set (the largest delay, in
+whole physics steps, up to which every delay keeps the loop stable) and the smallest controller
+rate a gain set needs, and checks verdicts against armdyn's own simulation of the scenario
+(judged as a sweep judges a cell: the run's ``stable``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from armdyn.control.stability import spectral_radius, steps_per_period
+
+__all__ = ["LoopSpec", "loop_spec", "stability_map", "latency_budget_steps", "min_rate",
+           "simulated_verdicts", "CheckResult", "check_against_simulation"]
+
+FloatArray = NDArray[np.float64]
+
+#: the budget search stops at this many controller periods of delay (a budget that reaches it
+#: is reported as "at least")
+BUDGET_MAX_PERIODS = 8
+#: the smallest-rate search tries at most this many physics steps per period
+MAX_STEPS_PER_PERIOD = 1000
+
+
+@dataclass(frozen=True)
+class LoopSpec:
+    """What the closed form takes from a scenario: its physics rate [Hz], integrator, and its
+    own controller rate [Hz], gains (position) and delay [s]."""
+
+    physics_hz: float
+    integrator: str
+    control_hz: float
+    kp: float
+    kd: float
+    delay_s: float
+    kp_orientation: float
+    kd_orientation: float
+
+
+def loop_spec(scenario) -> LoopSpec:  # type: ignore[no-untyped-def]
+    """The :class:`LoopSpec` of a loaded scenario; ScenarioError if its controller has no
+    KP / KD (the closed form is the PD loop of task-space inverse dynamics)."""
+    from armdyn.errors import ScenarioError
+
+    c = scenario.controller
+    kp, kd = c.kp_position, c.kd_position
+    if not (np.isfinite(kp) and np.isfinite(kd)):
+        raise ScenarioError(f"controller: {c.type!r} has no kp / kd gains for the stability map")
+    return LoopSpec(physics_hz=scenario.physics_hz, integrator=scenario.integrator,
+                    control_hz=scenario.control_hz, kp=kp, kd=kd, delay_s=scenario.delay_s,
+                    kp_orientation=c.kp_orientation, kd_orientation=c.kd_orientation)
+
+
+def stability_map(kp: Sequence[float], kd: Sequence[float], rates_hz: Sequence[float],
+                  delays_s: FloatArray, *, physics_hz: float,
+                  integrator: str = "rk4") -> FloatArray:
+    """Spectral radius on the grid: (rates, delays, KD, KP). ``delays_s`` is (delays,) in
+    seconds or (rates, delays) (a delay per rate, e.g. given in periods)."""
+    R = np.asarray(rates_hz, dtype=np.float64)
+    D = np.asarray(delays_s, dtype=np.float64)
+    if D.ndim == 1:
+        D = np.broadcast_to(D, (R.size, D.size))
+    return spectral_radius(np.asarray(kp, dtype=np.float64)[None, None, None, :],
+                           np.asarray(kd, dtype=np.float64)[None, None, :, None],
+                           R[:, None, None, None], D[:, :, None, None],
+                           physics_hz=physics_hz, integrator=integrator)
+
+
+def latency_budget_steps(kp: FloatArray, kd: FloatArray, rate_hz: float, *, physics_hz: float,
+                         integrator: str = "rk4",
+                         max_periods: int = BUDGET_MAX_PERIODS) -> tuple[NDArray, NDArray]:
+    """Per gain set (``kp``, ``kd`` broadcast): the largest delay L [physics steps] such that
+    every delay 0..L keeps the loop stable (-1: unstable without delay), and whether the search
+    stopped at ``max_periods`` periods (the budget is then at least that)."""
+    KP, KD = np.broadcast_arrays(np.asarray(kp, dtype=np.float64),
+                                 np.asarray(kd, dtype=np.float64))
+    m = int(steps_per_period(rate_hz, physics_hz))
+    h = 1.0 / physics_hz
+    flat_kp, flat_kd = KP.ravel(), KD.ravel()
+    budget = np.full(flat_kp.size, -1, dtype=np.int64)
+    alive = np.ones(flat_kp.size, dtype=bool)
+    last = max_periods * m
+    for L in range(last + 1):
+        idx = np.flatnonzero(alive)
+        if idx.size == 0:
+            break
+        rho = spectral_radius(flat_kp[idx], flat_kd[idx], rate_hz, L * h, physics_hz=physics_hz,
+                              integrator=integrator)
+        ok = rho < 1.0
+        budget[idx[ok]] = L
+        alive[idx[~ok]] = False
+    return budget.reshape(KP.shape), alive.reshape(KP.shape)
+
+
+def min_rate(kp: float, kd: float, delay_s: float | None = None, delay_periods: float = 0.0, *,
+             physics_hz: float, integrator: str = "rk4") -> float | None:
+    """The smallest controller rate physics_hz / m [Hz] such that every rate from it up to the
+    physics rate keeps the loop stable, with the delay ``delay_s`` [s] if given, else
+    ``delay_periods`` controller periods (a latency that scales with the period). None if even
+    the physics rate is unstable."""
+    ms = np.arange(1, MAX_STEPS_PER_PERIOD + 1)
+    rates = physics_hz / ms
+    d = np.full(ms.size, float(delay_s)) if delay_s is not None else delay_periods / rates
+    rho = spectral_radius(kp, kd, rates, d, physics_hz=physics_hz, integrator=integrator)
+    bad = np.flatnonzero(~(rho < 1.0))
+    if bad.size and bad[0] == 0:
+        return None
+    top = ms.size if bad.size == 0 else int(bad[0])
+    return float(rates[top - 1])
+
+
+# ---------------------------------------------------------------------------------------------
+# Simulation
+# ---------------------------------------------------------------------------------------------
+
+
+def simulated_verdicts(base: str, kp: Sequence[float], kd: Sequence[float],
+                       rates_hz: Sequence[float], delays_s: Sequence[float],
+                       overrides: dict | None = None) -> list[bool | None]:
+    """armdyn's simulated verdict of each cell (the scenario ``base`` with the cell's rate,
+    gains and ``latency.delay_s`` set, plus ``overrides``), as a sweep judges a cell: the run's
+    ``stable`` (None where the cell could not be run)."""
+    from armdyn.experiments.sweep import Cell, run_cell
+
+    out: list[bool | None] = []
+    for i, (p, d, r, lat) in enumerate(zip(kp, kd, rates_hz, delays_s, strict=True)):
+        ov = dict(overrides or {})
+        ov.update({"rates.control_hz": float(r), "controller.kp": float(p),
+                   "controller.kd": float(d), "latency.delay_s": float(lat)})
+        row = run_cell(Cell(run_id=f"check-{i}", base=base, overrides=tuple(sorted(ov.items()))))
+        out.append(None if row.get("error") else bool(row["stable"]))
+    return out
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """Closed form against simulation on some cells."""
+
+    rho: FloatArray
+    simulated: list[bool | None]
+
+    @property
+    def predicted(self) -> NDArray[np.bool_]:
+        return self.rho < 1.0
+
+    @property
+    def agree(self) -> NDArray[np.bool_]:
+        return np.array([s is not None and bool(p) == s
+                         for p, s in zip(self.predicted, self.simulated)])
+
+    @property
+    def agreement(self) -> float:
+        return float(self.agree.mean()) if self.rho.size else float("nan")
+
+    def disagreements(self) -> list[int]:
+        return [int(i) for i in np.flatnonzero(~self.agree)]
+
+
+def check_against_simulation(base: str, kp: Sequence[float], kd: Sequence[float],
+                             rates_hz: Sequence[float], delays_s: Sequence[float], *,
+                             physics_hz: float, integrator: str = "rk4",
+                             overrides: dict | None = None) -> CheckResult:
+    """The closed form's spectral radius and armdyn's simulated verdict of each cell."""
+    rho = spectral_radius(np.asarray(kp, float), np.asarray(kd, float),
+                          np.asarray(rates_hz, float), np.asarray(delays_s, float),
+                          physics_hz=physics_hz, integrator=integrator)
+    return CheckResult(rho=np.atleast_1d(rho),
+                       simulated=simulated_verdicts(base, kp, kd, rates_hz, delays_s, overrides))
