@@ -1,18 +1,28 @@
-"""Closed-form stability maps (armdyn.control.stability): time a 10,000-cell map.
+"""Closed-form stability maps (armdyn.control.stability): the speed of a 10,000-cell map, and
+the closed form's verdicts against armdyn's simulated ones.
 
-    python benchmarks/bench_stability.py
+    python benchmarks/bench_stability.py                  # 10,000-cell maps, timed
+    python benchmarks/bench_stability.py --check 2000     # + 2000 random cells simulated
+    python benchmarks/bench_stability.py --thesis         # + the thesis's 27 cells
+
+``--check`` draws cells from rates 250/100/50 Hz, delays 0-2 periods, KP 50-3000, KD 5-150
+(log-uniform) and simulates each on the circle scenario, scaled down 10x (``--full-circle``:
+the thesis's 10 cm circle at 0.86 m/s); about 0.07 s a cell.
 """
 
 from __future__ import annotations
 
+import argparse
 import time
 
 import numpy as np
 
 from armdyn.control.stability import spectral_radius
 
+SMALL_CIRCLE = {"trajectory.segments[2].radius": 0.01, "trajectory.segments[2].peak_speed": 0.086}
 
-def main() -> None:
+
+def timing() -> None:
     kp = np.linspace(50.0, 3000.0, 100)
     kd = np.linspace(5.0, 150.0, 100)
     K, D = np.meshgrid(kp, kd)
@@ -23,6 +33,66 @@ def main() -> None:
         dt = time.perf_counter() - t
         print(f"{K.size} cells, {rate:g} Hz, delay {periods:g} periods: {dt * 1e3:.1f} ms, "
               f"{(rho < 1).mean() * 100:.1f} % stable")
+
+
+def check(n: int, full_circle: bool, seed: int) -> None:
+    from armdyn.experiments.stability import check_against_simulation
+
+    rng = np.random.default_rng(seed)
+    kp = np.exp(rng.uniform(np.log(50.0), np.log(3000.0), n))
+    kd = np.exp(rng.uniform(np.log(5.0), np.log(150.0), n))
+    rate = rng.choice([250.0, 100.0, 50.0], n)
+    periods = rng.uniform(0.0, 2.0, n)
+    t = time.perf_counter()
+    c = check_against_simulation("circle", kp, kd, rate, periods / rate, physics_hz=1000.0,
+                                 overrides=None if full_circle else SMALL_CIRCLE)
+    dt = time.perf_counter() - t
+    bad = c.disagreements()
+    far = [i for i in bad if abs(c.rho[i] - 1.0) >= 0.02]
+    print(f"{n} cells ({'10 cm' if full_circle else '1 cm'} circle) simulated in {dt:.1f} s: "
+          f"{c.predicted.mean() * 100:.1f} % predicted stable, agreement "
+          f"{c.agreement * 100:.2f} %, {len(bad)} disagreements, {len(far)} with |rho - 1| >= 2 %")
+    for i in bad:
+        print(f"  {rate[i]:g} Hz, {periods[i]:.2f} periods, KP={kp[i]:.1f}, KD={kd[i]:.1f}: "
+              f"rho={c.rho[i]:.4f}, simulated {'stable' if c.simulated[i] else 'unstable'}")
+
+
+def thesis() -> None:
+    from armdyn.experiments.stability import loop_spec
+    from armdyn.experiments.sweep import load_cell_scenario, load_sweep, run_cell
+    from armdyn.experiments.thesis import thesis_cells
+
+    spec = load_sweep("thesis")
+    cells = {c.run_id: c for c in spec.cells}
+    agree = same_as_thesis = 0
+    print("cell                          rho     predicted  simulated  thesis")
+    for tc in thesis_cells():
+        c = cells[tc.run_id]
+        ls = loop_spec(load_cell_scenario(c.base, dict(c.overrides)))
+        rho = float(spectral_radius(ls.kp, ls.kd, ls.control_hz, ls.delay_s,
+                                    physics_hz=ls.physics_hz, integrator=ls.integrator))
+        sim = bool(run_cell(c)["stable"])
+        th = tc.values is not None
+        pred = rho < 1.0
+        agree += pred == sim
+        same_as_thesis += pred == th
+        word = {True: "stable", False: "unstable"}
+        print(f"{tc.run_id:28s} {rho:.4f}  {word[pred]:9s}  {word[sim]:9s}  {word[th]}")
+    print(f"closed form = simulation in {agree} of 27 cells; = the thesis in {same_as_thesis}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--check", type=int, default=0)
+    ap.add_argument("--full-circle", action="store_true")
+    ap.add_argument("--thesis", action="store_true")
+    ap.add_argument("--seed", type=int, default=0)
+    a = ap.parse_args()
+    timing()
+    if a.check:
+        check(a.check, a.full_circle, a.seed)
+    if a.thesis:
+        thesis()
 
 
 if __name__ == "__main__":
