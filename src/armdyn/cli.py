@@ -17,6 +17,7 @@
     armdyn sweep thesis                                 # Tables 5.1-5.7 (armdyn.experiments.sweep_cli)
     armdyn report results/sweep-thesis                  # report.md + report.html
     armdyn tune circle --criterion iae_position_mm_s    # gains by Optuna
+    armdyn stability circle --rate 250,100,50           # stable gains in closed form
     armdyn ros run circle                               # over ROS 1 topics (armdyn.ros)
     armdyn run circle --video circle.mp4                # and a video of the run (armdyn[video])
     armdyn view results/circle/<run-id>                 # the run in a browser (armdyn[view])
@@ -457,6 +458,10 @@ COMMANDS: list[Command] = [
     Command("tune", "gains minimising a criterion subject to stability and torque limits "
                     "(Optuna, armdyn[tune])",
             _lazy(_SWEEPS, "add_tune_arguments"), _lazy(_SWEEPS, "cmd_tune")),
+    Command("stability", "closed-form stability maps of a scenario's loop over KP x KD, rate "
+                         "and delay; latency budgets (docs/stability.md)",
+            _lazy("armdyn.experiments.stability_cli", "add_arguments"),
+            _lazy("armdyn.experiments.stability_cli", "run_command")),
     Command("view", "the arm in a browser: a run folder (log.npz), a sweep folder, or a robot "
                     "(bundled name or file); needs armdyn[view]",
             _lazy("armdyn.viz.cli", "add_view_arguments"), _lazy("armdyn.viz.cli", "cmd_view")),

@@ -1,0 +1,341 @@
+"""``armdyn stability SCENARIO``: the closed-form stability maps of a scenario's loop.
+
+    armdyn stability circle                                  # KP x KD maps at the scenario's rate
+    armdyn stability circle --rate 250,100,50 --delay 0,1,2  # delays in controller periods
+    armdyn stability circle --delay 0:0.02:5 --delay-unit s --kp 1000 --kd 50 --json
+
+Writes into ``--out DIR`` (default ``results/<scenario>/stability``): ``stability.csv`` (every
+cell's spectral radius and verdict), ``budget.csv`` (each gain set's latency budget per rate),
+``stability.json`` (the summary ``--json`` prints) and the figures ``stability_<rate>hz.png``
+(per rate, a KP x KD panel per delay: the stable region and spectral-radius contours) and
+``budget.png`` (per rate, the latency budget over KP x KD). See docs/stability.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+from pathlib import Path
+from typing import Any, TextIO
+
+import numpy as np
+
+from armdyn import _json as strict_json
+
+__all__ = ["add_arguments", "run_command", "parse_range"]
+
+#: the most cells (rates x delays x KP x KD) a map may have
+MAX_CELLS = 2_000_000
+#: the most values one range may give
+MAX_VALUES = 2000
+#: above this many gain sets, the smallest rate is given for the scenario's gain set only
+MIN_RATE_GAIN_SETS = 100
+#: the latency budget is searched up to this delay [s] (or 8 periods where that is longer)
+BUDGET_SEARCH_S = 0.1
+
+
+def parse_range(text: str, *, positive: bool = False) -> list[float]:
+    """``"a,b,c"`` or ``"LO:HI:N"`` (N evenly spaced values from LO to HI) as a list of
+    finite numbers (>= 0, or > 0 with ``positive``); argparse.ArgumentTypeError naming the
+    value that is wrong."""
+    text = text.strip()
+    if not text:
+        raise argparse.ArgumentTypeError("expected a list a,b,c or a range LO:HI:N, got ''")
+    if ":" in text:
+        parts = text.split(":")
+        if len(parts) != 3:
+            raise argparse.ArgumentTypeError(f"expected LO:HI:N, got {text!r}")
+        lo, hi = (_num(p) for p in parts[:2])
+        try:
+            n = int(parts[2])
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"N of LO:HI:N must be a whole number, "
+                                             f"got {parts[2]!r}") from None
+        if not 1 <= n <= MAX_VALUES:
+            raise argparse.ArgumentTypeError(f"N of LO:HI:N must be 1..{MAX_VALUES}, got {n}")
+        if hi < lo:
+            raise argparse.ArgumentTypeError(f"HI must not be below LO in {text!r}")
+        values = [lo] if n == 1 else [float(v) for v in np.linspace(lo, hi, n)]
+    else:
+        values = [_num(p) for p in text.split(",")]
+        if len(values) > MAX_VALUES:
+            raise argparse.ArgumentTypeError(f"at most {MAX_VALUES} values, got {len(values)}")
+    for v in values:
+        if v < 0 or (positive and v == 0):
+            raise argparse.ArgumentTypeError(f"must be {'> 0' if positive else '>= 0'}, "
+                                             f"got {v:g}")
+    return sorted(set(values))
+
+
+def _num(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text.strip()!r}") from None
+    if not math.isfinite(x):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text.strip()!r}")
+    return x
+
+
+def _range_type(positive: bool = False):  # type: ignore[no-untyped-def]
+    def parse(text: str) -> list[float]:
+        return parse_range(text, positive=positive)
+    parse.__name__ = "range"
+    return parse
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", help="bundled scenario name or a YAML file (its physics rate, "
+                                    "integrator, rate, gains and delay)")
+    p.add_argument("--rate", type=_range_type(positive=True), metavar="HZ",
+                   help="controller rates [Hz]: a,b,c or LO:HI:N (default: the scenario's)")
+    p.add_argument("--kp", type=_range_type(), metavar="KP", default=None,
+                   help="KP values [1/s²] (default 50:3000:60)")
+    p.add_argument("--kd", type=_range_type(), metavar="KD", default=None,
+                   help="KD values [1/s] (default 5:150:59)")
+    p.add_argument("--delay", type=_range_type(), metavar="D", default=None,
+                   help="loop delays, in --delay-unit (default 0,1,2 periods)")
+    p.add_argument("--delay-unit", choices=("periods", "s"), default="periods",
+                   help="unit of --delay: controller periods (default) or seconds")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="set_",
+                   help="override a scenario field, e.g. --set rates.physics_hz=2000")
+    p.add_argument("--out", metavar="DIR", help="folder for the files (default "
+                                                "results/<scenario>/stability)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an --out folder that holds earlier files")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument("--no-plots", action="store_true", help="do not write the figures")
+
+
+def budget_periods(rate_hz: float) -> int:
+    """How far the budget search goes [controller periods]: 8 periods or 0.1 s, the longer."""
+    return max(8, math.ceil(BUDGET_SEARCH_S * rate_hz))
+
+
+def _delays_s(delays: list[float], unit: str, rates: list[float]) -> np.ndarray:
+    """(rates, delays) in seconds."""
+    d = np.asarray(delays, dtype=np.float64)
+    if unit == "s":
+        return np.broadcast_to(d, (len(rates), d.size)).copy()
+    return d[None, :] / np.asarray(rates, dtype=np.float64)[:, None]
+
+
+def _budget_entry(steps: int, capped: bool, rate: float, physics_hz: float) -> dict[str, Any]:
+    if steps < 0:
+        return {"delay_s": None, "periods": None, "physics_steps": None, "at_least": False}
+    return {"delay_s": steps / physics_hz, "periods": steps / physics_hz * rate,
+            "physics_steps": int(steps), "at_least": bool(capped)}
+
+
+def compute(scenario: Any, rates: list[float], kp: list[float], kd: list[float],
+            delays: list[float], unit: str) -> dict[str, Any]:
+    """The maps, budgets and summary of ``scenario``'s loop on the grid."""
+    from armdyn.control.stability import spectral_radius
+    from armdyn.experiments.stability import (latency_budget_steps, loop_spec, min_rate,
+                                              stability_map)
+
+    ls = loop_spec(scenario)
+    D = _delays_s(delays, unit, rates)
+    rho = stability_map(kp, kd, rates, D, physics_hz=ls.physics_hz, integrator=ls.integrator)
+    KP, KD = np.meshgrid(np.asarray(kp), np.asarray(kd))
+    budgets = []
+    own: dict[str, Any] = {"kp": ls.kp, "kd": ls.kd, "rates": []}
+    for r in rates:
+        top = budget_periods(r)
+        b, cap = latency_budget_steps(KP, KD, r, physics_hz=ls.physics_hz,
+                                      integrator=ls.integrator, max_periods=top)
+        budgets.append((b, cap))
+        ob, ocap = latency_budget_steps(ls.kp, ls.kd, r, physics_hz=ls.physics_hz,
+                                        integrator=ls.integrator, max_periods=top)
+        own["rates"].append({"rate_hz": r, "latency_budget": _budget_entry(
+            int(ob), bool(ocap), r, ls.physics_hz), "spectral_radius": [
+            float(spectral_radius(ls.kp, ls.kd, r, float(D[i, j]), physics_hz=ls.physics_hz,
+                                  integrator=ls.integrator))
+            for i in [rates.index(r)] for j in range(len(delays))]})
+
+    def needs(k: float, d: float, j: int) -> float | None:
+        if unit == "s":
+            return min_rate(k, d, delay_s=delays[j], physics_hz=ls.physics_hz,
+                            integrator=ls.integrator)
+        return min_rate(k, d, delay_periods=delays[j], physics_hz=ls.physics_hz,
+                        integrator=ls.integrator)
+
+    own["min_rate_hz"] = [{"delay": delays[j], "min_rate_hz": needs(ls.kp, ls.kd, j)}
+                          for j in range(len(delays))]
+    grid_min = None
+    if KP.size <= MIN_RATE_GAIN_SETS:
+        grid_min = {(float(a), float(b)): [needs(a, b, j) for j in range(len(delays))]
+                    for a, b in zip(KP.ravel(), KD.ravel())}
+    maps = [{"rate_hz": r, "delay": delays[j], "delay_s": float(D[i, j]),
+             "stable_fraction": float((rho[i, j] < 1.0).mean()),
+             "min_spectral_radius": float(rho[i, j].min())}
+            for i, r in enumerate(rates) for j in range(len(delays))]
+    summary = {
+        "scenario": scenario.name, "physics_hz": ls.physics_hz, "integrator": ls.integrator,
+        "rates_hz": rates, "delays": delays, "delay_unit": unit,
+        "kp": {"min": kp[0], "max": kp[-1], "n": len(kp)},
+        "kd": {"min": kd[0], "max": kd[-1], "n": len(kd)},
+        "cells": int(rho.size), "maps": maps, "scenario_gains": own,
+        "idealisation": "exact model: each task direction a double integrator under the PD "
+                        "law on sampled, delayed, held measurements (docs/stability.md)",
+    }
+    if not (ls.kp == ls.kp_orientation and ls.kd == ls.kd_orientation):
+        summary["note"] = ("the scenario's orientation gains differ from its position gains; "
+                           "scenario_gains uses the position gains")
+    return {"summary": summary, "rho": rho, "D": D, "KP": KP, "KD": KD, "budgets": budgets,
+            "grid_min": grid_min, "loop": ls}
+
+
+def _write_csvs(folder: Path, res: dict[str, Any], rates: list[float], kp: list[float],
+                kd: list[float], delays: list[float]) -> None:
+    rho, D, ls = res["rho"], res["D"], res["loop"]
+    with open(folder / "stability.csv", "w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(["rate_hz", "delay_s", "delay_periods", "kp", "kd", "spectral_radius",
+                    "stable"])
+        for i, r in enumerate(rates):
+            for j in range(len(delays)):
+                for b, d in enumerate(kd):
+                    for a, p in enumerate(kp):
+                        x = float(rho[i, j, b, a])
+                        w.writerow([f"{r:g}", f"{D[i, j]:.9g}", f"{D[i, j] * r:.6g}", f"{p:g}",
+                                    f"{d:g}", f"{x:.9g}", int(x < 1.0)])
+    with open(folder / "budget.csv", "w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        head = ["rate_hz", "kp", "kd", "budget_s", "budget_periods", "budget_physics_steps",
+                "at_least"]
+        grid_min = res["grid_min"]
+        if grid_min is not None:
+            head += [f"min_rate_hz_delay_{d:g}" for d in delays]
+        w.writerow(head)
+        for i, r in enumerate(rates):
+            b, cap = res["budgets"][i]
+            for (bi, ai), steps in np.ndenumerate(b):
+                p, d = float(res["KP"][bi, ai]), float(res["KD"][bi, ai])
+                e = _budget_entry(int(steps), bool(cap[bi, ai]), r, ls.physics_hz)
+                row = [f"{r:g}", f"{p:g}", f"{d:g}",
+                       "" if e["delay_s"] is None else f"{e['delay_s']:.9g}",
+                       "" if e["periods"] is None else f"{e['periods']:.6g}",
+                       "" if e["physics_steps"] is None else e["physics_steps"],
+                       int(e["at_least"])]
+                if grid_min is not None:
+                    row += ["" if v is None else f"{v:.6g}" for v in grid_min[(p, d)]]
+                w.writerow(row)
+
+
+def _figures(folder: Path, res: dict[str, Any], rates: list[float], kp: list[float],
+             kd: list[float], delays: list[float], unit: str) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rho, ls = res["rho"], res["loop"]
+    paths = []
+    if len(kp) < 2 or len(kd) < 2:
+        return paths
+    levels = [0.8, 0.9, 0.95, 1.0, 1.05, 1.2]
+    for i, r in enumerate(rates):
+        n = len(delays)
+        cols = min(n, 3)
+        rows = -(-n // cols)
+        fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols, 3.9 * rows), squeeze=False,
+                                 constrained_layout=True)
+        for j in range(rows * cols):
+            ax = axes[j // cols][j % cols]
+            if j >= n:
+                ax.axis("off")
+                continue
+            R = rho[i, j]
+            ax.contourf(kp, kd, (R < 1.0).astype(float), levels=[-0.5, 0.5, 1.5],
+                        colors=["#f4c7c3", "#c8e6c9"])
+            cs = ax.contour(kp, kd, R, levels=levels, colors="k",
+                            linewidths=[0.6 if v != 1.0 else 1.6 for v in levels])
+            ax.clabel(cs, fmt="%.2f", fontsize=7)
+            ax.plot([ls.kp], [ls.kd], marker="*", color="#1f4e9c", markersize=10,
+                    linestyle="none", label=f"scenario KP={ls.kp:g}, KD={ls.kd:g}")
+            d = delays[j]
+            dtxt = f"{d:g} periods" if unit == "periods" else f"{d * 1e3:g} ms"
+            ax.set_title(f"{r:g} Hz, delay {dtxt}: {(R < 1).mean() * 100:.0f} % stable",
+                         fontsize=10)
+            ax.set_xlabel("KP [1/s²]")
+            ax.set_ylabel("KD [1/s]")
+            if j == 0:
+                ax.legend(loc="upper left", fontsize=7)
+        fig.suptitle(f"{res['summary']['scenario']}: stable region (green) and spectral "
+                     f"radius, physics {ls.physics_hz:g} Hz", fontsize=11)
+        p = folder / f"stability_{r:g}hz.png"
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        paths.append(p)
+    cols = min(len(rates), 3)
+    rows = -(-len(rates) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.8 * cols, 3.9 * rows), squeeze=False,
+                             constrained_layout=True)
+    for i in range(rows * cols):
+        ax = axes[i // cols][i % cols]
+        if i >= len(rates):
+            ax.axis("off")
+            continue
+        b, _cap = res["budgets"][i]
+        ms = np.where(b >= 0, b / ls.physics_hz * 1e3, np.nan)
+        im = ax.pcolormesh(kp, kd, ms, shading="nearest", cmap="viridis")
+        fig.colorbar(im, ax=ax, label="latency budget [ms]")
+        ax.plot([ls.kp], [ls.kd], marker="*", color="w", markeredgecolor="k", markersize=10)
+        top = budget_periods(rates[i]) / rates[i] * 1e3
+        ax.set_title(f"{rates[i]:g} Hz (white: unstable without delay; searched to "
+                     f"{top:.0f} ms)", fontsize=9)
+        ax.set_xlabel("KP [1/s²]")
+        ax.set_ylabel("KD [1/s]")
+    fig.suptitle("largest loop delay every smaller delay of which keeps the loop stable",
+                 fontsize=11)
+    p = folder / "budget.png"
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    paths.append(p)
+    return paths
+
+
+def run_command(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    from armdyn.experiments.output import RunFolder
+    from armdyn.experiments.scenario import load_scenario, parse_set
+
+    overrides = dict(parse_set(t) for t in args.set_)
+    scenario = load_scenario(args.scenario, overrides)
+    rates = args.rate or [scenario.control_hz]
+    kp = args.kp or parse_range("50:3000:60")
+    kd = args.kd or parse_range("5:150:59")
+    delays = args.delay if args.delay is not None else [0.0, 1.0, 2.0]
+    cells = len(rates) * len(delays) * len(kp) * len(kd)
+    if cells > MAX_CELLS:
+        raise ValueError(f"--rate/--delay/--kp/--kd: {cells} cells; at most {MAX_CELLS}")
+    res = compute(scenario, rates, kp, kd, delays, args.delay_unit)
+    target = Path(args.out) if args.out else Path("results") / scenario.name / "stability"
+    with RunFolder(target, overwrite=args.overwrite or not args.out) as folder:
+        _write_csvs(folder.staging, res, rates, kp, kd, delays)
+        if not args.no_plots:
+            _figures(folder.staging, res, rates, kp, kd, delays, args.delay_unit)
+        folder.write_json("stability.json", res["summary"])
+        folder.commit()
+    s = res["summary"]
+    s["out"] = str(target)
+    if args.json:
+        out.write(strict_json.dumps(s) + "\n")
+        return 0
+    out.write(f"{s['cells']} cells ({len(rates)} rates x {len(delays)} delays x {len(kd)} KD x "
+              f"{len(kp)} KP) -> {target}\n")
+    own = s["scenario_gains"]
+    for e in own["rates"]:
+        b = e["latency_budget"]
+        txt = ("unstable without delay" if b["delay_s"] is None else
+               f"{'>= ' if b['at_least'] else ''}{b['delay_s'] * 1e3:g} ms "
+               f"({b['periods']:g} periods)")
+        out.write(f"KP={own['kp']:g}, KD={own['kd']:g} at {e['rate_hz']:g} Hz: latency "
+                  f"budget {txt}\n")
+    for e in own["min_rate_hz"]:
+        v = e["min_rate_hz"]
+        unit = "periods" if args.delay_unit == "periods" else "s"
+        out.write(f"  smallest rate with a delay of {e['delay']:g} {unit}: "
+                  f"{'none (unstable up to the physics rate)' if v is None else f'{v:.4g} Hz'}\n")
+    return 0
