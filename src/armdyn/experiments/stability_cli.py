@@ -230,6 +230,7 @@ def _figures(folder: Path, res: dict[str, Any], rates: list[float], kp: list[flo
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.colors import LogNorm
 
     rho, ls = res["rho"], res["loop"]
     paths = []
@@ -279,11 +280,13 @@ def _figures(folder: Path, res: dict[str, Any], rates: list[float], kp: list[flo
             ax.axis("off")
             continue
         b, _cap = res["budgets"][i]
-        ms = np.where(b >= 0, b / ls.physics_hz * 1e3, np.nan)
-        im = ax.pcolormesh(kp, kd, ms, shading="nearest", cmap="viridis")
+        # log scale; a budget of 0 steps (stable only without delay) at half a step
+        ms = np.where(b >= 0, np.maximum(b, 0.5) / ls.physics_hz * 1e3, np.nan)
+        top = budget_periods(rates[i]) / rates[i] * 1e3
+        im = ax.pcolormesh(kp, kd, ms, shading="nearest", cmap="viridis",
+                           norm=LogNorm(vmin=0.5e3 / ls.physics_hz, vmax=top))
         fig.colorbar(im, ax=ax, label="latency budget [ms]")
         ax.plot([ls.kp], [ls.kd], marker="*", color="w", markeredgecolor="k", markersize=10)
-        top = budget_periods(rates[i]) / rates[i] * 1e3
         ax.set_title(f"{rates[i]:g} Hz (white: unstable without delay; searched to "
                      f"{top:.0f} ms)", fontsize=9)
         ax.set_xlabel("KP [1/s²]")
@@ -310,6 +313,14 @@ def run_command(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     cells = len(rates) * len(delays) * len(kp) * len(kd)
     if cells > MAX_CELLS:
         raise ValueError(f"--rate/--delay/--kp/--kd: {cells} cells; at most {MAX_CELLS}")
+    from armdyn.control.stability import steps_per_period
+
+    for r in rates:
+        try:
+            steps_per_period(r, scenario.physics_hz)
+        except ValueError:
+            raise ValueError(f"--rate {r:g}: the physics rate ({scenario.physics_hz:g} Hz) must "
+                             f"be a whole number of physics steps per period") from None
     res = compute(scenario, rates, kp, kd, delays, args.delay_unit)
     target = Path(args.out) if args.out else Path("results") / scenario.name / "stability"
     with RunFolder(target, overwrite=args.overwrite or not args.out) as folder:
