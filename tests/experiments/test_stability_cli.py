@@ -94,3 +94,22 @@ def test_bad_options_are_one_line_exit_2(tmp_path, argv, name):
 def test_an_unknown_scenario_is_one_line_exit_2(tmp_path):
     code, _, err = cli("stability", "no-such-scenario", "--out", str(tmp_path / "x"))
     assert code == 2 and err.count("\n") == 1
+
+
+def test_check_simulates_cells_near_the_boundary(tmp_path):
+    code, text, err = cli("stability", "circle", "--rate", "50", "--kp", "100:400:4",
+                          "--kd", "10,25,50", "--delay", "1", "--out", str(tmp_path / "c"),
+                          "--json", "--no-plots", "--check", "3",
+                          "--set", "trajectory.segments[2].radius=0.01",
+                          "--set", "trajectory.segments[2].peak_speed=0.086")
+    assert code == 0, err
+    ch = json.loads(text)["check"]
+    rows = list(csv.DictReader(open(tmp_path / "c" / "check.csv", encoding="utf-8")))
+    assert ch["cells"] == len(rows) == 3
+    for r in rows:
+        rho = float(r["spectral_radius"])
+        assert abs(rho - 1.0) < 0.1
+        assert rho == pytest.approx(spectral_radius(float(r["kp"]), float(r["kd"]), 50.0, 0.02))
+        assert r["simulated_stable"] in ("0", "1")
+    agree = sum(int(r["predicted_stable"]) == int(r["simulated_stable"]) for r in rows)
+    assert ch["agreement"] == pytest.approx(agree / 3)

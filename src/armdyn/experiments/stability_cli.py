@@ -8,7 +8,8 @@ Writes into ``--out DIR`` (default ``results/<scenario>/stability``): ``stabilit
 cell's spectral radius and verdict), ``budget.csv`` (each gain set's latency budget per rate),
 ``stability.json`` (the summary ``--json`` prints) and the figures ``stability_<rate>hz.png``
 (per rate, a KP x KD panel per delay: the stable region and spectral-radius contours) and
-``budget.png`` (per rate, the latency budget over KP x KD). See docs/stability.md.
+``budget.png`` (per rate, the latency budget over KP x KD); with ``--check N`` also
+``check.csv`` (N cells near the boundary, simulated). See docs/stability.md.
 """
 
 from __future__ import annotations
@@ -31,6 +32,10 @@ MAX_CELLS = 2_000_000
 MAX_VALUES = 2000
 #: above this many gain sets, the smallest rate is given for the scenario's gain set only
 MIN_RATE_GAIN_SETS = 100
+#: the most cells ``--check`` simulates
+MAX_CHECK = 10_000
+#: ``--check`` draws from the cells with |rho - 1| below this (or the closest ones)
+CHECK_BAND = 0.1
 #: the latency budget is searched up to this delay [s] (or 8 periods where that is longer)
 BUDGET_SEARCH_S = 0.1
 
@@ -78,6 +83,16 @@ def _num(text: str) -> float:
     return x
 
 
+def _count(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if not 1 <= n <= MAX_CHECK:
+        raise argparse.ArgumentTypeError(f"must be 1..{MAX_CHECK}, got {n}")
+    return n
+
+
 def _range_type(positive: bool = False):  # type: ignore[no-untyped-def]
     def parse(text: str) -> list[float]:
         return parse_range(text, positive=positive)
@@ -104,6 +119,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                                                 "results/<scenario>/stability)")
     p.add_argument("--overwrite", action="store_true",
                    help="replace an --out folder that holds earlier files")
+    p.add_argument("--check", type=_count, metavar="N", default=0,
+                   help="simulate N cells drawn near the stability boundary (|rho - 1| < 0.1 "
+                        "where there are enough) and report the agreement (check.csv)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--no-plots", action="store_true", help="do not write the figures")
 
@@ -300,6 +318,38 @@ def _figures(folder: Path, res: dict[str, Any], rates: list[float], kp: list[flo
     return paths
 
 
+def _check(base: str, overrides: dict[str, Any], res: dict[str, Any], n: int,
+           rates: list[float], kp: list[float], kd: list[float],
+           folder: Path) -> dict[str, Any]:
+    """Simulate ``n`` cells near the boundary; write check.csv; the summary's ``check``."""
+    from armdyn.experiments.stability import check_against_simulation
+
+    rho, D, ls = res["rho"], res["D"], res["loop"]
+    flat = np.abs(rho.ravel() - 1.0)
+    rng = np.random.default_rng(0)
+    near = np.flatnonzero(flat < CHECK_BAND)
+    pick = (rng.choice(near, n, replace=False) if near.size >= n
+            else np.argsort(flat, kind="stable")[:n])
+    i, j, b, a = np.unravel_index(pick, rho.shape)
+    r = [rates[x] for x in i]
+    c = check_against_simulation(base, [kp[x] for x in a], [kd[x] for x in b], r,
+                                 [float(D[x, y]) for x, y in zip(i, j)],
+                                 physics_hz=ls.physics_hz, integrator=ls.integrator,
+                                 overrides=overrides)
+    with open(folder / "check.csv", "w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(["rate_hz", "delay_s", "kp", "kd", "spectral_radius", "predicted_stable",
+                    "simulated_stable"])
+        for k in range(len(pick)):
+            sim = c.simulated[k]
+            w.writerow([f"{r[k]:g}", f"{D[i[k], j[k]]:.9g}", f"{kp[a[k]]:g}", f"{kd[b[k]]:g}",
+                        f"{c.rho[k]:.9g}", int(c.predicted[k]), "" if sim is None else int(sim)])
+    bad = c.disagreements()
+    return {"cells": len(pick), "agreement": c.agreement, "disagreements": len(bad),
+            "max_disagreement_distance": max((abs(float(c.rho[k]) - 1.0) for k in bad),
+                                             default=None)}
+
+
 def run_command(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     from armdyn.experiments.output import RunFolder
     from armdyn.experiments.scenario import load_scenario, parse_set
@@ -327,6 +377,9 @@ def run_command(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         _write_csvs(folder.staging, res, rates, kp, kd, delays)
         if not args.no_plots:
             _figures(folder.staging, res, rates, kp, kd, delays, args.delay_unit)
+        if args.check:
+            res["summary"]["check"] = _check(args.scenario, overrides, res, args.check, rates,
+                                             kp, kd, folder.staging)
         folder.write_json("stability.json", res["summary"])
         folder.commit()
     s = res["summary"]
@@ -349,4 +402,8 @@ def run_command(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         unit = "periods" if args.delay_unit == "periods" else "s"
         out.write(f"  smallest rate with a delay of {e['delay']:g} {unit}: "
                   f"{'none (unstable up to the physics rate)' if v is None else f'{v:.4g} Hz'}\n")
+    if "check" in s:
+        ch = s["check"]
+        out.write(f"check: {ch['cells']} cells near the boundary simulated, agreement "
+                  f"{ch['agreement'] * 100:.1f} %, {ch['disagreements']} disagreements\n")
     return 0
