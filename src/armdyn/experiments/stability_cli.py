@@ -276,7 +276,7 @@ def _figures(folder: Path, res: dict[str, Any], rates: list[float], kp: list[flo
                     linestyle="none", label=f"scenario KP={ls.kp:g}, KD={ls.kd:g}")
             d = delays[j]
             dtxt = f"{d:g} periods" if unit == "periods" else f"{d * 1e3:g} ms"
-            ax.set_title(f"{r:g} Hz, delay {dtxt}: {(R < 1).mean() * 100:.0f} % stable",
+            ax.set_title(f"{r:g} Hz, delay {dtxt}: {(R < 1).mean() * 100:.1f} % stable",
                          fontsize=10)
             ax.set_xlabel("KP [1/s²]")
             ax.set_ylabel("KD [1/s]")
