@@ -113,3 +113,10 @@ def test_check_simulates_cells_near_the_boundary(tmp_path):
         assert r["simulated_stable"] in ("0", "1")
     agree = sum(int(r["predicted_stable"]) == int(r["simulated_stable"]) for r in rows)
     assert ch["agreement"] == pytest.approx(agree / 3)
+
+
+def test_a_controller_the_closed_form_does_not_model_is_refused(tmp_path):
+    code, _, err = cli("stability", "joint-pd", "--out", str(tmp_path / "x"))
+    assert code == 2 and err.count("\n") == 1
+    assert "joint_pd_gravity" in err and "inverse-dynamics" in err
+    assert not (tmp_path / "x").exists()

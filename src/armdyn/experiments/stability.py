@@ -31,6 +31,11 @@ BUDGET_MAX_PERIODS = 8
 MAX_STEPS_PER_PERIOD = 1000
 
 
+#: the controllers whose loop, with the exact model, is a double integrator per direction
+#: (task space: the task directions; computed torque: the joints)
+INVERSE_DYNAMICS = ("task_space_id", "adaptive_task_space_id", "computed_torque")
+
+
 @dataclass(frozen=True)
 class LoopSpec:
     """What the closed form takes from a scenario: its physics rate [Hz], integrator, and its
@@ -47,11 +52,15 @@ class LoopSpec:
 
 
 def loop_spec(scenario) -> LoopSpec:  # type: ignore[no-untyped-def]
-    """The :class:`LoopSpec` of a loaded scenario; ScenarioError if its controller has no
-    KP / KD (the closed form is the PD loop of task-space inverse dynamics)."""
+    """The :class:`LoopSpec` of a loaded scenario; ScenarioError if its controller is not an
+    inverse-dynamics one (:data:`INVERSE_DYNAMICS`) or has no KP / KD."""
     from armdyn.errors import ScenarioError
 
     c = scenario.controller
+    if c.type not in INVERSE_DYNAMICS:
+        raise ScenarioError(f"controller: the closed form models inverse-dynamics control "
+                            f"({', '.join(INVERSE_DYNAMICS)}); {scenario.name!r} uses "
+                            f"{c.type!r}")
     kp, kd = c.kp_position, c.kd_position
     if not (np.isfinite(kp) and np.isfinite(kd)):
         raise ScenarioError(f"controller: {c.type!r} has no kp / kd gains for the stability map")
