@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from armdyn.control.stability import spectral_radius
+from armdyn.control.stability import is_stable, spectral_radius
 
 SMALL_CIRCLE = {"trajectory.segments[2].radius": 0.01, "trajectory.segments[2].peak_speed": 0.086}
 
@@ -32,7 +32,7 @@ def timing() -> None:
         rho = spectral_radius(K, D, rate, periods / rate)
         dt = time.perf_counter() - t
         print(f"{K.size} cells, {rate:g} Hz, delay {periods:g} periods: {dt * 1e3:.1f} ms, "
-              f"{(rho < 1).mean() * 100:.1f} % stable")
+              f"{is_stable(rho).mean() * 100:.1f} % stable")
 
 
 def check(n: int, full_circle: bool, seed: int) -> None:
@@ -73,7 +73,7 @@ def thesis() -> None:
                                     physics_hz=ls.physics_hz, integrator=ls.integrator))
         sim = bool(run_cell(c)["stable"])
         th = tc.values is not None
-        pred = rho < 1.0
+        pred = bool(is_stable(rho))
         agree += pred == sim
         same_as_thesis += pred == th
         word = {True: "stable", False: "unstable"}

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from armdyn.control.stability import (characteristic_polynomial, delay_steps, period_map,
-                                      spectral_radius)
+from armdyn.control.stability import (characteristic_polynomial, delay_steps, is_stable,
+                                      period_map, spectral_radius)
 
 CELLS = [(200.0, 50.0, 50.0, 0.0), (900.0, 50.0, 100.0, 0.013), (1000.0, 50.0, 250.0, 0.006),
          (3000.0, 150.0, 250.0, 0.008), (50.0, 5.0, 50.0, 0.04), (600.0, 25.0, 100.0, 0.0)]
@@ -88,6 +88,13 @@ def test_vectorised_equals_cell_by_cell():
     np.testing.assert_allclose(rho, one, rtol=1e-12)
     grid = spectral_radius(kp[:, None], kd[None, :], 100.0, 0.01)
     assert grid.shape == (len(CELLS), len(CELLS))
+
+
+def test_the_edge_of_the_region_is_marginal_not_stable():
+    # KD T = 2 without delay: an eigenvalue on -1, which rounding may put a hair inside
+    assert abs(spectral_radius(1000.0, 50.0, 25.0, 0.0) - 1.0) < 1e-9
+    assert not is_stable(spectral_radius(1000.0, 50.0, 25.0, 0.0))
+    assert is_stable(spectral_radius(1000.0, 50.0, 1000.0 / 39, 0.0))
 
 
 def test_a_delay_of_one_period_at_50hz_destabilises_kp200_kd50():

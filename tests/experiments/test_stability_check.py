@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from armdyn.control.stability import spectral_radius
+from armdyn.control.stability import is_stable, spectral_radius
 from armdyn.experiments import load_scenario
 from armdyn.experiments.stability import (check_against_simulation, latency_budget_steps,
                                           loop_spec, min_rate, stability_map)
@@ -41,7 +41,7 @@ def test_the_budget_is_the_largest_delay_every_smaller_one_tolerates():
         m = int(1000.0 / rate)
         for i in range(kp.size):
             rho = spectral_radius(kp[i], kd[i], rate, np.arange(3 * m + 1) * 1e-3)
-            bad = np.flatnonzero(rho >= 1.0)
+            bad = np.flatnonzero(~is_stable(rho))
             want = (bad[0] - 1) if bad.size else 3 * m
             assert budget[i] == want
             assert bool(capped[i]) == (bad.size == 0)
@@ -49,14 +49,15 @@ def test_the_budget_is_the_largest_delay_every_smaller_one_tolerates():
 
 def test_the_smallest_rate_keeps_every_faster_rate_stable():
     # no delay: stable iff KP T / 2 < KD < 2 / T; KD = 50 needs T < 40 ms (above 25 Hz)
+    # (exactly 25 Hz is marginal: KD T = 2 puts an eigenvalue on -1)
     r = min_rate(1000.0, 50.0, delay_s=0.0, physics_hz=1000.0)
-    assert 25.0 <= r <= 1000.0 / 39
+    assert r == pytest.approx(1000.0 / 39)
     r1 = min_rate(1000.0, 50.0, delay_periods=1.0, physics_hz=1000.0)
     assert r1 > r
     m = int(round(1000.0 / r1))
     rates = 1000.0 / np.arange(1, m + 2)
     rho = spectral_radius(1000.0, 50.0, rates, 1.0 / rates)
-    assert (rho[:m] < 1.0).all() and rho[m] >= 1.0
+    assert is_stable(rho[:m]).all() and not is_stable(rho[m])
     assert min_rate(1e6, 1.0, delay_s=0.0, physics_hz=1000.0) is None
 
 

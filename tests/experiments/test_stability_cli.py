@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from armdyn.cli import main
-from armdyn.control.stability import spectral_radius
+from armdyn.control.stability import is_stable, spectral_radius
 from armdyn.experiments.stability import latency_budget_steps, min_rate
 
 
@@ -45,7 +45,7 @@ def test_the_csv_holds_every_cell_s_spectral_radius(small):
         rho = spectral_radius(float(r["kp"]), float(r["kd"]), float(r["rate_hz"]),
                               float(r["delay_s"]))
         assert float(r["spectral_radius"]) == pytest.approx(rho, rel=1e-8)
-        assert int(r["stable"]) == int(rho < 1.0)
+        assert int(r["stable"]) == int(is_stable(rho))
     assert {float(r["delay_periods"]) for r in rows} == {0.0, 1.0}
     budget = list(csv.DictReader(open(out / "budget.csv", encoding="utf-8")))
     assert len(budget) == 2 * 8

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["INTEGRATOR_KAPPA", "delay_steps", "steps_per_period", "period_map",
+__all__ = ["INTEGRATOR_KAPPA", "MARGINAL", "is_stable", "delay_steps", "steps_per_period", "period_map",
            "characteristic_polynomial", "spectral_radius"]
 
 FloatArray = NDArray[np.float64]
@@ -32,6 +32,14 @@ IntArray = NDArray[np.int64]
 
 #: c(s) = h² (s²/2 + κ s) per integrator (see the module docstring)
 INTEGRATOR_KAPPA = {"rk4": 0.0, "semi_implicit": 0.5}
+#: a spectral radius within this of 1 is marginal, not stable (e.g. KD T = 2 without delay,
+#: an eigenvalue at -1 that rounding puts a hair inside the unit circle)
+MARGINAL = 1e-9
+
+
+def is_stable(rho: ArrayLike) -> NDArray[np.bool_]:
+    """Asymptotically stable: spectral radius below 1 - :data:`MARGINAL`."""
+    return np.asarray(rho) < 1.0 - MARGINAL
 
 
 def steps_per_period(control_hz: ArrayLike, physics_hz: float) -> IntArray:

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from armdyn.control.stability import spectral_radius, steps_per_period
+from armdyn.control.stability import is_stable, spectral_radius, steps_per_period
 
 __all__ = ["LoopSpec", "loop_spec", "stability_map", "latency_budget_steps", "min_rate",
            "simulated_verdicts", "CheckResult", "check_against_simulation"]
@@ -104,7 +104,7 @@ def latency_budget_steps(kp: FloatArray, kd: FloatArray, rate_hz: float, *, phys
             break
         rho = spectral_radius(flat_kp[idx], flat_kd[idx], rate_hz, L * h, physics_hz=physics_hz,
                               integrator=integrator)
-        ok = rho < 1.0
+        ok = is_stable(rho)
         budget[idx[ok]] = L
         alive[idx[~ok]] = False
     return budget.reshape(KP.shape), alive.reshape(KP.shape)
@@ -120,7 +120,7 @@ def min_rate(kp: float, kd: float, delay_s: float | None = None, delay_periods: 
     rates = physics_hz / ms
     d = np.full(ms.size, float(delay_s)) if delay_s is not None else delay_periods / rates
     rho = spectral_radius(kp, kd, rates, d, physics_hz=physics_hz, integrator=integrator)
-    bad = np.flatnonzero(~(rho < 1.0))
+    bad = np.flatnonzero(~is_stable(rho))
     if bad.size and bad[0] == 0:
         return None
     top = ms.size if bad.size == 0 else int(bad[0])
@@ -159,7 +159,7 @@ class CheckResult:
 
     @property
     def predicted(self) -> NDArray[np.bool_]:
-        return self.rho < 1.0
+        return is_stable(self.rho)
 
     @property
     def agree(self) -> NDArray[np.bool_]:

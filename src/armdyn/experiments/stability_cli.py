@@ -23,6 +23,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from armdyn import _json as strict_json
+from armdyn.control.stability import is_stable
 
 __all__ = ["add_arguments", "run_command", "parse_range"]
 
@@ -186,7 +187,7 @@ def compute(scenario: Any, rates: list[float], kp: list[float], kd: list[float],
         grid_min = {(float(a), float(b)): [needs(a, b, j) for j in range(len(delays))]
                     for a, b in zip(KP.ravel(), KD.ravel())}
     maps = [{"rate_hz": r, "delay": delays[j], "delay_s": float(D[i, j]),
-             "stable_fraction": float((rho[i, j] < 1.0).mean()),
+             "stable_fraction": float(is_stable(rho[i, j]).mean()),
              "min_spectral_radius": float(rho[i, j].min())}
             for i, r in enumerate(rates) for j in range(len(delays))]
     summary = {
@@ -218,7 +219,7 @@ def _write_csvs(folder: Path, res: dict[str, Any], rates: list[float], kp: list[
                     for a, p in enumerate(kp):
                         x = float(rho[i, j, b, a])
                         w.writerow([f"{r:g}", f"{D[i, j]:.9g}", f"{D[i, j] * r:.6g}", f"{p:g}",
-                                    f"{d:g}", f"{x:.9g}", int(x < 1.0)])
+                                    f"{d:g}", f"{x:.9g}", int(is_stable(x))])
     with open(folder / "budget.csv", "w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
         head = ["rate_hz", "kp", "kd", "budget_s", "budget_periods", "budget_physics_steps",
@@ -267,7 +268,7 @@ def _figures(folder: Path, res: dict[str, Any], rates: list[float], kp: list[flo
                 ax.axis("off")
                 continue
             R = rho[i, j]
-            ax.contourf(kp, kd, (R < 1.0).astype(float), levels=[-0.5, 0.5, 1.5],
+            ax.contourf(kp, kd, is_stable(R).astype(float), levels=[-0.5, 0.5, 1.5],
                         colors=["#f4c7c3", "#c8e6c9"])
             cs = ax.contour(kp, kd, R, levels=levels, colors="k",
                             linewidths=[0.6 if v != 1.0 else 1.6 for v in levels])
@@ -276,7 +277,7 @@ def _figures(folder: Path, res: dict[str, Any], rates: list[float], kp: list[flo
                     linestyle="none", label=f"scenario KP={ls.kp:g}, KD={ls.kd:g}")
             d = delays[j]
             dtxt = f"{d:g} periods" if unit == "periods" else f"{d * 1e3:g} ms"
-            ax.set_title(f"{r:g} Hz, delay {dtxt}: {(R < 1).mean() * 100:.1f} % stable",
+            ax.set_title(f"{r:g} Hz, delay {dtxt}: {is_stable(R).mean() * 100:.1f} % stable",
                          fontsize=10)
             ax.set_xlabel("KP [1/s²]")
             ax.set_ylabel("KD [1/s]")
