@@ -100,6 +100,17 @@ def _count(text: str) -> int:
     return v
 
 
+def _log_formats(text: str) -> tuple[str, ...]:
+    """argparse type: ``npz,csv,mcap,bag`` (some of them, comma-separated)."""
+    from armdyn.experiments.run import LOG_FORMATS, check_log_formats
+
+    try:
+        return check_log_formats([w.strip() for w in text.split(",") if w.strip()])
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected some of {','.join(LOG_FORMATS)} "
+                                         f"(comma-separated), got {text!r}") from None
+
+
 def _add_robot_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--base-link", metavar="LINK", help="URDF: the chain's base link (default: the root)")
     p.add_argument("--tip-link", metavar="LINK",
@@ -139,6 +150,9 @@ def _args_run(r: argparse.ArgumentParser) -> None:
     r.add_argument("--out", metavar="DIR",
                    help="folder for this run's files, used exactly (default: "
                         "results/<scenario>/<run-id>, the id derived from the options)")
+    r.add_argument("--log-format", metavar="LIST", default="npz,csv", type=_log_formats,
+                   help="the log's files, comma-separated: npz, csv, mcap (a ROS 2 bag), bag "
+                        "(a ROS 1 bag); the bags need armdyn[records] (default: npz,csv)")
     r.add_argument("--overwrite", action="store_true",
                    help="replace an --out folder that holds an earlier run's files")
     r.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -311,6 +325,18 @@ def _overrides(args: argparse.Namespace) -> dict[str, object]:
     return out
 
 
+def _run_options(args: argparse.Namespace) -> dict[str, object]:
+    """The command line's options of ``armdyn run`` that were given (for run.json)."""
+    out: dict[str, object] = {}
+    for key, value in sorted(vars(args).items()):
+        if key == "command" or value is None or value is False or value == []:
+            continue
+        if isinstance(value, tuple):
+            value = list(value)
+        out["set" if key == "set_" else key] = value
+    return out
+
+
 def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     from armdyn.experiments.build import build
     from armdyn.experiments.output import RunFolder, default_out
@@ -320,8 +346,18 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     from armdyn.viz.cli import check_video, write_run_video
 
     check_video(args)                            # its suffix and extra, before the run
-    scenario = load_scenario(args.scenario, _overrides(args))
+    if any(f in ("mcap", "bag") for f in args.log_format):
+        from armdyn.records import require_rosbags
+
+        require_rosbags()                        # the extra, before the run
+    overrides = _overrides(args)
+    scenario = load_scenario(args.scenario, overrides)
     built = build(scenario)                      # every scenario error before any file is made
+    record = None
+    if not args.no_save:
+        from armdyn.experiments.reproduce import run_record
+
+        record = run_record(args.scenario, overrides, scenario, options=_run_options(args))
     folder: RunFolder | None = None
     if not args.no_save:
         if args.out is not None:
@@ -337,7 +373,8 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         try:
             result = run_scenario(scenario, progress=progress, built=built)
             if folder is not None:
-                written = result.save(folder, plots=not args.no_plots, note=progress.note)
+                written = result.save(folder, plots=not args.no_plots, note=progress.note,
+                                      record=record, log_formats=args.log_format)
         finally:
             progress.close()
     if args.video:                               # says where it went, on stderr
@@ -472,7 +509,7 @@ COMMANDS: list[Command] = [
 #: the optional packages and the extra that installs each (a missing one: exit 2, naming it)
 _EXTRAS = {"viser": "view", "websockets": "view", "imageio": "video", "imageio_ffmpeg": "video",
            "PIL": "video", "mujoco": "mujoco", "dask": "cluster", "distributed": "cluster",
-           "optuna": "tune"}
+           "optuna": "tune", "rosbags": "records"}
 
 
 def _missing_extra(exc: ImportError) -> str | None:

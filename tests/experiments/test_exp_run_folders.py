@@ -19,6 +19,7 @@ from armdyn.experiments.output import RunFolder
 from armdyn.experiments.scenario import bundled_scenario_path
 
 SHORT = ["--duration", "0.4", "--no-plots"]
+RUN_FILES = {"log.npz", "log.csv", "summary.json", "scenario.yaml", "run.json"}
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -40,7 +41,7 @@ def test_two_runs_with_different_options_keep_both_results(tmp_path, monkeypatch
     assert len(runs) == 2
     kps = set()
     for d in runs:
-        assert _files(d) == {"log.npz", "log.csv", "summary.json"}
+        assert _files(d) == RUN_FILES
         summary = json.loads((d / "summary.json").read_text())
         kps.add(summary["kp"])
         assert d.name.startswith(f"250hz-kp{summary['kp']:g}-kd50-")
@@ -98,7 +99,7 @@ def test_overwrite_replaces_an_earlier_run_whole(tmp_path):
     assert cli("run", "circle", "--kp", "1000", "--out", str(out), *SHORT)[0] == 0
     (out / "stale.png").write_bytes(b"old figure")
     assert cli("run", "circle", "--kp", "900", "--out", str(out), "--overwrite", *SHORT)[0] == 0
-    assert _files(out) == {"log.npz", "log.csv", "summary.json"}
+    assert _files(out) == RUN_FILES
     assert json.loads((out / "summary.json").read_text())["kp"] == 900.0
 
 
@@ -146,7 +147,7 @@ def test_a_second_run_into_a_claimed_folder_is_refused(tmp_path):
     # a lock whose process is gone is taken over
     code, _, err = cli("run", "circle", "--out", str(out), *SHORT)
     assert code == 0, err
-    assert _files(out) == {"log.npz", "log.csv", "summary.json"}
+    assert _files(out) == RUN_FILES
     assert not (tmp_path / ".S.lock").exists()
 
 
@@ -169,7 +170,7 @@ def test_concurrent_runs_into_one_out_never_mix(tmp_path):
         q = log["q"]
     winner = next(json.loads(o) for c, o, _ in results if c == 0 and json.loads(o)["kp"] == summary["kp"])
     assert summary["kp"] == winner["kp"] and q.shape[0] > 0
-    assert _files(out) == {"log.npz", "log.csv", "summary.json"}
+    assert _files(out) == RUN_FILES
 
 
 def test_run_folder_claims_once():

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,11 +22,16 @@ from armdyn.experiments.build import Built, build
 from armdyn.experiments.metrics import (ErrorSeries, JointPeaks, Metrics, compute_metrics,
                                         error_series, joint_peaks)
 from armdyn.experiments.output import RunFolder
+from armdyn.experiments.reproduce import RunRecord
 from armdyn.experiments.scenario import Scenario
 from armdyn.sim import SimLog, simulate
 from armdyn.sim.backends import missing_dependency_hint
 
 __all__ = ["RunResult", "missing_dependency_hint", "result_from_log", "run_scenario", "write_csv"]
+
+#: the formats a run's log can be written in (``armdyn run --log-format``) and the default
+LOG_FORMATS = ("npz", "csv", "mcap", "bag")
+DEFAULT_LOG_FORMATS = ("npz", "csv")
 
 #: the documented keys of `armdyn run --json`, in order
 JSON_KEYS = ("scenario", "backend", "rate_hz", "kp", "kd", "payload_kg", "delay_s", "stable",
@@ -141,14 +146,19 @@ class RunResult:
         return self.joint_peaks().warnings()
 
     def save(self, folder: RunFolder, *, plots: bool = True,
-             note: Callable[[str], None] | None = None) -> list[Path]:
-        """Write log.npz, log.csv, summary.json and (``plots``) the figures into ``folder``'s
-        staging area, then move them into place together (:class:`RunFolder`); returns the
-        final paths. Nothing appears at the target if this is interrupted."""
+             note: Callable[[str], None] | None = None, record: RunRecord | None = None,
+             log_formats: Sequence[str] = DEFAULT_LOG_FORMATS) -> list[Path]:
+        """Write the log (``log_formats``: :data:`LOG_FORMATS`), summary.json, (``record``)
+        scenario.yaml and run.json (:mod:`armdyn.experiments.reproduce`) and (``plots``) the
+        figures into ``folder``'s staging area, then move them into place together
+        (:class:`RunFolder`); returns the final paths. Nothing appears at the target if this
+        is interrupted."""
         if note is not None:
             note("writing the log")
-        self.save_log(folder.staging)
+        self.save_log(folder.staging, formats=log_formats)
         folder.write_json("summary.json", self.summary())
+        if record is not None:
+            record.write(folder)
         if plots:
             from armdyn.experiments.plots import plot_run
 
@@ -160,16 +170,49 @@ class RunResult:
             plot_future(self, folder.staging)
         return folder.commit()
 
-    def save_log(self, out_dir: str | Path) -> list[Path]:
-        """Write ``log.npz`` (:meth:`armdyn.sim.SimLog.save`; ``numpy.load`` reads it) and
-        ``log.csv`` (:func:`write_csv`) into ``out_dir`` (created); returns the paths."""
+    def save_log(self, out_dir: str | Path,
+                 formats: Sequence[str] = DEFAULT_LOG_FORMATS) -> list[Path]:
+        """Write the log into ``out_dir`` (created) in each of ``formats``: ``npz`` log.npz
+        (:meth:`armdyn.sim.SimLog.save`; ``numpy.load`` reads it), ``csv`` log.csv
+        (:func:`write_csv`), ``mcap`` log.mcap (a ROS 2 bag) and ``bag`` log.bag (a ROS 1
+        bag; both :mod:`armdyn.records`, armdyn[records]); returns the paths."""
         d = Path(out_dir)
         d.mkdir(parents=True, exist_ok=True)
-        npz = d / "log.npz"
-        self.log.save(npz)
-        csv = d / "log.csv"
-        write_csv(self, csv)
-        return [npz, csv]
+        paths: list[Path] = []
+        for fmt in check_log_formats(formats):
+            if fmt == "npz":
+                paths.append(d / "log.npz")
+                self.log.save(paths[-1])
+            elif fmt == "csv":
+                paths.append(d / "log.csv")
+                write_csv(self, paths[-1])
+            else:
+                from armdyn.records import write_bag
+
+                paths.append(d / f"log.{fmt}")
+                write_bag(self.log, paths[-1], joint_names=self.built.robot.joint_names,
+                          robot_description=_urdf_of(self.built), fmt=fmt)
+        return paths
+
+
+def check_log_formats(formats: Sequence[str]) -> tuple[str, ...]:
+    """``formats`` checked against :data:`LOG_FORMATS` (each once, in the given order)."""
+    out: list[str] = []
+    for fmt in formats:
+        if fmt not in LOG_FORMATS:
+            raise ScenarioError(f"log format {fmt!r}: expected some of {', '.join(LOG_FORMATS)}")
+        if fmt not in out:
+            out.append(fmt)
+    if not out:
+        raise ScenarioError(f"log formats: give at least one of {', '.join(LOG_FORMATS)}")
+    return tuple(out)
+
+
+def _urdf_of(built: Built) -> str:
+    """The run's robot as URDF text (for a bag's /robot_description)."""
+    from armdyn.model.urdf_export import to_urdf
+
+    return to_urdf(built.robot)
 
 
 def _json_number(x: object) -> float | None:

@@ -251,6 +251,10 @@ def cmd_ros(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
     overrides = _overrides(args)
     scenario = load_scenario(args.scenario, overrides)   # a bad scenario is named, ROS or not
+    if any(f in ("mcap", "bag") for f in args.log_format):
+        from armdyn.records import require_rosbags
+
+        require_rosbags()                        # the bag writer's extra, before ROS starts
     try:
         from armdyn.ros import require_rospy
 
@@ -282,7 +286,7 @@ def cmd_ros(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         result = run.result
         summary = run.summary()
         if folder is not None:
-            result.save_log(folder.staging)
+            result.save_log(folder.staging, formats=args.log_format)
             folder.write_json("summary.json", summary)
             if not args.no_plots:
                 from armdyn.experiments.plots import plot_run

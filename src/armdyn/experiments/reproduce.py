@@ -1,0 +1,157 @@
+"""What makes a run folder reproduce itself: ``scenario.yaml`` and ``run.json``.
+
+``scenario.yaml`` is the scenario the run was made from with every override applied (``--set``,
+``--rate``, ``--robot`` ...), its robot and the arm its motions were written for given as
+absolute files or bundled names, its start configuration as the run was told it (numbers or
+``search``), and its name: ``armdyn run RUN/scenario.yaml`` rebuilds the same scenario and,
+with its seed, the same log array for array. ``run.json`` records how the run was asked for
+(the command's options, the overrides), armdyn's and the libraries' versions, and the robot
+file's path and SHA-256.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import platform
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from armdyn.experiments.scenario import Scenario, parse_scenario
+from armdyn.experiments.scenario.files import read_scenario_file, resolve_source
+from armdyn.experiments.scenario.overrides import apply_overrides
+from armdyn.experiments.scenario.spec import RobotSpec
+
+__all__ = ["RunRecord", "resolved_mapping", "run_record"]
+
+#: the libraries whose versions ``run.json`` records (those installed)
+_LIBRARIES = ("numpy", "scipy", "numba", "mujoco", "pinocchio", "rosbags")
+
+
+def _robot_value(spec: RobotSpec) -> dict[str, Any]:
+    """``robot:`` of a scenario file for ``spec`` (a file as its absolute path)."""
+    key = "file" if Path(spec.source).is_absolute() else "name"
+    out: dict[str, Any] = {key: spec.source}
+    if spec.base_link is not None:
+        out["base_link"] = spec.base_link
+    if spec.tip_link is not None:
+        out["tip_link"] = spec.tip_link
+    if spec.locked is not None:
+        out["locked"] = {k: float(v) for k, v in spec.locked}
+    return out
+
+
+def resolved_mapping(source: str | Path, overrides: Mapping[str, object] | None,
+                     scenario: Scenario) -> dict[str, Any]:
+    """The scenario file's mapping with ``overrides`` applied and made standalone for
+    ``scenario`` (what :func:`~armdyn.experiments.scenario.load_scenario` ``(source,
+    overrides)`` gave): its name, robot, ``trajectory.written_for`` and ``initial.q`` as the
+    scenario has them, robot files as absolute paths, so that it reads the same anywhere."""
+    raw = read_scenario_file(resolve_source(source))
+    assert isinstance(raw, dict)          # load_scenario has checked it
+    data = apply_overrides(raw, overrides) if overrides else apply_overrides(raw, {})
+    data["name"] = scenario.name
+    data["robot"] = _robot_value(scenario.robot)
+    initial = dict(data.get("initial") or {})
+    initial["q"] = "search" if scenario.q0 is None else [float(x) for x in scenario.q0]
+    data["initial"] = initial
+    traj = dict(data["trajectory"])
+    if scenario.home is not None:
+        traj["written_for"] = {"robot": _robot_value(scenario.home[0]),
+                               "q": [float(x) for x in scenario.home[1]]}
+    elif isinstance(traj.get("written_for"), dict):   # written for the arm that runs it
+        traj["written_for"] = {**traj["written_for"], "robot": _robot_value(scenario.robot)}
+    data["trajectory"] = traj
+    return data
+
+
+def _same(a: Scenario, b: Scenario) -> bool:
+    keep = {"source": "", "description": ""}
+    return dataclasses.replace(a, **keep) == dataclasses.replace(b, **keep)
+
+
+def _versions() -> dict[str, str | None]:
+    from importlib import metadata
+
+    import armdyn
+
+    out: dict[str, str | None] = {"armdyn": armdyn.__version__,
+                                  "python": platform.python_version()}
+    for name in _LIBRARIES:
+        try:
+            out[name] = metadata.version("pin" if name == "pinocchio" else name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def _file_digest(path: Path, limit_bytes: int = 256 * 2**20) -> str | None:
+    """SHA-256 of ``path`` (None if it cannot be read or is larger than ``limit_bytes``)."""
+    h = hashlib.sha256()
+    try:
+        if path.stat().st_size > limit_bytes:
+            return None
+        with open(path, "rb") as fh:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                h.update(block)
+    except OSError:
+        return None
+    return h.hexdigest()
+
+
+@dataclass
+class RunRecord:
+    """The two files that let a run folder reproduce itself.
+
+    Attributes:
+        scenario_yaml: the standalone scenario mapping (:func:`resolved_mapping`).
+        meta: the JSON-able ``run.json`` object.
+    """
+
+    scenario_yaml: dict[str, Any]
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def write(self, folder: Any) -> None:
+        """Write ``scenario.yaml`` and ``run.json`` into ``folder``'s staging area
+        (:class:`~armdyn.experiments.output.RunFolder`)."""
+        text = ("# the resolved scenario of this run: armdyn run <this file> reproduces it\n"
+                + yaml.safe_dump(self.scenario_yaml, sort_keys=False, allow_unicode=True))
+        (Path(folder.staging) / "scenario.yaml").write_text(text, encoding="utf-8")
+        folder.write_json("run.json", self.meta)
+
+
+def run_record(source: str | Path, overrides: Mapping[str, object] | None, scenario: Scenario,
+               *, argv: Sequence[str] | None = None,
+               options: Mapping[str, object] | None = None) -> RunRecord:
+    """The :class:`RunRecord` of ``scenario`` (loaded from ``source`` with ``overrides``);
+    ``argv`` and ``options`` are the command line's words and the options that shaped the run.
+    ``run.json``'s ``scenario_yaml_checked`` says that ``scenario.yaml`` was read back and gave
+    the same scenario."""
+    mapping = resolved_mapping(source, overrides, scenario)
+    text = yaml.safe_dump(mapping, sort_keys=False, allow_unicode=True)
+    again = parse_scenario(yaml.safe_load(text), source="scenario.yaml",
+                           default_name=scenario.name, folder=None)
+    robot_file = None
+    if Path(scenario.robot.source).is_absolute():
+        p = Path(scenario.robot.source)
+        robot_file = {"path": str(p), "sha256": _file_digest(p),
+                      "base_link": scenario.robot.base_link, "tip_link": scenario.robot.tip_link}
+    meta: dict[str, Any] = {
+        "format": "armdyn.run", "version": 1,
+        "scenario_source": str(source),
+        "overrides": {str(k): v for k, v in (overrides or {}).items()},
+        "options": dict(options or {}),
+        "command": list(argv) if argv is not None else None,
+        "versions": _versions(),
+        "platform": {"system": platform.system(), "machine": platform.machine(),
+                     "byteorder": sys.byteorder},
+        "robot_file": robot_file,
+        "scenario_yaml_checked": _same(again, scenario),
+        "reproduce": "armdyn run <this folder>/scenario.yaml",
+    }
+    return RunRecord(scenario_yaml=mapping, meta=meta)
