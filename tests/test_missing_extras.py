@@ -26,6 +26,8 @@ CASES = [
     (["distributed"], ["sweep", "thesis", "--out", "{tmp}/sweep", "--scheduler",
                        "tcp://127.0.0.1:9"], "cluster"),
     (["optuna"], ["tune", "circle", "--out", "{tmp}/tune"], "tune"),
+    (["rosbags"], ["run", "circle", "--duration", "0.1", "--out", "{tmp}/bag", "--log-format",
+                   "npz,mcap"], "records"),
 ]
 
 # one process for every case: each blocks its packages (sys.modules[name] = None makes any

@@ -36,3 +36,8 @@ class ScenarioError(ArmdynError):
 
 class IKError(ArmdynError):
     """Inverse kinematics could not reach the target (see the solver's result for details)."""
+
+
+class RecordError(ArmdynError):
+    """A recording (npz log, MCAP, ROS 1 bag) cannot be read or written as asked: the message
+    names the file, and the topic and joint where there is one."""

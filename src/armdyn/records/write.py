@@ -1,0 +1,149 @@
+"""Write a :class:`~armdyn.sim.SimLog` as a ROS 2 bag in one MCAP file or as a ROS 1 bag
+(the topics of :mod:`armdyn.records.messages`)."""
+
+from __future__ import annotations
+
+import os
+import secrets
+import shutil
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from armdyn.errors import RecordError
+from armdyn.kinematics.rotations import rotation_to_quaternion
+from armdyn.records.messages import BASE_FRAME, TOPICS, typestore
+from armdyn.sim.log import SimLog
+
+__all__ = ["write_bag"]
+
+
+def _stamps_ns(t: np.ndarray) -> np.ndarray:
+    """The run's times [s] as integer nanoseconds (rounded)."""
+    return np.rint(np.asarray(t, dtype=np.float64) * 1e9).astype(np.int64)
+
+
+class _Messages:
+    """Builds the messages of one store (ROS 1 or ROS 2) and serialises them."""
+
+    def __init__(self, ros1: bool) -> None:
+        self.ros1 = ros1
+        self.store = typestore(ros1)
+        self.T = self.store.types
+
+    def serialize(self, msg: Any, msgtype: str) -> bytes:
+        if self.ros1:
+            return bytes(self.store.serialize_ros1(msg, msgtype))
+        return bytes(self.store.serialize_cdr(msg, msgtype))
+
+    def header(self, ns: int, frame: str, seq: int) -> Any:
+        stamp = self.T["builtin_interfaces/msg/Time"](sec=int(ns // 1_000_000_000),
+                                                       nanosec=int(ns % 1_000_000_000))
+        H = self.T["std_msgs/msg/Header"]
+        return H(seq=seq, stamp=stamp, frame_id=frame) if self.ros1 else H(stamp=stamp, frame_id=frame)
+
+    def joint_state(self, ns: int, seq: int, names: list[str], q: np.ndarray, qd: np.ndarray,
+                    tau: np.ndarray) -> Any:
+        return self.T["sensor_msgs/msg/JointState"](
+            header=self.header(ns, "", seq), name=names, position=q, velocity=qd, effort=tau)
+
+    def command(self, values: np.ndarray) -> Any:
+        T = self.T
+        n = int(values.size)
+        dim = T["std_msgs/msg/MultiArrayDimension"](label="joints", size=n, stride=n)
+        layout = T["std_msgs/msg/MultiArrayLayout"](dim=[dim], data_offset=0)
+        return T["std_msgs/msg/Float64MultiArray"](layout=layout, data=values)
+
+    def pose(self, ns: int, seq: int, p: np.ndarray, R: np.ndarray) -> Any:
+        T = self.T
+        w, x, y, z = rotation_to_quaternion(R)
+        pose = T["geometry_msgs/msg/Pose"](
+            position=T["geometry_msgs/msg/Point"](x=float(p[0]), y=float(p[1]), z=float(p[2])),
+            orientation=T["geometry_msgs/msg/Quaternion"](x=float(x), y=float(y), z=float(z),
+                                                          w=float(w)))
+        return T["geometry_msgs/msg/PoseStamped"](header=self.header(ns, BASE_FRAME, seq), pose=pose)
+
+    def string(self, text: str) -> Any:
+        return self.T["std_msgs/msg/String"](data=text)
+
+
+def _rows(log: SimLog, names: list[str], m: _Messages):  # type: ignore[no-untyped-def]
+    """(topic, stamp [ns], serialised message) in time order."""
+    stamps = _stamps_ns(log.t)
+    q = np.ascontiguousarray(log.q, dtype=np.float64)
+    qd = np.ascontiguousarray(log.qd, dtype=np.float64)
+    tau = np.ascontiguousarray(log.tau, dtype=np.float64)
+    cmd = np.ascontiguousarray(log.tau_command, dtype=np.float64)
+    for i, ns in enumerate(stamps):
+        ns = int(ns)
+        yield "/joint_states", ns, m.serialize(m.joint_state(ns, i, names, q[i], qd[i], tau[i]),
+                                               TOPICS["/joint_states"])
+        yield "/effort_command", ns, m.serialize(m.command(cmd[i]), TOPICS["/effort_command"])
+        yield "/end_frame/pose", ns, m.serialize(m.pose(ns, i, log.position[i], log.rotation[i]),
+                                                 TOPICS["/end_frame/pose"])
+        yield ("/end_frame/reference_pose", ns,
+               m.serialize(m.pose(ns, i, log.position_ref[i], log.rotation_ref[i]),
+                           TOPICS["/end_frame/reference_pose"]))
+
+
+def write_bag(log: SimLog, path: str | Path, *, joint_names: Sequence[str],
+              robot_description: str = "", fmt: str | None = None) -> Path:
+    """Write ``log`` to ``path``: ``fmt`` "mcap" (a ROS 2 bag as one MCAP file, CDR messages)
+    or "bag" (a ROS 1 bag); by default from the suffix. ``joint_names`` name the log's
+    columns (JointState.name); ``robot_description`` (URDF text) goes to
+    ``/robot_description`` once, at t = 0. Returns the path.
+
+    Raises:
+        RecordError: ``path`` exists, the format is unknown, the names do not match the log.
+        ImportError: rosbags is not installed (naming ``armdyn[records]``).
+    """
+    p = Path(path)
+    kind = fmt or p.suffix.lstrip(".").lower()
+    if kind not in ("mcap", "bag"):
+        raise RecordError(f"{p}: unknown bag format {kind!r}; expected mcap or bag")
+    names = [str(n) for n in joint_names]
+    if len(names) != log.dof:
+        raise RecordError(f"{p}: {len(names)} joint names for a log of {log.dof} joints")
+    if p.exists():
+        raise RecordError(f"{p}: exists already; not overwriting")
+    m = _Messages(ros1=kind == "bag")
+    if kind == "bag":
+        _write_ros1(log, p, names, robot_description, m)
+    else:
+        _write_mcap(log, p, names, robot_description, m)
+    return p
+
+
+def _write_ros1(log: SimLog, p: Path, names: list[str], urdf: str, m: _Messages) -> None:
+    from rosbags.rosbag1 import Writer
+
+    with Writer(p) as w:
+        conns = {topic: w.add_connection(topic, msgtype, typestore=m.store,
+                                         latching=1 if topic == "/robot_description" else None)
+                 for topic, msgtype in TOPICS.items()}
+        w.write(conns["/robot_description"], 0,
+                m.serialize(m.string(urdf), TOPICS["/robot_description"]))
+        for topic, ns, data in _rows(log, names, m):
+            w.write(conns[topic], ns, data)
+
+
+def _write_mcap(log: SimLog, p: Path, names: list[str], urdf: str, m: _Messages) -> None:
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    tmp = p.parent / f".{p.name}.rosbag2-{os.getpid()}-{secrets.token_hex(4)}"
+    try:
+        with Writer(tmp, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+            conns = {topic: w.add_connection(topic, msgtype, typestore=m.store)
+                     for topic, msgtype in TOPICS.items()}
+            w.write(conns["/robot_description"], 0,
+                    m.serialize(m.string(urdf), TOPICS["/robot_description"]))
+            for topic, ns, data in _rows(log, names, m):
+                w.write(conns[topic], ns, data)
+        files = sorted(tmp.glob("*.mcap"))
+        if len(files) != 1:
+            raise RecordError(f"{p}: the bag writer made {len(files)} MCAP files, expected 1")
+        os.replace(files[0], p)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
