@@ -53,6 +53,7 @@ nav:
       - Figures, videos, browser view: views.md
       - Beyond the thesis: adaptive-impedance.md
       - ROS 1: ros.md
+      - Recorded data, bags: records.md
       - Kernel layer: kernels.md
       - Shell completion: completion.md
   - API reference:
@@ -66,4 +67,5 @@ nav:
       - Simulator: api/sim.md
       - Experiments: api/experiments.md
       - Estimation: api/estimation.md
+      - Records: api/records.md
       - Errors: api/errors.md
