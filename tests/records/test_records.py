@@ -219,3 +219,20 @@ def test_log_format_on_the_command_line(tmp_path):
     code, _, err = cli("run", "circle", "--log-format", "npz,hdf5", "--out", str(tmp_path / "c"))
     assert code == 2 and err.count("\n") == 1 and "--log-format" in err and "hdf5" in err
     assert not (tmp_path / "c").exists()
+
+
+def test_the_poses_quaternions_match_rotation_to_quaternion_on_every_branch():
+    from armdyn.kinematics.rotations import quaternion_to_rotation, rotation_to_quaternion
+    from armdyn.records.write import _quaternions
+
+    rng = np.random.default_rng(4)
+    Rs = [quaternion_to_rotation(q) for q in rng.normal(size=(200, 4))]
+    Rs += [np.eye(3), np.diag([1.0, -1, -1]), np.diag([-1.0, 1, -1]), np.diag([-1.0, -1, 1])]
+    Rs += [quaternion_to_rotation([1e-9, *v]) for v in np.eye(3)]       # near pi, each axis
+    R = np.array(Rs)
+    q = _quaternions(R)
+    assert np.all(q[:, 0] >= 0)
+    np.testing.assert_allclose([quaternion_to_rotation(x) for x in q], R, atol=1e-14)
+    ref = np.array([rotation_to_quaternion(x) for x in R])
+    same = np.minimum(np.abs(q - ref).max(axis=1), np.abs(q + ref).max(axis=1))   # ±q at pi
+    assert same.max() < 1e-14

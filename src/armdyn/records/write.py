@@ -13,11 +13,43 @@ from typing import Any
 import numpy as np
 
 from armdyn.errors import RecordError
-from armdyn.kinematics.rotations import rotation_to_quaternion
 from armdyn.records.messages import BASE_FRAME, TOPICS, typestore
 from armdyn.sim.log import SimLog
 
 __all__ = ["write_bag"]
+
+
+def _quaternions(R: np.ndarray) -> np.ndarray:
+    """(N, 4) unit quaternions (w, x, y, z), w ≥ 0, of the rotations ``R`` (N, 3, 3): Shepperd's
+    method (the largest of 1 + tr R and 1 + 2 R_ii − tr R is square-rooted), row by row as
+    :func:`armdyn.kinematics.rotations.rotation_to_quaternion`, for every row at once."""
+    R = np.asarray(R, dtype=np.float64).reshape(-1, 3, 3)
+    tr = R[:, 0, 0] + R[:, 1, 1] + R[:, 2, 2]
+    k = np.argmax(np.stack([tr, R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]], axis=1), axis=1)
+    q = np.empty((R.shape[0], 4))
+    a = R[:, 2, 1] - R[:, 1, 2]
+    b = R[:, 0, 2] - R[:, 2, 0]
+    c = R[:, 1, 0] - R[:, 0, 1]
+    xy = R[:, 0, 1] + R[:, 1, 0]
+    xz = R[:, 0, 2] + R[:, 2, 0]
+    yz = R[:, 1, 2] + R[:, 2, 1]
+    for case in range(4):
+        m = k == case
+        if not m.any():
+            continue
+        big = 0.5 * np.sqrt(np.maximum(1.0 + (tr[m] if case == 0 else 2.0 * R[m, case - 1, case - 1]
+                                              - tr[m]), 0.0))
+        f = 0.25 / big
+        if case == 0:
+            q[m] = np.stack([big, a[m] * f, b[m] * f, c[m] * f], axis=1)
+        elif case == 1:
+            q[m] = np.stack([a[m] * f, big, xy[m] * f, xz[m] * f], axis=1)
+        elif case == 2:
+            q[m] = np.stack([b[m] * f, xy[m] * f, big, yz[m] * f], axis=1)
+        else:
+            q[m] = np.stack([c[m] * f, xz[m] * f, yz[m] * f, big], axis=1)
+    q[q[:, 0] < 0] *= -1.0
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
 
 
 def _stamps_ns(t: np.ndarray) -> np.ndarray:
@@ -56,9 +88,9 @@ class _Messages:
         layout = T["std_msgs/msg/MultiArrayLayout"](dim=[dim], data_offset=0)
         return T["std_msgs/msg/Float64MultiArray"](layout=layout, data=values)
 
-    def pose(self, ns: int, seq: int, p: np.ndarray, R: np.ndarray) -> Any:
+    def pose(self, ns: int, seq: int, p: np.ndarray, quat: np.ndarray) -> Any:
         T = self.T
-        w, x, y, z = rotation_to_quaternion(R)
+        w, x, y, z = quat
         pose = T["geometry_msgs/msg/Pose"](
             position=T["geometry_msgs/msg/Point"](x=float(p[0]), y=float(p[1]), z=float(p[2])),
             orientation=T["geometry_msgs/msg/Quaternion"](x=float(x), y=float(y), z=float(z),
@@ -76,15 +108,16 @@ def _rows(log: SimLog, names: list[str], m: _Messages):  # type: ignore[no-untyp
     qd = np.ascontiguousarray(log.qd, dtype=np.float64)
     tau = np.ascontiguousarray(log.tau, dtype=np.float64)
     cmd = np.ascontiguousarray(log.tau_command, dtype=np.float64)
+    quat, quat_ref = _quaternions(log.rotation), _quaternions(log.rotation_ref)
     for i, ns in enumerate(stamps):
         ns = int(ns)
         yield "/joint_states", ns, m.serialize(m.joint_state(ns, i, names, q[i], qd[i], tau[i]),
                                                TOPICS["/joint_states"])
         yield "/effort_command", ns, m.serialize(m.command(cmd[i]), TOPICS["/effort_command"])
-        yield "/end_frame/pose", ns, m.serialize(m.pose(ns, i, log.position[i], log.rotation[i]),
+        yield "/end_frame/pose", ns, m.serialize(m.pose(ns, i, log.position[i], quat[i]),
                                                  TOPICS["/end_frame/pose"])
         yield ("/end_frame/reference_pose", ns,
-               m.serialize(m.pose(ns, i, log.position_ref[i], log.rotation_ref[i]),
+               m.serialize(m.pose(ns, i, log.position_ref[i], quat_ref[i]),
                            TOPICS["/end_frame/reference_pose"]))
 
 
