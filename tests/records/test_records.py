@@ -236,3 +236,45 @@ def test_the_poses_quaternions_match_rotation_to_quaternion_on_every_branch():
     ref = np.array([rotation_to_quaternion(x) for x in R])
     same = np.minimum(np.abs(q - ref).max(axis=1), np.abs(q + ref).max(axis=1))   # ±q at pi
     assert same.max() < 1e-14
+
+
+def test_an_independent_reader_reads_the_mcap_as_the_log(result, tmp_path):
+    pytest.importorskip("mcap_ros2", reason="mcap-ros2-support is not installed")
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    result.save_log(tmp_path, formats=("npz", "mcap"))
+    log = SimLog.load(tmp_path / "log.npz")
+    q, qd, tau, ns, cmd = [], [], [], [], []
+    with open(tmp_path / "log.mcap", "rb") as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        for _, channel, message, msg in reader.iter_decoded_messages(
+                topics=["/joint_states", "/effort_command"]):
+            if channel.topic == "/joint_states":
+                assert list(msg.name) == list(result.built.robot.joint_names)
+                q.append(msg.position), qd.append(msg.velocity), tau.append(msg.effort)
+                ns.append(msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec)
+                assert message.log_time == ns[-1]
+            else:
+                cmd.append(msg.data)
+    assert np.array_equal(np.array(q), log.q) and np.array_equal(np.array(qd), log.qd)
+    assert np.array_equal(np.array(tau), log.tau) and np.array_equal(np.array(cmd), log.tau_command)
+    np.testing.assert_allclose(np.array(ns) / 1e9, log.t, rtol=0, atol=0.5e-9)
+
+
+@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
+def test_rosbags_convert_of_the_ros1_bag_is_still_read(result, tmp_path, storage):
+    import shutil
+    import subprocess
+    import sys
+
+    result.save_log(tmp_path, formats=("npz", "bag"))
+    exe = shutil.which("rosbags-convert") or str(Path(sys.executable).parent / "rosbags-convert")
+    dst = tmp_path / "converted"
+    done = subprocess.run([exe, "--src", str(tmp_path / "log.bag"), "--dst", str(dst),
+                           "--dst-storage", storage], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    log = SimLog.load(tmp_path / "log.npz")
+    rec = load(dst)                                    # a ROS 2 bag folder
+    assert np.array_equal(rec.q, log.q) and np.array_equal(rec.tau, log.tau)
+    assert np.array_equal(rec.tau_command, log.tau_command)

@@ -146,7 +146,6 @@ def run_record(source: str | Path, overrides: Mapping[str, object] | None, scena
         "scenario_source": str(source),
         "overrides": {str(k): v for k, v in (overrides or {}).items()},
         "options": dict(options or {}),
-        "command": list(argv) if argv is not None else None,
         "versions": _versions(),
         "platform": {"system": platform.system(), "machine": platform.machine(),
                      "byteorder": sys.byteorder},
@@ -154,4 +153,6 @@ def run_record(source: str | Path, overrides: Mapping[str, object] | None, scena
         "scenario_yaml_checked": _same(again, scenario),
         "reproduce": "armdyn run <this folder>/scenario.yaml",
     }
+    if argv is not None:
+        meta["command"] = [str(a) for a in argv]
     return RunRecord(scenario_yaml=mapping, meta=meta)
