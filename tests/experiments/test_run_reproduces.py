@@ -9,11 +9,12 @@ import shutil
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import armdyn
 from armdyn.cli import main
-from armdyn.experiments.reproduce import resolved_mapping
-from armdyn.experiments.scenario import load_scenario, parse_scenario
+from armdyn.experiments.reproduce import _same, resolved_mapping
+from armdyn.experiments.scenario import bundled_scenario_path, load_scenario
 from armdyn.sim import SimLog
 from armdyn.sim.log import ARRAY_FIELDS
 
@@ -67,13 +68,42 @@ def test_rerun_from_the_folders_scenario_yaml_gives_the_same_log(tmp_path):
     assert summary_a["q0_rad"] == summary_b["q0_rad"] and summary_a["scenario"] == summary_b["scenario"]
 
 
-def test_resolved_mapping_gives_the_same_scenario_for_a_bundled_run():
-    overrides = {"controller.kp": 900, "latency.delay_s": 0.004, "initial.q": "search"}
-    s = load_scenario("pick-place", overrides)
-    again = parse_scenario(resolved_mapping("pick-place", overrides, s), source="x")
-    assert again.name == s.name and again.q0 == s.q0 and again.home == s.home
-    assert again.segments == s.segments and again.controller == s.controller
-    assert again.settings == s.settings and again.plant == s.plant
+def _user_file(tmp_path: Path) -> Path:
+    """A scenario of the user's own: a relative robot file, q0 given, no written_for."""
+    import yaml
+
+    raw = yaml.safe_load(bundled_scenario_path("circle").read_text())
+    raw["trajectory"].pop("written_for", None)
+    raw["robot"] = "arms/mine.yaml"
+    (tmp_path / "arms").mkdir()
+    shutil.copy(ROBOTS / "itech.yaml", tmp_path / "arms" / "mine.yaml")
+    p = tmp_path / "mine.yaml"
+    p.write_text(yaml.safe_dump(raw))
+    return p
+
+
+@pytest.mark.parametrize("source, overrides", [
+    ("pick-place", {"controller.kp": 900, "latency.delay_s": 0.004}),
+    ("circle", {"robot": "panda"}),
+    ("circle", {"robot": "ur5", "initial.q": [0.1, -1.2, 1.4, -1.5, -1.6, 0.2]}),
+    ("user", {}),
+    ("user", {"robot": "panda", "seed": 4}),
+])
+def test_the_resolved_mapping_reads_back_as_the_same_scenario(tmp_path, source, overrides):
+    import yaml
+
+    src = _user_file(tmp_path) if source == "user" else source
+    s = load_scenario(src, overrides)
+    mapping = resolved_mapping(src, overrides, s)
+    text = yaml.safe_dump(mapping, sort_keys=False)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (elsewhere / "scenario.yaml").write_text(text)
+    again = load_scenario(elsewhere / "scenario.yaml")         # no overrides, another folder
+    assert _same(again, s)
+    assert (again.home is None) == (s.home is None)
+    if source == "user" and overrides:
+        assert s.home is not None and s.q0 is None           # moved to panda's searched start
 
 
 def test_no_save_writes_no_record(tmp_path, monkeypatch):
