@@ -45,8 +45,9 @@ def test_round_trip_npz_to_bag_to_load_equals_the_log(result, tmp_path, fmt):
     np.testing.assert_allclose(rec.t, log.t, rtol=0, atol=0.5e-9)               # ns stamps
     np.testing.assert_allclose(rec.rotation, log.rotation, rtol=0, atol=1e-12)  # quaternions
     np.testing.assert_allclose(rec.rotation_ref, log.rotation_ref, rtol=0, atol=1e-12)
-    assert set(rec.topics) == {"/joint_states", "/effort_command", "/end_frame/pose",
-                               "/end_frame/reference_pose", "/robot_description"}
+    assert set(rec.topics) == {"/joint_states", f"/{result.built.robot.name}/effort_command",
+                               "/armdyn/end_pose", "/armdyn/reference_pose",
+                               "/robot_description"}
     # the npz reads the same way
     from_npz = load(tmp_path / "log.npz", joint_names=rec.joint_names)
     assert np.array_equal(from_npz.q, rec.q) and np.array_equal(from_npz.t, log.t)
@@ -59,13 +60,14 @@ def test_the_bag_holds_standard_messages(result, tmp_path):
     with AnyReader([tmp_path / "log.mcap"]) as r:
         types = {c.topic: c.msgtype for c in r.connections}
         assert types["/joint_states"] == "sensor_msgs/msg/JointState"
-        assert types["/effort_command"] == "std_msgs/msg/Float64MultiArray"
-        assert types["/end_frame/pose"] == "geometry_msgs/msg/PoseStamped"
+        assert types["/itech/effort_command"] == "std_msgs/msg/Float64MultiArray"
+        assert types["/armdyn/end_pose"] == "geometry_msgs/msg/PoseStamped"
+        assert types["/armdyn/reference_pose"] == "geometry_msgs/msg/PoseStamped"
         desc = [c for c in r.connections if c.topic == "/robot_description"]
         (_, stamp, raw), = list(r.messages(connections=desc))
         urdf = r.deserialize(raw, "std_msgs/msg/String").data
         assert stamp == 0 and "<robot" in urdf and "joint1" in urdf
-        cmd = [c for c in r.connections if c.topic == "/effort_command"]
+        cmd = [c for c in r.connections if c.topic == "/itech/effort_command"]
         _, _, raw = next(iter(r.messages(connections=cmd)))
         m = r.deserialize(raw, "std_msgs/msg/Float64MultiArray")
         assert m.layout.dim[0].label == "joints" and m.layout.dim[0].size == 6
@@ -249,7 +251,7 @@ def test_an_independent_reader_reads_the_mcap_as_the_log(result, tmp_path):
     with open(tmp_path / "log.mcap", "rb") as fh:
         reader = make_reader(fh, decoder_factories=[DecoderFactory()])
         for _, channel, message, msg in reader.iter_decoded_messages(
-                topics=["/joint_states", "/effort_command"]):
+                topics=["/joint_states", "/itech/effort_command"]):
             if channel.topic == "/joint_states":
                 assert list(msg.name) == list(result.built.robot.joint_names)
                 q.append(msg.position), qd.append(msg.velocity), tau.append(msg.effort)

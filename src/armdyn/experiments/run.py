@@ -191,6 +191,7 @@ class RunResult:
 
                 paths.append(d / f"log.{fmt}")
                 write_bag(self.log, paths[-1], joint_names=self.built.robot.joint_names,
+                          robot_name=self.built.robot.name,
                           robot_description=_urdf_of(self.built), fmt=fmt)
         return paths
 

@@ -2,7 +2,8 @@
 npz logs, MCAP files and ROS 1 bags read back as joint-space arrays.
 
     from armdyn.records import load, write_bag
-    write_bag(result.log, "log.mcap", joint_names=robot.joint_names, robot_description=urdf)
+    write_bag(result.log, "log.mcap", joint_names=robot.joint_names, robot_name=robot.name,
+              robot_description=urdf)
     rec = load("log.mcap")                          # Recording: t, q, qd, tau, joint_names, ...
     rec = load("robot.bag", joint_names=robot.joint_names, topic="/joint_states")
 
@@ -14,9 +15,9 @@ read without it.
 
 from __future__ import annotations
 
-from armdyn.records.messages import TOPICS, require_rosbags
+from armdyn.records.messages import TOPICS, command_topic, require_rosbags, topics
 from armdyn.records.read import MAX_BYTES, MAX_MESSAGES, Recording, load
 from armdyn.records.write import write_bag
 
-__all__ = ["MAX_BYTES", "MAX_MESSAGES", "Recording", "TOPICS", "load", "require_rosbags",
-           "write_bag"]
+__all__ = ["MAX_BYTES", "MAX_MESSAGES", "Recording", "TOPICS", "command_topic", "load",
+           "require_rosbags", "topics", "write_bag"]

@@ -5,31 +5,52 @@ topic                          message                         content
 =============================  ==============================  ================================
 ``/joint_states``              sensor_msgs/JointState          q [rad], qd [rad/s], tau [N·m]
                                                                (the torque applied)
-``/effort_command``            std_msgs/Float64MultiArray      the controller's command [N·m]
+``/<robot>/effort_command``    std_msgs/Float64MultiArray      the controller's command [N·m]
                                                                (layout: one dimension "joints")
-``/end_frame/pose``            geometry_msgs/PoseStamped       the end frame in the base frame
-``/end_frame/reference_pose``  geometry_msgs/PoseStamped       its reference
+``/armdyn/end_pose``           geometry_msgs/PoseStamped       the end frame in the base frame
+``/armdyn/reference_pose``     geometry_msgs/PoseStamped       its reference
 ``/robot_description``         std_msgs/String                 the robot as URDF (once, at t=0)
 =============================  ==============================  ================================
 
-Each sample is stamped with the run's time (t = 0 at the start; header stamps and the bag's
-receive times alike).
+The names are those of armdyn's ROS nodes (docs/ros.md), so a bag recorded from them and a
+bag armdyn writes read alike. Each sample is stamped with the run's time (t = 0 at the start;
+header stamps and the bag's receive times alike).
 """
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
-__all__ = ["BASE_FRAME", "TOPICS", "require_rosbags", "typestore"]
+__all__ = ["BASE_FRAME", "COMMAND", "END_POSE", "JOINT_STATES", "POSE", "REFERENCE_POSE",
+           "ROBOT_DESCRIPTION", "STRING", "TOPICS", "command_topic", "require_rosbags", "topics",
+           "typestore"]
 
-#: topic -> message type (ROS 2 names; ROS 1 bags use the same types)
-TOPICS = {
-    "/joint_states": "sensor_msgs/msg/JointState",
-    "/effort_command": "std_msgs/msg/Float64MultiArray",
-    "/end_frame/pose": "geometry_msgs/msg/PoseStamped",
-    "/end_frame/reference_pose": "geometry_msgs/msg/PoseStamped",
-    "/robot_description": "std_msgs/msg/String",
-}
+JOINT_STATES = "/joint_states"
+END_POSE = "/armdyn/end_pose"
+REFERENCE_POSE = "/armdyn/reference_pose"
+ROBOT_DESCRIPTION = "/robot_description"
+#: the message types (ROS 2 names; ROS 1 bags hold the same types)
+JOINT_STATE = "sensor_msgs/msg/JointState"
+COMMAND = "std_msgs/msg/Float64MultiArray"
+POSE = "geometry_msgs/msg/PoseStamped"
+STRING = "std_msgs/msg/String"
+#: the topics whose names do not depend on the robot, and their types
+TOPICS = {JOINT_STATES: JOINT_STATE, END_POSE: POSE, REFERENCE_POSE: POSE,
+          ROBOT_DESCRIPTION: STRING}
+
+
+def command_topic(robot: str) -> str:
+    """``/<robot>/effort_command``: the robot's name made a ROS name (letters, digits, ``_``;
+    starting with a letter)."""
+    name = re.sub(r"[^A-Za-z0-9_]", "_", robot) or "robot"
+    return f"/{name if name[0].isalpha() else 'r_' + name}/effort_command"
+
+
+def topics(robot: str) -> dict[str, str]:
+    """Every topic of a bag of ``robot``'s run and its message type, in writing order."""
+    return {JOINT_STATES: JOINT_STATE, command_topic(robot): COMMAND, END_POSE: POSE,
+            REFERENCE_POSE: POSE, ROBOT_DESCRIPTION: STRING}
 #: the frame_id of the poses
 BASE_FRAME = "base"
 

@@ -286,11 +286,16 @@ def _armdyn_topics(rec: Recording, reader: Any, conns: list[Any], ns_all: NDArra
                    file_names: tuple[str, ...], max_messages: int) -> None:
     """The command and the poses of an armdyn bag (one message per sample, at its stamps)."""
     from armdyn.kinematics.rotations import quaternion_to_rotation
-    from armdyn.records.messages import TOPICS
+    from armdyn.records.messages import COMMAND, END_POSE, POSE, REFERENCE_POSE
 
     by_topic = {c.topic: c for c in conns}
-    want = ("/effort_command", "/end_frame/pose", "/end_frame/reference_pose")
-    if any(by_topic.get(k) is None or by_topic[k].msgtype != TOPICS[k] for k in want):
+    commands = [c.topic for c in conns
+                if c.msgtype == COMMAND and c.topic.endswith("/effort_command")]
+    if len(commands) != 1:
+        return
+    want = (commands[0], END_POSE, REFERENCE_POSE)
+    if any(by_topic.get(k) is None for k in want[1:]) or any(
+            by_topic[k].msgtype != POSE for k in want[1:]):
         return
     if any(int(getattr(by_topic[k], "msgcount", 0) or 0) != ns_all.size for k in want):
         return
@@ -304,12 +309,12 @@ def _armdyn_topics(rec: Recording, reader: Any, conns: list[Any], ns_all: NDArra
         times[conn.topic].append(int(bag_ns))
     if any(not np.array_equal(np.asarray(times[k], dtype=np.int64), ns_all) for k in want):
         return
-    cmd = np.vstack([np.asarray(m.data, dtype=np.float64) for m in rows["/effort_command"]])
+    cmd = np.vstack([np.asarray(m.data, dtype=np.float64) for m in rows[want[0]]])
     if cmd.shape[1] != len(file_names):
         return
     rec.tau_command = cmd[:, order]
-    for k, pos_attr, rot_attr in (("/end_frame/pose", "position", "rotation"),
-                                  ("/end_frame/reference_pose", "position_ref", "rotation_ref")):
+    for k, pos_attr, rot_attr in ((END_POSE, "position", "rotation"),
+                                  (REFERENCE_POSE, "position_ref", "rotation_ref")):
         pos = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z] for m in rows[k]])
         rot = np.array([quaternion_to_rotation([m.pose.orientation.w, m.pose.orientation.x,
                                                 m.pose.orientation.y, m.pose.orientation.z])

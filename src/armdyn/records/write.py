@@ -13,7 +13,9 @@ from typing import Any
 import numpy as np
 
 from armdyn.errors import RecordError
-from armdyn.records.messages import BASE_FRAME, TOPICS, typestore
+from armdyn.records.messages import (BASE_FRAME, COMMAND, END_POSE, JOINT_STATE, JOINT_STATES,
+                                     POSE, REFERENCE_POSE, ROBOT_DESCRIPTION, STRING,
+                                     command_topic, topics, typestore)
 from armdyn.sim.log import SimLog
 
 __all__ = ["write_bag"]
@@ -101,7 +103,8 @@ class _Messages:
         return self.T["std_msgs/msg/String"](data=text)
 
 
-def _rows(log: SimLog, names: list[str], m: _Messages):  # type: ignore[no-untyped-def]
+def _rows(log: SimLog, names: list[str], robot: str,  # type: ignore[no-untyped-def]
+          m: _Messages):
     """(topic, stamp [ns], serialised message) in time order."""
     stamps = _stamps_ns(log.t)
     q = np.ascontiguousarray(log.q, dtype=np.float64)
@@ -109,24 +112,25 @@ def _rows(log: SimLog, names: list[str], m: _Messages):  # type: ignore[no-untyp
     tau = np.ascontiguousarray(log.tau, dtype=np.float64)
     cmd = np.ascontiguousarray(log.tau_command, dtype=np.float64)
     quat, quat_ref = _quaternions(log.rotation), _quaternions(log.rotation_ref)
+    cmd_topic = command_topic(robot)
     for i, ns in enumerate(stamps):
         ns = int(ns)
-        yield "/joint_states", ns, m.serialize(m.joint_state(ns, i, names, q[i], qd[i], tau[i]),
-                                               TOPICS["/joint_states"])
-        yield "/effort_command", ns, m.serialize(m.command(cmd[i]), TOPICS["/effort_command"])
-        yield "/end_frame/pose", ns, m.serialize(m.pose(ns, i, log.position[i], quat[i]),
-                                                 TOPICS["/end_frame/pose"])
-        yield ("/end_frame/reference_pose", ns,
-               m.serialize(m.pose(ns, i, log.position_ref[i], quat_ref[i]),
-                           TOPICS["/end_frame/reference_pose"]))
+        yield JOINT_STATES, ns, m.serialize(m.joint_state(ns, i, names, q[i], qd[i], tau[i]),
+                                            JOINT_STATE)
+        yield cmd_topic, ns, m.serialize(m.command(cmd[i]), COMMAND)
+        yield END_POSE, ns, m.serialize(m.pose(ns, i, log.position[i], quat[i]), POSE)
+        yield REFERENCE_POSE, ns, m.serialize(m.pose(ns, i, log.position_ref[i], quat_ref[i]),
+                                              POSE)
 
 
 def write_bag(log: SimLog, path: str | Path, *, joint_names: Sequence[str],
-              robot_description: str = "", fmt: str | None = None) -> Path:
+              robot_description: str = "", robot_name: str = "robot",
+              fmt: str | None = None) -> Path:
     """Write ``log`` to ``path``: ``fmt`` "mcap" (a ROS 2 bag as one MCAP file, CDR messages)
     or "bag" (a ROS 1 bag); by default from the suffix. ``joint_names`` name the log's
     columns (JointState.name); ``robot_description`` (URDF text) goes to
-    ``/robot_description`` once, at t = 0. Returns the path.
+    ``/robot_description`` once, at t = 0; the command goes to ``/<robot_name>/effort_command``
+    (:mod:`armdyn.records.messages`). Returns the path.
 
     Raises:
         RecordError: ``path`` exists, the format is unknown, the names do not match the log.
@@ -143,36 +147,36 @@ def write_bag(log: SimLog, path: str | Path, *, joint_names: Sequence[str],
         raise RecordError(f"{p}: exists already; not overwriting")
     m = _Messages(ros1=kind == "bag")
     if kind == "bag":
-        _write_ros1(log, p, names, robot_description, m)
+        _write_ros1(log, p, names, robot_name, robot_description, m)
     else:
-        _write_mcap(log, p, names, robot_description, m)
+        _write_mcap(log, p, names, robot_name, robot_description, m)
     return p
 
 
-def _write_ros1(log: SimLog, p: Path, names: list[str], urdf: str, m: _Messages) -> None:
+def _write_ros1(log: SimLog, p: Path, names: list[str], robot: str, urdf: str,
+                m: _Messages) -> None:
     from rosbags.rosbag1 import Writer
 
     with Writer(p) as w:
         conns = {topic: w.add_connection(topic, msgtype, typestore=m.store,
-                                         latching=1 if topic == "/robot_description" else None)
-                 for topic, msgtype in TOPICS.items()}
-        w.write(conns["/robot_description"], 0,
-                m.serialize(m.string(urdf), TOPICS["/robot_description"]))
-        for topic, ns, data in _rows(log, names, m):
+                                         latching=1 if topic == ROBOT_DESCRIPTION else None)
+                 for topic, msgtype in topics(robot).items()}
+        w.write(conns[ROBOT_DESCRIPTION], 0, m.serialize(m.string(urdf), STRING))
+        for topic, ns, data in _rows(log, names, robot, m):
             w.write(conns[topic], ns, data)
 
 
-def _write_mcap(log: SimLog, p: Path, names: list[str], urdf: str, m: _Messages) -> None:
+def _write_mcap(log: SimLog, p: Path, names: list[str], robot: str, urdf: str,
+                m: _Messages) -> None:
     from rosbags.rosbag2 import StoragePlugin, Writer
 
     tmp = p.parent / f".{p.name}.rosbag2-{os.getpid()}-{secrets.token_hex(4)}"
     try:
         with Writer(tmp, version=9, storage_plugin=StoragePlugin.MCAP) as w:
             conns = {topic: w.add_connection(topic, msgtype, typestore=m.store)
-                     for topic, msgtype in TOPICS.items()}
-            w.write(conns["/robot_description"], 0,
-                    m.serialize(m.string(urdf), TOPICS["/robot_description"]))
-            for topic, ns, data in _rows(log, names, m):
+                     for topic, msgtype in topics(robot).items()}
+            w.write(conns[ROBOT_DESCRIPTION], 0, m.serialize(m.string(urdf), STRING))
+            for topic, ns, data in _rows(log, names, robot, m):
                 w.write(conns[topic], ns, data)
         files = sorted(tmp.glob("*.mcap"))
         if len(files) != 1:
