@@ -353,10 +353,11 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     overrides = _overrides(args)
     scenario = load_scenario(args.scenario, overrides)
     built = build(scenario)                      # every scenario error before any file is made
+    from armdyn.experiments.reproduce import run_record, summary_keys
+
+    extra = summary_keys(overrides)
     record = None
     if not args.no_save:
-        from armdyn.experiments.reproduce import run_record
-
         record = run_record(args.scenario, overrides, scenario, options=_run_options(args))
     folder: RunFolder | None = None
     if not args.no_save:
@@ -374,13 +375,15 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
             result = run_scenario(scenario, progress=progress, built=built)
             if folder is not None:
                 written = result.save(folder, plots=not args.no_plots, note=progress.note,
-                                      record=record, log_formats=args.log_format)
+                                      record=record, log_formats=args.log_format,
+                                      summary_extra=extra)
         finally:
             progress.close()
     if args.video:                               # says where it went, on stderr
         write_run_video(result, args.video, err, fps=args.video_fps)
     replaced = folder is not None and folder.replaced
-    print_run(result.summary(), written, as_json=args.json, out=out, err=err, replaced=replaced)
+    print_run({**result.summary(), **extra}, written, as_json=args.json, out=out, err=err,
+              replaced=replaced)
     for line in result.limit_warnings():
         err.write(f"armdyn: warning: {line}\n")
     return 0

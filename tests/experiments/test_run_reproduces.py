@@ -55,6 +55,10 @@ def test_rerun_from_the_folders_scenario_yaml_gives_the_same_log(tmp_path):
     assert meta["robot_file"]["path"] == str(robot.resolve())
     assert len(meta["robot_file"]["sha256"]) == 64
     assert meta["scenario_yaml_checked"] is True
+    summary = json.loads((first / "summary.json").read_text())       # the keys of DESIGN.md
+    assert summary["overrides"] == meta["overrides"]
+    assert summary["armdyn_version"] == armdyn.__version__
+    assert summary["robot_file"]["path"] == str(robot.resolve())
     # the folder reads the same from anywhere: move it, then run its scenario.yaml
     moved = tmp_path / "elsewhere" / "run"
     moved.parent.mkdir()

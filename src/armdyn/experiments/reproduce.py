@@ -27,7 +27,7 @@ from armdyn.experiments.scenario.files import read_scenario_file, resolve_source
 from armdyn.experiments.scenario.overrides import apply_overrides
 from armdyn.experiments.scenario.spec import RobotSpec
 
-__all__ = ["RunRecord", "resolved_mapping", "run_record"]
+__all__ = ["RunRecord", "resolved_mapping", "run_record", "summary_keys"]
 
 #: the libraries whose versions ``run.json`` records (those installed)
 _LIBRARIES = ("numpy", "scipy", "numba", "mujoco", "pinocchio", "rosbags")
@@ -68,6 +68,16 @@ def resolved_mapping(source: str | Path, overrides: Mapping[str, object] | None,
         traj["written_for"] = {**traj["written_for"], "robot": _robot_value(scenario.robot)}
     data["trajectory"] = traj
     return data
+
+
+def summary_keys(overrides: Mapping[str, object] | None) -> dict[str, Any]:
+    """The keys ``summary.json`` (and ``--json``) add for a run of the command line: its
+    ``"overrides"`` (dotted field -> value, ``--set`` and the options alike) and
+    ``"armdyn_version"``."""
+    import armdyn
+
+    return {"overrides": {str(k): v for k, v in (overrides or {}).items()},
+            "armdyn_version": armdyn.__version__}
 
 
 def _same(a: Scenario, b: Scenario) -> bool:

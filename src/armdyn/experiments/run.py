@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -147,16 +147,18 @@ class RunResult:
 
     def save(self, folder: RunFolder, *, plots: bool = True,
              note: Callable[[str], None] | None = None, record: RunRecord | None = None,
-             log_formats: Sequence[str] = DEFAULT_LOG_FORMATS) -> list[Path]:
+             log_formats: Sequence[str] = DEFAULT_LOG_FORMATS,
+             summary_extra: Mapping[str, Any] | None = None) -> list[Path]:
         """Write the log (``log_formats``: :data:`LOG_FORMATS`), summary.json, (``record``)
         scenario.yaml and run.json (:mod:`armdyn.experiments.reproduce`) and (``plots``) the
         figures into ``folder``'s staging area, then move them into place together
-        (:class:`RunFolder`); returns the final paths. Nothing appears at the target if this
-        is interrupted."""
+        (:class:`RunFolder`); returns the final paths. ``summary_extra``: keys summary.json
+        adds (:func:`armdyn.experiments.reproduce.summary_keys`). Nothing appears at the
+        target if this is interrupted."""
         if note is not None:
             note("writing the log")
         self.save_log(folder.staging, formats=log_formats)
-        folder.write_json("summary.json", self.summary())
+        folder.write_json("summary.json", {**self.summary(), **(summary_extra or {})})
         if record is not None:
             record.write(folder)
         if plots:
