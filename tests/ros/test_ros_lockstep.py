@@ -81,3 +81,17 @@ def test_any_registered_controller_runs_in_the_controller_node(tmp_path):
     # and it is not the scenario's own controller
     assert not np.array_equal(log.tau, simulate(b.robot, b.controller, b.reference,
                                                 b.settings, b.plant, q0=b.q0).tau)
+
+
+def test_ros_run_writes_its_log_as_a_bag_too(tmp_path):
+    pytest.importorskip("rosbags")
+    from armdyn.records import load
+
+    code, _, err = cli("ros", "run", "circle", "--duration", "0.3", "--no-plots",
+                       "--log-format", "npz,mcap", "--out", str(tmp_path / "ros"))
+    assert code == 0, err
+    assert not (tmp_path / "ros" / "log.csv").exists()
+    log = SimLog.load(tmp_path / "ros" / "log.npz")
+    rec = load(tmp_path / "ros" / "log.mcap")
+    np.testing.assert_array_equal(rec.q, log.q)
+    np.testing.assert_array_equal(rec.tau, log.tau)
