@@ -177,6 +177,9 @@ def test_problems_are_named(tmp_path):
     _one_line_error(lambda: load(q, joint_names=["j1"]), "noeffort.bag", "no effort")
     part = load(q, joint_names=["j1"], require=("position", "velocity"))
     assert part.q.shape == (6, 1) and part.tau.shape == (0, 1)
+    unnamed = [(r[0], [], [], [], []) for r in rows[:3]]
+    _one_line_error(lambda: load(_foreign_bag(tmp_path / "unnamed.bag", unnamed, ros1=True)),
+                    "unnamed.bag", "names no joints")
     _one_line_error(lambda: load(tmp_path / "missing.mcap"), "missing.mcap", "cannot read")
     (tmp_path / "a.txt").write_text("x")
     _one_line_error(lambda: load(tmp_path / "a.txt"), "a.txt", "not a recording")

@@ -180,6 +180,9 @@ class _Columns:
         if names in self.cache:
             return self.cache[names]
         if self.wanted is None:
+            if not names:
+                raise RecordError(f"{self.p}: topic {self.topic}: message {k} (t={t_s:.6g} s) "
+                                  f"names no joints (JointState.name is empty)")
             if len(set(names)) != len(names):
                 raise RecordError(f"{self.p}: topic {self.topic}: message {k} (t={t_s:.6g} s) "
                                   f"names a joint twice")
