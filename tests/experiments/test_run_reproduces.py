@@ -115,3 +115,15 @@ def test_no_save_writes_no_record(tmp_path, monkeypatch):
     code, _, err = cli("run", "circle", "--duration", "0.1", "--no-save")
     assert code == 0, err
     assert not any(tmp_path.iterdir())
+
+
+def test_a_urdf_run_reproduces_from_its_folder(tmp_path):
+    urdf = Path(__file__).resolve().parents[1] / "data" / "robots" / "iiwa14.urdf"
+    a, b = tmp_path / "a", tmp_path / "b"
+    code, _, err = cli("run", "circle", "--robot", str(urdf), "--set", "seed=5", "--duration",
+                       "0.2", "--no-plots", "--out", str(a))
+    assert code == 0, err
+    assert json.loads((a / "run.json").read_text())["robot_file"]["path"] == str(urdf)
+    code, _, err = cli("run", str(a / "scenario.yaml"), "--no-plots", "--out", str(b))
+    assert code == 0, err
+    _same_logs(a / "log.npz", b / "log.npz")
