@@ -1,16 +1,12 @@
 """The topics and standard messages of armdyn's bags, for ROS 2 (CDR, in MCAP) and ROS 1.
 
-=============================  ==============================  ================================
-topic                          message                         content
-=============================  ==============================  ================================
-``/joint_states``              sensor_msgs/JointState          q [rad], qd [rad/s], tau [N·m]
-                                                               (the torque applied)
-``/<robot>/effort_command``    std_msgs/Float64MultiArray      the controller's command [N·m]
-                                                               (layout: one dimension "joints")
-``/armdyn/end_pose``           geometry_msgs/PoseStamped       the end frame in the base frame
-``/armdyn/reference_pose``     geometry_msgs/PoseStamped       its reference
-``/robot_description``         std_msgs/String                 the robot as URDF (once, at t=0)
-=============================  ==============================  ================================
+- ``/joint_states``: sensor_msgs/JointState, q [rad], qd [rad/s], tau [N·m] (the torque
+  applied);
+- ``/<robot>/effort_command``: std_msgs/Float64MultiArray, the controller's command [N·m]
+  (layout: one dimension "joints");
+- ``/armdyn/end_pose``: geometry_msgs/PoseStamped, the end frame in the base frame;
+- ``/armdyn/reference_pose``: geometry_msgs/PoseStamped, its reference;
+- ``/robot_description``: std_msgs/String, the robot as URDF (once, at t = 0).
 
 The names are those of armdyn's ROS nodes (docs/ros.md), so a bag recorded from them and a
 bag armdyn writes read alike. Each sample is stamped with the run's time (t = 0 at the start;
