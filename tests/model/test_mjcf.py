@@ -5,6 +5,7 @@ damping, and the hidden payload."""
 from __future__ import annotations
 
 import sys
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import mujoco
@@ -109,6 +110,30 @@ def test_mujoco_matches_our_dynamics(case: str, world: str) -> None:
         d2.qpos[:], d2.qvel[:], d2.qfrc_applied[:] = q, qd, robot.inverse_dynamics(q, qd, qdd)
         mujoco.mj_forward(mm, d2)
         assert_close(d2.qacc, qdd, "mj_forward qacc", rtol=1e-7)
+
+
+def compiled_inertia(mm: mujoco.MjModel, bid: int) -> np.ndarray:
+    """A body's inertia about its CoM in the body frame as MuJoCo compiled it [kg·m²]."""
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, mm.body_iquat[bid])
+    R = R.reshape(3, 3)
+    return R @ np.diag(mm.body_inertia[bid]) @ R.T
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_inertia_is_exported_in_principal_axes(case: str) -> None:
+    """The export writes each link's principal moments and axes (diaginertia + quat), so MuJoCo
+    has nothing to diagonalise: its ``fullinertia`` solver is version-dependent (MuJoCo 3.1.0
+    rebuilds the inertia only to 1e-6 of it, joint torques to 3e-7 relative)."""
+    model = case_model(case)
+    mm = mujoco_model(model, damping=False)
+    inertials = ET.fromstring(to_mjcf(model)).iter("inertial")
+    assert not [e for e in inertials if "fullinertia" in e.attrib]
+    for i, name in enumerate(model.link_names):
+        bid = mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_BODY, name)
+        I = model.inertia[i]
+        np.testing.assert_allclose(compiled_inertia(mm, bid), I, rtol=0,
+                                   atol=1e-14 * np.abs(I).max(), err_msg=name)
 
 
 @pytest.mark.parametrize("case", ["itech", "std6_prismatic"])

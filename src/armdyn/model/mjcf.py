@@ -6,7 +6,8 @@ Layout. ``worldbody`` holds body ``model.base_link`` (the base frame) at
 ``model.link_names[i]``: body i is joint frame J_i, placed in its parent by ``placement[i]``
 (``pos`` [m] and ``quat`` w, x, y, z), with a ``hinge`` (revolute) or ``slide`` (prismatic)
 joint ``model.joint_names[i]`` at its origin along ``axis[i]``, and ``<inertial pos=com mass
-fullinertia>`` in the body frame (inertia about the CoM [kg·m²]). Site ``model.tip_link`` is
+diaginertia quat>`` in the body frame: the inertia about the CoM [kg·m²] in its principal axes
+(see :func:`principal_inertia`). Site ``model.tip_link`` is
 the end frame (``link_offset[n-1] @ tool`` in the last body; see Sites). One ``<motor>`` per
 joint, gear 1, no control clipping. Contacts are disabled; geoms are primitive visuals without mass or contact.
 A name that would appear twice gets a suffix (``_2``); a base named ``world`` at the world's
@@ -169,6 +170,25 @@ def _safe_inertia(mass: float, inertia: FloatArray) -> tuple[float, FloatArray]:
     return m, I
 
 
+def principal_inertia(inertia: ArrayLike) -> tuple[FloatArray, FloatArray | None]:
+    """Principal moments (3,) [kg·m²] and axes of a symmetric inertia (3, 3): ``inertia`` =
+    R diag(moments) Rᵀ, R returned as a unit quaternion (w, x, y, z), or None where ``inertia``
+    is diagonal (R = I, moments its diagonal).
+
+    The export writes these (``diaginertia`` + ``quat``) rather than ``fullinertia``, which
+    MuJoCo diagonalises with its own iterative solver (``mju_eig3``): in MuJoCo 3.1.0 its
+    R diag(moments) Rᵀ is off by up to 1e-6 of the inertia (joint torques by up to 3e-7
+    relative), in 4.2 by 1e-14; numpy's ``eigh`` is exact to rounding on every version.
+    """
+    I = np.asarray(inertia, dtype=float)
+    if not np.any(I - np.diag(np.diag(I))):
+        return np.diag(I).copy(), None
+    moments, R = np.linalg.eigh(0.5 * (I + I.T))
+    if np.linalg.det(R) < 0:
+        R[:, 0] = -R[:, 0]
+    return moments, rotation_to_quaternion(R)
+
+
 def to_mjcf(robot: "Robot | Model", *, timestep: float = 0.001, integrator: str = "RK4",
             payload_mass: float = 0.0, payload_com: ArrayLike | None = None,
             gravity: bool = True, armature: bool = True, damping: bool = True,
@@ -261,8 +281,11 @@ def to_mjcf(robot: "Robot | Model", *, timestep: float = 0.001, integrator: str 
         joint.set("damping", _num(model.viscous[i] if damping else 0.0))
         joint.set("frictionloss", _num(model.coulomb[i] if damping else 0.0))
         m, I = _safe_inertia(model.mass[i], model.inertia[i])
-        ET.SubElement(body, "inertial", pos=_vec(model.com[i]), mass=_num(m),
-                      fullinertia=_vec([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]))
+        moments, quat = principal_inertia(I)
+        inertial = ET.SubElement(body, "inertial", pos=_vec(model.com[i]), mass=_num(m),
+                                 diaginertia=_vec(moments))
+        if quat is not None:
+            inertial.set("quat", _vec(quat))
         rgba = "1 0.5 0.1 1" if i % 2 else "0.7 0.7 0.75 1"
         if plan.get(model.link_names[i]):
             _mesh_geoms(body, asset, plan[model.link_names[i]], rgba)

@@ -55,7 +55,7 @@ def build_mujoco_model(plant: Plant, settings: SimSettings):  # type: ignore[no-
     except ImportError as exc:  # pragma: no cover - optional extra
         raise ScenarioError("backend mujoco: mujoco is not installed "
                             "(pip install 'armdyn[mujoco]')") from exc
-    from armdyn.model.mjcf import mujoco_model
+    from armdyn.model.mjcf import mujoco_model, principal_inertia
 
     spec = plant.spec
     integrator = "RK4" if settings.integrator == "rk4" else "Euler"
@@ -94,13 +94,9 @@ def build_mujoco_model(plant: Plant, settings: SimSettings):  # type: ignore[no-
             raise ScenarioError("backend mujoco: the exported model has no 'payload' body")
         I = payload_inertia_matrix(spec)
         if I is not None:   # a body with its own inertia: principal moments and axes
-            w, V = np.linalg.eigh(I)
-            if np.linalg.det(V) < 0:
-                V[:, 0] = -V[:, 0]
-            quat = np.zeros(4)
-            mujoco.mju_mat2Quat(quat, np.ascontiguousarray(V).ravel())
+            w, quat = principal_inertia(I)
             m.body_inertia[pid] = np.maximum(w, 0.0)
-            m.body_iquat[pid] = quat
+            m.body_iquat[pid] = (1.0, 0.0, 0.0, 0.0) if quat is None else quat
             m.body_sameframe[pid] = 0   # the inertia frame is no longer the body frame
     return m, pid
 
