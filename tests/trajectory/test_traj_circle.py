@@ -60,7 +60,8 @@ def test_start_end_direction_and_arc(circle: Circle) -> None:
     # the distance travelled (integrated speed) is the arc length
     t = np.linspace(0.0, circle.duration, 20001)
     speed = sample_task(circle, t).speed
-    assert np.trapezoid(speed, t) == pytest.approx(circle.arc_length, rel=1e-6)
+    travelled = float(np.sum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t)))  # trapezoid rule
+    assert travelled == pytest.approx(circle.arc_length, rel=1e-6)
 
 
 def test_start_angle_is_measured_from_u_towards_v() -> None:
