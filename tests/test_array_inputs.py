@@ -113,6 +113,28 @@ def test_other_dtypes_and_layouts_are_bit_identical(call, batch: bool) -> None:
     np.testing.assert_array_equal(call(ROBOT, *(x.tolist() for x in (q, qd, qdd))), base)
 
 
+@pytest.mark.parametrize("call", [c[1] for c in CALLS], ids=IDS)
+@pytest.mark.parametrize("batch", [False, True], ids=["single", "batch"])
+def test_dtypes_numba_has_no_type_for_take_the_checked_path(call, batch: bool) -> None:
+    """np.longdouble arrays (and lists of its scalars) are real numbers: converted to float64
+    like float32 ones, same result; np.clongdouble is complex: refused naming the argument.
+    numba up to 0.59 raised its own typing errors for these dtypes."""
+    q, qd, qdd = (QB, QDB, QDDB) if batch else (Q, QD, QDD)
+    base = call(ROBOT, q, qd, qdd)
+    wide = [x.astype(np.longdouble) for x in (q, qd, qdd)]
+    np.testing.assert_array_equal(call(ROBOT, *wide), base)
+    np.testing.assert_array_equal(call(ROBOT, *(x.tolist() for x in wide)), base)
+    for which in range(3):
+        args = [x.astype(np.clongdouble) if k == which else x
+                for k, x in enumerate((q, qd, qdd))]
+        try:
+            call(ROBOT, *args)
+        except ValueError as exc:
+            assert "complex" in str(exc)
+            assert str(exc).split(":")[0] in ("q", "qd", "qdd", "tau")
+        # (a call that does not read argument ``which`` gives its result)
+
+
 def test_out_is_written_in_place_and_checked() -> None:
     d = ROBOT.data()
     for fn, dst, ref in [

@@ -36,8 +36,17 @@ from typing import Any, Callable, Iterator
 
 from numba import njit
 from numba.core import caching
+from numba.core.errors import NumbaNotImplementedError, NumbaValueError
 
 PACKAGE_DIR = Path(__file__).resolve().parent
+
+#: what calling a kernel with arguments its signature does not take raises, for the callers that
+#: try the kernel first and fall back to their checked path: TypeError (no matching definition)
+#: or ValueError, and up to numba 0.59 a dtype numba has no type for (np.longdouble,
+#: np.clongdouble) escapes its argument typing as NumbaValueError (an array) or
+#: NumbaNotImplementedError (a list of such scalars), neither a ValueError
+KERNEL_ARGUMENT_ERRORS: tuple[type[Exception], ...] = (TypeError, ValueError, NumbaValueError,
+                                                      NumbaNotImplementedError)
 
 NOTICE = ("armdyn: compiling the numerical kernels on first use (10–30 s, once; later runs "
           "load them from the cache) ...")

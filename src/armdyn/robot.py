@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 import armdyn._jit  # noqa: F401  (the kernel cache locator, before any kernel module)
+from armdyn._jit import KERNEL_ARGUMENT_ERRORS
 from armdyn import _checks
 from armdyn._stack import STACK_JOINTS
 from armdyn.dynamics import aba as _aba
@@ -255,7 +256,7 @@ class Robot:
         try:
             _fk.end_pose(self._pk_full, q, res)
             return res
-        except (TypeError, ValueError):
+        except KERNEL_ARGUMENT_ERRORS:
             pass
         return self._dispatch("forward_kinematics", _fk.end_pose, _fk.end_pose_batch,
                               self._pk_full, (q,), ("q",), (4, 4), out)
@@ -342,7 +343,7 @@ class Robot:
         try:
             _jac.jacobian(self._pk_full, q, res)
             return res
-        except (TypeError, ValueError):
+        except KERNEL_ARGUMENT_ERRORS:
             pass
         return self._dispatch("jacobian", _jac.jacobian, _jac.jacobian_batch, self._pk_full,
                               (q,), ("q",), (6, self._n), out)
@@ -362,7 +363,7 @@ class Robot:
         try:
             _jdot.jdqd(self._pk_full, q, qd, res)
             return res
-        except (TypeError, ValueError):
+        except KERNEL_ARGUMENT_ERRORS:
             pass
         return self._dispatch("jacobian_dot_qdot", _jdot.jdqd, _jdot.jdqd_batch, self._pk_full,
                               (q, qd), ("q", "qd"), (6,), out)
@@ -379,7 +380,7 @@ class Robot:
             T, J, a = (_empty((4, 4)), _empty((6, n)), _empty(6)) if out is None else out
             _tt.task_terms(self._pk_full, q, qd, T, J, a)
             return T, J, a
-        except (TypeError, ValueError):
+        except KERNEL_ARGUMENT_ERRORS:
             pass
         qa, qda = self._states((q, qd), ("q", "qd"))
         lead = () if qa.ndim == 1 else (qa.shape[0],)
@@ -424,7 +425,7 @@ class Robot:
             try:
                 _rnea.rnea(pk, q, qd, qdd, res)
                 return res
-            except (TypeError, ValueError):
+            except KERNEL_ARGUMENT_ERRORS:
                 pass
         if not friction and f_ext is None:
             return self._dispatch("inverse_dynamics", _rnea.rnea, _rnea.rnea_batch, pk,
@@ -474,7 +475,7 @@ class Robot:
         try:
             _crba.crba(pk, q, res)
             return res
-        except (TypeError, ValueError):
+        except KERNEL_ARGUMENT_ERRORS:
             pass
         return self._dispatch("mass_matrix", _crba.crba, _crba.crba_batch, pk, (q,), ("q",),
                               (self._n, self._n), out)
@@ -489,7 +490,7 @@ class Robot:
         try:
             _rnea.gravity(self._pk[2], q, res)
             return res
-        except (TypeError, ValueError):
+        except KERNEL_ARGUMENT_ERRORS:
             pass
         return self._dispatch("gravity_torques", _rnea.gravity, self._gravity_batch,
                               self._pk[2], (q,), ("q",), (self._n,), out)
@@ -507,7 +508,7 @@ class Robot:
         try:
             _rnea.rnea(self._pk[2], q, qd, self._zeros, res)
             return res
-        except (TypeError, ValueError):
+        except KERNEL_ARGUMENT_ERRORS:
             pass
         return self._dispatch("nonlinear_effects", self._nle1, self._nle_batch, self._pk[2],
                               (q, qd), ("q", "qd"), (self._n,), out)
@@ -520,7 +521,7 @@ class Robot:
         try:
             _cor.coriolis(self._pk_full, q, qd, res)
             return res
-        except (TypeError, ValueError):
+        except KERNEL_ARGUMENT_ERRORS:
             pass
         return self._dispatch("coriolis_matrix", _cor.coriolis, _cor.coriolis_batch,
                               self._pk_full, (q, qd), ("q", "qd"), (self._n, self._n), out)
@@ -553,7 +554,7 @@ class Robot:
         try:
             if _aba.aba(pk, q, qd, tau, res):
                 return res
-        except (TypeError, ValueError):
+        except KERNEL_ARGUMENT_ERRORS:
             pass
         try:
             return self._dispatch("forward_dynamics", self._aba1, self._aba_batch, pk,

@@ -50,6 +50,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from armdyn._jit import KERNEL_ARGUMENT_ERRORS
 from armdyn.control import fused as _fused
 from armdyn.control._common import (ControllerBase, check_flag, check_vector,
                                     config_from_mapping, solve3, wrap_angle)
@@ -265,13 +266,13 @@ class TaskSpaceInverseDynamics(ControllerBase):
             try:
                 nsat = _fused.tsid_tick(self._pk, q, qd, ref, self._gains24, self._opts,
                                         self._params, self._effort, out)
-            except (TypeError, ValueError):
+            except KERNEL_ARGUMENT_ERRORS:
                 if ref is self._ref24:
                     raise
                 # a packed copy the kernel does not take: pack the fields themselves
                 nsat = _fused.tsid_tick(self._pk, q, qd, self._pack(reference), self._gains24,
                                         self._opts, self._params, self._effort, out)
-        except (TypeError, ValueError):
+        except KERNEL_ARGUMENT_ERRORS:
             return None
         if nsat < 0:            # τ commanded not finite
             return None
