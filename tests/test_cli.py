@@ -11,8 +11,11 @@ from pathlib import Path
 import pytest
 import yaml
 
-from armdyn.cli import main
-from armdyn.experiments.scenario import bundled_scenario_path
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from stderr_lines import stderr_lines  # noqa: E402
+
+from armdyn.cli import main  # noqa: E402
+from armdyn.experiments.scenario import bundled_scenario_path  # noqa: E402
 
 DOCUMENTED_KEYS = ["scenario", "backend", "rate_hz", "kp", "kd", "payload_kg", "delay_s", "stable",
                "iae_position_mm_s", "max_position_error_mm", "iae_orientation_deg_s",
@@ -143,10 +146,10 @@ def test_subprocess_json_and_exit_codes(tmp_path):
                        capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     assert list(json.loads(p.stdout))[:len(DOCUMENTED_KEYS)] == DOCUMENTED_KEYS
-    assert p.stderr == ""            # not a TTY: no progress line
+    assert stderr_lines(p.stderr) == []   # not a TTY: no progress line
     p = subprocess.run(_armdyn() + ["run", "circle", "--backend", "foo"],
                        capture_output=True, text=True, timeout=120, cwd=tmp_path)
-    assert p.returncode == 2 and p.stdout == "" and len(p.stderr.splitlines()) == 1
+    assert p.returncode == 2 and p.stdout == "" and len(stderr_lines(p.stderr)) == 1
 
 
 def test_progress_goes_to_stderr_only(tmp_path):
@@ -200,7 +203,7 @@ def test_python_dash_m_armdyn_is_the_same_command():
     bad = subprocess.run([sys.executable, "-m", "armdyn", "run", "circle", "--rate", "-5"],
                          capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2
-    assert len(bad.stderr.strip().splitlines()) == 1
+    assert len(stderr_lines(bad.stderr.strip())) == 1
 
 
 def _ur5_urdf() -> Path:

@@ -17,6 +17,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from peers import to_pinocchio  # noqa: E402
+from stderr_lines import stderr_lines  # noqa: E402
 
 import armdyn
 from armdyn.estimation.identify import FourierTrajectory, identify
@@ -82,4 +83,4 @@ def test_cli_json_and_bad_option() -> None:
     assert d["robot"] == "itech" and d["base_parameters"] == len(d["parameters"])
     p = subprocess.run([sys.executable, "-m", "armdyn", "identify", "--period", "0"],
                        capture_output=True, text=True, env=env, timeout=600)
-    assert p.returncode == 2 and p.stderr.count("\n") == 1 and "--period" in p.stderr
+    assert p.returncode == 2 and len(stderr_lines(p.stderr)) == 1 and "--period" in p.stderr

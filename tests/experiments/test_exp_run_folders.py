@@ -14,9 +14,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from armdyn.cli import main
-from armdyn.experiments.output import RunFolder
-from armdyn.experiments.scenario import bundled_scenario_path
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from stderr_lines import stderr_lines  # noqa: E402
+
+from armdyn.cli import main  # noqa: E402
+from armdyn.experiments.output import RunFolder  # noqa: E402
+from armdyn.experiments.scenario import bundled_scenario_path  # noqa: E402
 
 SHORT = ["--duration", "0.4", "--no-plots"]
 ROOT = Path(__file__).resolve().parents[2]
@@ -156,7 +159,7 @@ def test_concurrent_runs_into_one_out_never_mix(tmp_path):
     for code, _, err in results:
         if code == 2:   # refused while the other one ran, or after it had finished
             assert ("another run" in err or "holds files of an earlier run" in err), err
-            assert err.count("\n") == 1
+            assert len(stderr_lines(err)) == 1, err   # a cold kernel cache adds its notice
     summary = json.loads((out / "summary.json").read_text())
     with np.load(out / "log.npz") as log:
         q = log["q"]

@@ -20,7 +20,10 @@ from pathlib import Path
 
 import pytest
 
-from armdyn.experiments import load_scenario, run_scenario
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from stderr_lines import stderr_lines  # noqa: E402
+
+from armdyn.experiments import load_scenario, run_scenario  # noqa: E402
 
 SRC = str(Path(__file__).resolve().parents[2] / "src")
 
@@ -118,10 +121,11 @@ def test_bad_blocks_exit_2_with_one_line(tmp_path: Path) -> None:
     bad = tmp_path / "bad.yaml"
     bad.write_text(text.replace("kind: push", "kind: shove"))
     p = _cli("run", str(bad), "--json", "--no-save")
-    assert p.returncode == 2 and p.stderr.count("\n") == 1 and "external_wrench.kind" in p.stderr
+    assert p.returncode == 2 and len(stderr_lines(p.stderr)) == 1
+    assert "external_wrench.kind" in p.stderr
     bad.write_text(text.replace("damping_ratio: 1.0", "damping_ratio: -1.0"))
     p = _cli("run", str(bad), "--json", "--no-save")
-    assert p.returncode == 2 and p.stderr.count("\n") == 1 and "damping_ratio" in p.stderr
+    assert p.returncode == 2 and len(stderr_lines(p.stderr)) == 1 and "damping_ratio" in p.stderr
 
 
 def test_figures_join_the_figure_sets(tmp_path: Path) -> None:

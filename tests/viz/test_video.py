@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from viz_helpers import env_with_src, gl_reason
+from viz_helpers import env_with_src, gl_reason, stderr_lines
 
 imageio = pytest.importorskip("imageio.v3", reason="the video extra is absent: pip install 'armdyn[video]'")
 pytest.importorskip("imageio_ffmpeg", reason="the video extra is absent: pip install 'armdyn[video]'")
@@ -93,7 +93,7 @@ def test_bad_video_name_exits_2_with_one_line(tmp_path):
                            "--video", str(tmp_path / "x.avi")], capture_output=True, text=True,
                           env=env_with_src(), timeout=300)
     assert done.returncode == 2
-    assert done.stderr.count("\n") == 1 and ".mp4 or .gif" in done.stderr
+    assert len(stderr_lines(done.stderr)) == 1 and ".mp4 or .gif" in done.stderr
     assert not (tmp_path / "x.avi").exists()
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from viz_helpers import env_with_src, gl_reason
+from viz_helpers import env_with_src, gl_reason, stderr_lines
 
 imageio = pytest.importorskip("imageio.v3", reason="the video extra is absent: pip install 'armdyn[video]'")
 pytest.importorskip("imageio_ffmpeg", reason="the video extra is absent: pip install 'armdyn[video]'")
@@ -105,10 +105,10 @@ def test_ur5_video_is_drawn_with_its_meshes(ur5_video):
 def test_meshes_that_cannot_be_drawn_get_a_notice_and_primitives(ur5_video):
     tmp, _, _ = ur5_video
     _, notice = _render(tmp, "dae", tmp / "dae.gif")
-    lines = notice.splitlines()
+    lines = stderr_lines(notice)
     assert len(lines) == 1 and "7 mesh file(s)" in lines[0] and "base.dae" in lines[0]
     _, quiet = _render(tmp, "bare", tmp / "bare.gif")
-    assert quiet == ""
+    assert stderr_lines(quiet) == []
     a = imageio.imread(tmp / "dae.gif", index=None)
     b = imageio.imread(tmp / "bare.gif", index=None)
     np.testing.assert_array_equal(a, b)                           # the primitive picture

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from viz_helpers import env_with_src
+from viz_helpers import env_with_src, stderr_lines
 
 pytest.importorskip("viser", reason="the view extra is absent: pip install 'armdyn[view]'")
 
@@ -131,7 +131,7 @@ def test_bad_target_is_one_clear_error(tmp_path):
         open_view("no-such-robot")
     done = subprocess.run([sys.executable, "-m", "armdyn", "view", str(tmp_path / "missing")],
                           capture_output=True, text=True, env=env_with_src(), timeout=300)
-    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+    assert done.returncode == 2 and len(stderr_lines(done.stderr)) == 1, done.stderr
 
 
 def test_cli_prints_the_address_and_stops(run_dir):

@@ -8,6 +8,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from stderr_lines import stderr_lines  # noqa: E402,F401  (for the viz tests)
+
 SRC = Path(__file__).resolve().parents[2] / "src"
 
 
