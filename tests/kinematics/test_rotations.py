@@ -416,6 +416,22 @@ def test_rotation_exp_many_equals_the_loop() -> None:
                                rtol=0.0, atol=1e-14)
 
 
+@pytest.mark.parametrize("seq", SEQUENCES)
+def test_rotation_to_euler_many_is_the_loop_bit_for_bit_wherever_r_lies(seq: str) -> None:
+    """The same angles, to the last bit, for the same rotations at any address: metrics
+    computed from a log are then the same in every process (numpy's vectorised arctan2 gave
+    some rows other last bits by the array's 64-byte alignment)."""
+    Rs = np.concatenate([ScipyRotation.random(500, random_state=11).as_matrix(),
+                         np.asarray(_singular_rotations(seq))])
+    loop = np.array([rot.rotation_to_euler(R, seq) for R in Rs])
+    for offset in range(0, 64, 8):
+        raw = np.empty(Rs.size * 8 + 64, dtype=np.uint8)
+        at = raw[offset:offset + Rs.size * 8].view(np.float64).reshape(Rs.shape)
+        at[:] = Rs
+        np.testing.assert_array_equal(rot.rotation_to_euler_many(at, seq), loop,
+                                      err_msg=f"R at offset {offset} B")
+
+
 def test_rotation_to_euler_many_checks_its_input() -> None:
     with pytest.raises(ValueError, match="R"):
         rot.rotation_to_euler_many(np.eye(3), "ZYZ")

@@ -283,34 +283,15 @@ def euler_to_rotation_many(phi: ArrayLike, seq: str = "ZYZ") -> FloatArray:
 def rotation_to_euler_many(R: ArrayLike, seq: str = "ZYZ") -> FloatArray:
     """(N, 3) intrinsic Euler angles (φ, θ, ψ) [rad] of N rotations ``R`` (N, 3, 3).
 
-    Row k equals :func:`rotation_to_euler` of ``R[k]``: the same standard branch and the same
-    singularity convention (ψ = 0 where the gimbal quantity is ≤ 1e-10), in array arithmetic.
+    Row k is :func:`rotation_to_euler` of ``R[k]``, bit for bit: the same standard branch and
+    singularity convention (ψ = 0 where the gimbal quantity is ≤ 1e-10), the same scalar code
+    compiled (:func:`armdyn.kinematics.so3.euler_from_rotations`), so the result does not
+    depend on where ``R`` lies in memory as numpy's vectorised arctan2 can.
     """
     s = check_euler_sequence(seq)
     M = _batch(R, (3, 3), "R")
-    if s == "ZYZ":
-        gimbal = np.hypot(M[:, 0, 2], M[:, 1, 2])
-        theta = np.arctan2(gimbal, M[:, 2, 2])
-        phi_regular = np.arctan2(M[:, 1, 2], M[:, 0, 2])
-        psi_regular = np.arctan2(M[:, 2, 1], -M[:, 2, 0])
-        phi_singular = np.arctan2(-M[:, 0, 1], M[:, 1, 1])
-    elif s == "XYZ":
-        gimbal = np.hypot(M[:, 0, 0], M[:, 0, 1])
-        theta = np.arctan2(M[:, 0, 2], gimbal)
-        phi_regular = np.arctan2(-M[:, 1, 2], M[:, 2, 2])
-        psi_regular = np.arctan2(-M[:, 0, 1], M[:, 0, 0])
-        phi_singular = np.arctan2(M[:, 2, 1], M[:, 1, 1])
-    else:  # ZYX
-        gimbal = np.hypot(M[:, 0, 0], M[:, 1, 0])
-        theta = np.arctan2(-M[:, 2, 0], gimbal)
-        phi_regular = np.arctan2(M[:, 1, 0], M[:, 0, 0])
-        psi_regular = np.arctan2(M[:, 2, 1], M[:, 2, 2])
-        phi_singular = np.arctan2(-M[:, 0, 1], M[:, 1, 1])
-    regular = gimbal > _EULER_SINGULAR_EPS
     out = np.empty((M.shape[0], 3))
-    out[:, 0] = np.where(regular, phi_regular, phi_singular)
-    out[:, 1] = theta
-    out[:, 2] = np.where(regular, psi_regular, 0.0)
+    _so3.euler_from_rotations(M, _so3.EULER_CODES[s], out)
     return out
 
 

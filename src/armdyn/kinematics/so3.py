@@ -21,6 +21,7 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 import armdyn._jit  # noqa: F401  (the kernel cache locator, before the decorators run)
+from armdyn._jit import kernel
 
 EULER_SINGULAR_TOL = 1e-10
 """Below this, sin θ (ZYZ) or cos θ (XYZ, ZYX) counts as zero: the first and third axes line
@@ -80,6 +81,16 @@ def euler_from_rotation(R, seq, phi):  # pragma: no cover - compiled
         else:   # R = Rz(φ) Ry(±π/2) with ψ = 0
             phi[0] = math.atan2(-R[0, 1], R[1, 1])
             phi[2] = 0.0
+
+
+@kernel("void(float64[:, :, ::1], int64, float64[:, ::1])", nrt=False)
+def euler_from_rotations(R, seq, phi):  # pragma: no cover - compiled
+    """Write into phi (N, 3) :func:`euler_from_rotation` of each R[k] (N, 3, 3): the same scalar
+    arithmetic row by row, so the angles do not depend on where the arrays lie in memory
+    (numpy's vectorised arctan2 gives some rows other last bits by alignment, numpy 1.26 on
+    AVX-512)."""
+    for k in range(R.shape[0]):
+        euler_from_rotation(R[k], seq, phi[k])
 
 
 @njit(cache=True)
