@@ -208,7 +208,10 @@ def test_the_segment_strip_reaches_the_end_of_the_run(circle):
     fig = run_figures(circle.log, segment_times={"a": (0.0, 0.5), "b": (0.5, 1.0)})["fig_5_2_position"]
     strip = fig.axes[0]
     t_end = float(circle.log.t[-1])
-    assert max(p.get_x() + p.get_width() for p in strip.patches) == pytest.approx(t_end)
+    # axvspan's patch is a Rectangle (matplotlib >= 3.9) or a Polygon (3.8): its own vertices
+    right = max(float(p.get_patch_transform().transform(p.get_path().vertices)[:, 0].max())
+                for p in strip.patches)
+    assert right == pytest.approx(t_end)
     assert strip.get_xlim() == pytest.approx((0.0, t_end))
     assert [t.get_text() for t in strip.texts] == ["a", "b", "end hold"]
     # segments that cover the run get no extra band
