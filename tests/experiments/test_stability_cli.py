@@ -24,7 +24,7 @@ def cli(*argv: str) -> tuple[int, str, str]:
 def small(tmp_path_factory):
     out = tmp_path_factory.mktemp("st") / "maps"
     code, text, err = cli("stability", "circle", "--rate", "250,50", "--kp", "100:1000:4",
-                          "--kd", "10,50", "--delay", "0,1", "--out", str(out), "--json")
+                          "--kd", "10,50", "--delay", "0,1p", "--out", str(out), "--json")
     assert code == 0, err
     return out, json.loads(text)
 
@@ -34,7 +34,7 @@ def test_the_files_are_written(small):
     names = sorted(p.name for p in out.iterdir())
     assert names == ["budget.csv", "budget.png", "stability.csv", "stability.json",
                      "stability_250hz.png", "stability_50hz.png"]
-    assert json.loads((out / "stability.json").read_text())["cells"] == 2 * 2 * 4 * 2
+    assert json.loads((out / "stability.json").read_text())["n_cells"] == 2 * 2 * 4 * 2
 
 
 def test_the_csv_holds_every_cell_s_spectral_radius(small):
@@ -98,7 +98,7 @@ def test_an_unknown_scenario_is_one_line_exit_2(tmp_path):
 
 def test_check_simulates_cells_near_the_boundary(tmp_path):
     code, text, err = cli("stability", "circle", "--rate", "50", "--kp", "100:400:4",
-                          "--kd", "10,25,50", "--delay", "1", "--out", str(tmp_path / "c"),
+                          "--kd", "10,25,50", "--delay", "1p", "--out", str(tmp_path / "c"),
                           "--json", "--no-plots", "--check", "3",
                           "--set", "trajectory.segments[2].radius=0.01",
                           "--set", "trajectory.segments[2].peak_speed=0.086")
@@ -120,3 +120,29 @@ def test_a_controller_the_closed_form_does_not_model_is_refused(tmp_path):
     assert code == 2 and err.count("\n") == 1
     assert "joint_pd_gravity" in err and "inverse-dynamics" in err
     assert not (tmp_path / "x").exists()
+
+
+def test_delays_are_seconds_unless_they_end_in_p(tmp_path):
+    """`--delay 0.02` is 20 ms (as for `armdyn run`); `2p` is two controller periods; the JSON
+    holds a row per cell and the latency budget in seconds."""
+    code, text, err = cli("stability", "circle", "--rate", "50", "--kp", "200", "--kd", "50",
+                          "--delay", "0.02", "--out", str(tmp_path / "s"), "--json",
+                          "--no-plots")
+    assert code == 0, err
+    s = json.loads(text)
+    assert s["delay_unit"] == "s" and s["n_cells"] == 1
+    (cell,) = s["cells"]
+    assert cell["delay_s"] == pytest.approx(0.02)
+    assert cell["spectral_radius"] == pytest.approx(spectral_radius(200, 50, 50, 0.02))
+    assert cell["stable"] is bool(cell["spectral_radius"] < 1)
+    (budget,) = s["latency_budget_s"]
+    steps, _ = latency_budget_steps(200.0, 50.0, 50.0, physics_hz=1000.0, max_periods=8)
+    assert budget["latency_budget_s"] == pytest.approx(int(steps) / 1000.0)
+    code, text, err = cli("stability", "circle", "--rate", "50", "--kp", "200", "--kd", "50",
+                          "--delay", "0,2p", "--out", str(tmp_path / "p"), "--json",
+                          "--no-plots")
+    assert code == 0, err
+    assert [c["delay_s"] for c in json.loads(text)["cells"]] == pytest.approx([0.0, 0.04])
+    for bad in (["--delay", "0.01,1p"], ["--delay", "1p", "--delay-unit", "s"]):
+        code, text, err = cli("stability", "circle", *bad, "--out", str(tmp_path / "x"))
+        assert code == 2 and text == "" and err.count("\n") == 1 and "--delay" in err, err

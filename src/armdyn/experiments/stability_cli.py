@@ -29,6 +29,8 @@ __all__ = ["add_arguments", "run_command", "parse_range"]
 
 #: the most cells (rates x delays x KP x KD) a map may have
 MAX_CELLS = 2_000_000
+#: the most cells whose rows the JSON holds (more: stability.csv and budget.csv only)
+JSON_CELLS = 100_000
 #: the most values one range may give
 MAX_VALUES = 2000
 #: above this many gain sets, the smallest rate is given for the scenario's gain set only
@@ -101,6 +103,21 @@ def _range_type(positive: bool = False):  # type: ignore[no-untyped-def]
     return parse
 
 
+def parse_delays(text: str) -> tuple[list[float], str | None]:
+    """``--delay``: a list or LO:HI:N range of loop delays in seconds, or in controller periods
+    where the numbers end in ``p`` (``0,1p,2p``, ``0:2p:5``; a bare 0 is 0 in either unit).
+    Returns the values and ``"periods"``, ``"s"`` or None (only zeros: either unit)."""
+    tokens = [t.strip() for t in text.replace(":", ",").split(",")]
+    periods = {t.endswith("p") for t in tokens if t.rstrip("p") and _num(t.rstrip("p")) != 0}
+    if len(periods) > 1:
+        raise argparse.ArgumentTypeError(f"give every delay in seconds or every one in periods "
+                                         f"(ending in p), got {text.strip()!r}")
+    plain = ",".join(t.rstrip("p") for t in text.split(",")) if ":" not in text else \
+        ":".join(t.rstrip("p") if i < 2 else t for i, t in enumerate(text.split(":")))
+    unit = None if not periods else ("periods" if periods.pop() else "s")
+    return parse_range(plain), unit
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenario", help="bundled scenario name or a YAML file (its physics rate, "
                                     "integrator, rate, gains and delay)")
@@ -110,10 +127,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="KP values [1/s²] (default 50:3000:60)")
     p.add_argument("--kd", type=_range_type(), metavar="KD", default=None,
                    help="KD values [1/s] (default 5:150:59)")
-    p.add_argument("--delay", type=_range_type(), metavar="D", default=None,
-                   help="loop delays, in --delay-unit (default 0,1,2 periods)")
-    p.add_argument("--delay-unit", choices=("periods", "s"), default="periods",
-                   help="unit of --delay: controller periods (default) or seconds")
+    p.add_argument("--delay", type=parse_delays, metavar="D", default=None,
+                   help="loop delays [s], or controller periods ending in p: 0,0.004,0.008 or "
+                        "0,1p,2p or 0:2p:5 (default 0,1p,2p)")
+    p.add_argument("--delay-unit", choices=("periods", "s"), default=None,
+                   help="the unit of --delay's plain numbers (default s; a p suffix says "
+                        "periods)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="set_",
                    help="override a scenario field, e.g. --set rates.physics_hz=2000")
     p.add_argument("--out", metavar="DIR", help="folder for the files (default "
@@ -195,10 +214,26 @@ def compute(scenario: Any, rates: list[float], kp: list[float], kd: list[float],
         "rates_hz": rates, "delays": delays, "delay_unit": unit,
         "kp": {"min": kp[0], "max": kp[-1], "n": len(kp)},
         "kd": {"min": kd[0], "max": kd[-1], "n": len(kd)},
-        "cells": int(rho.size), "maps": maps, "scenario_gains": own,
+        "n_cells": int(rho.size), "maps": maps, "scenario_gains": own,
+        "cells": [{"rate_hz": r, "kp": float(KP[a, b]), "kd": float(KD[a, b]),
+                   "delay_s": float(D[i, j]), "spectral_radius": float(rho[i, j][a, b]),
+                   "stable": bool(is_stable(rho[i, j][a, b]))}
+                  for i, r in enumerate(rates) for j in range(len(delays))
+                  for a in range(KP.shape[0]) for b in range(KP.shape[1])],
+        "latency_budget_s": [
+            {"rate_hz": r, "kp": float(KP[a, b]), "kd": float(KD[a, b]),
+             "latency_budget_s": None if budgets[i][0][a, b] < 0
+             else float(budgets[i][0][a, b]) / ls.physics_hz,
+             "at_least": bool(budgets[i][1][a, b])}
+            for i, r in enumerate(rates) for a in range(KP.shape[0])
+            for b in range(KP.shape[1])],
         "idealisation": "exact model: each task direction a double integrator under the PD "
                         "law on sampled, delayed, held measurements (docs/stability.md)",
     }
+    if rho.size > JSON_CELLS:
+        summary["cells"] = summary["latency_budget_s"] = None
+        summary["note_cells"] = (f"{rho.size} cells: more than {JSON_CELLS} rows for the JSON, "
+                                 f"they are in stability.csv and budget.csv")
     if not (ls.kp == ls.kp_orientation and ls.kd == ls.kd_orientation):
         summary["note"] = ("the scenario's orientation gains differ from its position gains; "
                            "scenario_gains uses the position gains")
@@ -360,7 +395,11 @@ def run_command(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     rates = args.rate or [scenario.control_hz]
     kp = args.kp or parse_range("50:3000:60")
     kd = args.kd or parse_range("5:150:59")
-    delays = args.delay if args.delay is not None else [0.0, 1.0, 2.0]
+    delays, unit = args.delay if args.delay is not None else ([0.0, 1.0, 2.0], "periods")
+    if args.delay_unit is not None and unit is not None and unit != args.delay_unit:
+        raise ValueError(f"--delay-unit {args.delay_unit}: --delay is given in "
+                         f"{'periods (p)' if unit == 'periods' else 'seconds'}")
+    unit = args.delay_unit or unit or "s"
     cells = len(rates) * len(delays) * len(kp) * len(kd)
     if cells > MAX_CELLS:
         raise ValueError(f"--rate/--delay/--kp/--kd: {cells} cells; at most {MAX_CELLS}")
@@ -372,12 +411,12 @@ def run_command(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         except ValueError:
             raise ValueError(f"--rate {r:g}: the physics rate ({scenario.physics_hz:g} Hz) must "
                              f"be a whole number of physics steps per period") from None
-    res = compute(scenario, rates, kp, kd, delays, args.delay_unit)
+    res = compute(scenario, rates, kp, kd, delays, unit)
     target = Path(args.out) if args.out else Path("results") / scenario.name / "stability"
     with RunFolder(target, overwrite=args.overwrite or not args.out) as folder:
         _write_csvs(folder.staging, res, rates, kp, kd, delays)
         if not args.no_plots:
-            _figures(folder.staging, res, rates, kp, kd, delays, args.delay_unit)
+            _figures(folder.staging, res, rates, kp, kd, delays, unit)
         if args.check:
             res["summary"]["check"] = _check(args.scenario, overrides, res, args.check, rates,
                                              kp, kd, folder.staging)
@@ -388,7 +427,7 @@ def run_command(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     if args.json:
         out.write(strict_json.dumps(s) + "\n")
         return 0
-    out.write(f"{s['cells']} cells ({len(rates)} rates x {len(delays)} delays x {len(kd)} KD x "
+    out.write(f"{s['n_cells']} cells ({len(rates)} rates x {len(delays)} delays x {len(kd)} KD x "
               f"{len(kp)} KP) -> {target}\n")
     own = s["scenario_gains"]
     for e in own["rates"]:
@@ -400,7 +439,6 @@ def run_command(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
                   f"budget {txt}\n")
     for e in own["min_rate_hz"]:
         v = e["min_rate_hz"]
-        unit = "periods" if args.delay_unit == "periods" else "s"
         out.write(f"  smallest rate with a delay of {e['delay']:g} {unit}: "
                   f"{'none (unstable up to the physics rate)' if v is None else f'{v:.4g} Hz'}\n")
     if "check" in s:
