@@ -515,7 +515,8 @@ COMMANDS: list[Command] = [
 
 
 #: the optional packages and the extra that installs each (a missing one: exit 2, naming it)
-_EXTRAS = {"viser": "view", "websockets": "view", "imageio": "video", "imageio_ffmpeg": "video",
+_EXTRAS = {"viser": "view", "websockets": "view", "trimesh": "view",
+           "imageio": "video", "imageio_ffmpeg": "video",
            "PIL": "video", "mujoco": "mujoco", "dask": "cluster", "distributed": "cluster",
            "optuna": "tune", "rosbags": "records"}
 

@@ -63,10 +63,12 @@ def default_out(scenario: Scenario) -> Path:
     return Path("results") / scenario.name / run_id(scenario)
 
 
-def _pid_alive(pid: int) -> bool:
+def pid_alive(pid: int) -> bool:
+    """True if a process ``pid`` exists (one of another user's too); a pid no process can have
+    (out of range) is not alive."""
     try:
         os.kill(pid, 0)
-    except ProcessLookupError:
+    except (ProcessLookupError, OverflowError):
         return False
     except PermissionError:
         return True
@@ -134,7 +136,7 @@ class FolderLock:
                         raise ScenarioError(f"{self.where}: cannot write in "
                                             f"{short(str(parent), 200)} ({exc.strerror or exc})") from None
                 pid = self._pid()
-                if pid is not None and pid != os.getpid() and _pid_alive(pid):
+                if pid is not None and pid != os.getpid() and pid_alive(pid):
                     raise ScenarioError(f"{self.where}: in use: another run (process {pid}) is "
                                         f"writing there")
                 shutil.rmtree(self.path, ignore_errors=True)      # its process is gone: take over

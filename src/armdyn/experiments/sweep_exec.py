@@ -34,6 +34,7 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from armdyn.errors import ScenarioError
+from armdyn.experiments.output import pid_alive
 from armdyn.experiments.sweep import COLUMNS, Cell, batch, cells_log_bytes, default_workers, run_cells
 
 __all__ = ["DaskExecutor", "InProcess", "LocalPool", "executor_for"]
@@ -72,16 +73,6 @@ _PRELOAD = ("armdyn.experiments.build", "armdyn.experiments.run", "armdyn.experi
             "armdyn.sim")
 
 
-def _pid_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 def _watch_parent(pid: int) -> None:
     """End this (worker) process as soon as process ``pid`` (the sweep) is gone. A pidfd
     (Linux) becomes readable when the process ends; elsewhere the pid is polled each second."""
@@ -96,7 +87,7 @@ def _watch_parent(pid: int) -> None:
         if fd is not None:
             select.select([fd], [], [])
         else:
-            while _pid_alive(pid):
+            while pid_alive(pid):
                 time.sleep(1.0)
         os._exit(1)
 

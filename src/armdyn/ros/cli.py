@@ -48,6 +48,8 @@ def remove_stale_work_dirs(tmp: str | Path | None = None) -> list[Path]:
     """Remove the work folders that runs killed without a chance to clean up (``kill -9``)
     left in the temporary directory: those of this user named for a process that is gone.
     Returns the folders removed."""
+    from armdyn.experiments.output import pid_alive
+
     gone = []
     root = Path(tmp if tmp is not None else tempfile.gettempdir())
     try:
@@ -61,11 +63,9 @@ def remove_stale_work_dirs(tmp: str | Path | None = None) -> list[Path]:
         try:
             if not d.is_dir() or d.is_symlink() or d.stat().st_uid != os.getuid():
                 continue
-            os.kill(int(pid_text), 0)
-            continue                              # its process is still there
-        except ProcessLookupError:
-            pass
-        except OSError:                           # not ours to ask about, or not readable
+        except OSError:                           # not readable
+            continue
+        if pid_alive(int(pid_text)):              # its process is still there (or not ours)
             continue
         shutil.rmtree(d, ignore_errors=True)
         gone.append(d)
